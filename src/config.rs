@@ -1,0 +1,78 @@
+//! Configuration: command-line flags, each with an environment variable and
+//! a documented default.
+
+use std::{net::SocketAddr, path::PathBuf};
+
+use clap::{Parser, Subcommand};
+
+/// headneck: head–neck linkage biomechanics over HTTP.
+#[derive(Debug, Parser)]
+#[command(version, about)]
+pub struct Cli {
+    /// What to do (default: serve).
+    #[command(subcommand)]
+    pub command: Option<Command>,
+    /// Service settings (used by `serve`, the default).
+    #[command(flatten)]
+    pub serve: ServeConfig,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Serve the HTTP API (the default).
+    Serve,
+    /// Print the OpenAPI document (as committed in `openapi.yaml`).
+    Openapi,
+}
+
+/// Settings of the HTTP service.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ServeConfig {
+    /// Address to listen on.
+    #[arg(long, env = "HEADNECK_ADDR", default_value = "127.0.0.1:8080")]
+    pub addr: SocketAddr,
+    /// Directory for the service's data (created if missing).
+    #[arg(long, env = "HEADNECK_DATA_DIR", default_value = "./headneck-data")]
+    pub data_dir: PathBuf,
+    /// Log format: `text` or `json`.
+    #[arg(long, env = "HEADNECK_LOG_FORMAT", default_value = "text", value_parser = ["text", "json"])]
+    pub log_format: String,
+    /// Request limits.
+    #[command(flatten)]
+    pub limits: Limits,
+}
+
+/// Request limits; each beyond-limit request gets a 4xx naming the limit.
+#[derive(Debug, Clone, Copy, clap::Args)]
+pub struct Limits {
+    /// Largest accepted request body, bytes (16 MiB: a 100 000-case
+    /// admittance batch fits).
+    #[arg(long, env = "HEADNECK_MAX_BODY_BYTES", default_value_t = 16 * 1024 * 1024)]
+    pub max_body_bytes: usize,
+    /// Most cases in one `POST /v1/admittance`.
+    #[arg(long, env = "HEADNECK_MAX_BATCH", default_value_t = 100_000)]
+    pub max_batch: usize,
+    /// Most heavy computations running at once (default: the number of
+    /// cores); further requests wait for a slot.
+    #[arg(long, env = "HEADNECK_MAX_CONCURRENT", default_value_t = default_parallelism())]
+    pub max_concurrent: usize,
+    /// Seconds a request may take before it is answered 503.
+    #[arg(long, env = "HEADNECK_REQUEST_TIMEOUT_S", default_value_t = 60)]
+    pub request_timeout_s: u64,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            max_body_bytes: 16 * 1024 * 1024,
+            max_batch: 100_000,
+            max_concurrent: default_parallelism(),
+            request_timeout_s: 60,
+        }
+    }
+}
+
+fn default_parallelism() -> usize {
+    std::thread::available_parallelism().map_or(2, |n| n.get())
+}

@@ -1,0 +1,149 @@
+//! Request extractors whose every rejection is problem+json with the JSON
+//! pointer of the offending field.
+
+use axum::{
+    body::Bytes,
+    extract::{FromRequest, FromRequestParts, Request},
+    http::{header, request::Parts},
+};
+use serde::de::DeserializeOwned;
+
+use super::{AppState, error::ApiError};
+
+/// JSON body: `Content-Type: application/json` (or any `+json` type),
+/// bounded by the configured body limit, parsed with the path of the first
+/// failing field (400 for a syntax error, 422 for a wrong type, a missing or
+/// an unknown field).
+pub struct ApiJson<T>(pub T);
+
+impl<T: DeserializeOwned> FromRequest<AppState> for ApiJson<T> {
+    type Rejection = ApiError;
+
+    async fn from_request(req: Request, state: &AppState) -> Result<Self, ApiError> {
+        if !is_json(req.headers().get(header::CONTENT_TYPE)) {
+            return Err(ApiError::unsupported_media_type(
+                "expected `Content-Type: application/json`",
+            ));
+        }
+        let limit = state.limits.max_body_bytes;
+        let bytes =
+            Bytes::from_request(req, state)
+                .await
+                .map_err(|e| match e.status().as_u16() {
+                    413 => ApiError::too_large(limit),
+                    _ => ApiError::malformed(e.body_text()),
+                })?;
+        parse_json(&bytes).map(ApiJson)
+    }
+}
+
+/// Whether a `Content-Type` names JSON.
+pub fn is_json(ct: Option<&header::HeaderValue>) -> bool {
+    let Some(ct) = ct.and_then(|v| v.to_str().ok()) else {
+        return false;
+    };
+    let essence = ct
+        .split(';')
+        .next()
+        .unwrap_or("")
+        .trim()
+        .to_ascii_lowercase();
+    essence == "application/json"
+        || (essence.starts_with("application/") && essence.ends_with("+json"))
+}
+
+/// Parse JSON into `T`, mapping errors to problems with a JSON pointer.
+pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
+    let mut de = serde_json::Deserializer::from_slice(bytes);
+    let value = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let pointer = pointer_of(e.path());
+        let inner = e.into_inner();
+        json_error(pointer, &inner)
+    })?;
+    de.end().map_err(|e| json_error(String::new(), &e))?;
+    Ok(value)
+}
+
+fn json_error(pointer: String, e: &serde_json::Error) -> ApiError {
+    use serde_json::error::Category;
+    match e.classify() {
+        Category::Syntax | Category::Eof | Category::Io => {
+            ApiError::malformed(format!("the body is not valid JSON: {e}"))
+        }
+        Category::Data => {
+            let msg = strip_position(&e.to_string());
+            // serde reports a missing or unknown field at its parent: name it.
+            let field = ["missing field `", "unknown field `"]
+                .iter()
+                .find_map(|p| msg.strip_prefix(p))
+                .and_then(|rest| rest.split('`').next())
+                .map(|name| format!("{pointer}/{}", escape(name)))
+                .unwrap_or(pointer);
+            let field = if field.is_empty() {
+                "/".to_string()
+            } else {
+                field
+            };
+            ApiError::invalid_field(field, msg)
+        }
+    }
+}
+
+fn strip_position(msg: &str) -> String {
+    match msg.rfind(" at line ") {
+        Some(i) => msg[..i].to_string(),
+        None => msg.to_string(),
+    }
+}
+
+fn escape(s: &str) -> String {
+    s.replace('~', "~0").replace('/', "~1")
+}
+
+fn pointer_of(path: &serde_path_to_error::Path) -> String {
+    use serde_path_to_error::Segment;
+    let mut out = String::new();
+    for seg in path.iter() {
+        match seg {
+            Segment::Seq { index } => {
+                out.push('/');
+                out.push_str(&index.to_string());
+            }
+            Segment::Map { key } => {
+                out.push('/');
+                out.push_str(&escape(key));
+            }
+            Segment::Enum { variant } => {
+                out.push('/');
+                out.push_str(&escape(variant));
+            }
+            Segment::Unknown => {}
+        }
+    }
+    out
+}
+
+/// Query string, with the parameter named in errors (`?name`).
+pub struct ApiQuery<T>(pub T);
+
+impl<T: DeserializeOwned, S: Send + Sync> FromRequestParts<S> for ApiQuery<T> {
+    type Rejection = ApiError;
+
+    async fn from_request_parts(parts: &mut Parts, _: &S) -> Result<Self, ApiError> {
+        let q = parts.uri.query().unwrap_or("");
+        let de = serde_urlencoded::Deserializer::new(form_urlencoded::parse(q.as_bytes()));
+        serde_path_to_error::deserialize(de)
+            .map(ApiQuery)
+            .map_err(|e| {
+                let name = e.path().to_string();
+                let msg = e.into_inner().to_string();
+                let field = ["missing field `", "unknown field `"]
+                    .iter()
+                    .find_map(|p| msg.strip_prefix(p))
+                    .and_then(|rest| rest.split('`').next())
+                    .map(str::to_string)
+                    .unwrap_or(name);
+                ApiError::invalid_field(format!("?{field}"), msg)
+            })
+    }
+}

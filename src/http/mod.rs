@@ -1,0 +1,126 @@
+//! The HTTP shell: routes, extraction and validation, errors, metrics and
+//! the OpenAPI document. Handlers translate requests into domain calls and
+//! run anything heavier than microseconds on the blocking pool.
+
+pub mod error;
+pub mod extract;
+mod metrics;
+pub mod openapi;
+mod routes;
+pub mod serve;
+pub mod types;
+
+use std::{path::PathBuf, sync::Arc, time::Duration};
+
+use axum::{
+    Router,
+    extract::{DefaultBodyLimit, Request},
+    http::{HeaderName, StatusCode},
+    middleware,
+    response::{IntoResponse, Response},
+};
+use tokio::sync::Semaphore;
+use tower_http::{
+    catch_panic::CatchPanicLayer,
+    request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer},
+    timeout::TimeoutLayer,
+    trace::TraceLayer,
+};
+
+pub use error::{ApiError, ApiResult};
+
+use crate::config::Limits;
+
+/// State shared by all handlers.
+#[derive(Clone)]
+pub struct AppState {
+    /// Request limits.
+    pub limits: Limits,
+    /// Data directory.
+    pub data_dir: PathBuf,
+    /// Bounds the number of heavy computations running at once.
+    heavy: Arc<Semaphore>,
+    /// Renders Prometheus text.
+    metrics: metrics_exporter_prometheus::PrometheusHandle,
+}
+
+impl AppState {
+    /// State for the given limits and data directory.
+    pub fn new(limits: Limits, data_dir: PathBuf) -> AppState {
+        AppState {
+            heavy: Arc::new(Semaphore::new(limits.max_concurrent.max(1))),
+            limits,
+            data_dir,
+            metrics: metrics::handle(),
+        }
+    }
+
+    /// Run `f` on the blocking pool, at most `max_concurrent` at once.
+    pub async fn blocking<T, F>(&self, f: F) -> ApiResult<T>
+    where
+        T: Send + 'static,
+        F: FnOnce() -> ApiResult<T> + Send + 'static,
+    {
+        let permit = self
+            .heavy
+            .clone()
+            .acquire_owned()
+            .await
+            .map_err(ApiError::internal)?;
+        tokio::task::spawn_blocking(move || {
+            let _permit = permit;
+            f()
+        })
+        .await
+        .map_err(ApiError::internal)?
+    }
+}
+
+const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
+
+/// The full application router.
+pub fn router(state: AppState) -> Router {
+    let timeout = Duration::from_secs(state.limits.request_timeout_s.max(1));
+    Router::new()
+        .merge(routes::system::router())
+        .merge(routes::presets::router())
+        .merge(routes::admittance::router())
+        .fallback(|| async { ApiError::not_found("no such route; see /openapi.yaml") })
+        .method_not_allowed_fallback(|| async { ApiError::method_not_allowed() })
+        .layer(DefaultBodyLimit::max(state.limits.max_body_bytes))
+        .layer(middleware::from_fn(metrics::track))
+        .layer(TimeoutLayer::with_status_code(StatusCode::SERVICE_UNAVAILABLE, timeout))
+        .layer(middleware::from_fn(problem_for_bare_errors))
+        .layer(CatchPanicLayer::custom(|_| ApiError::internal("handler panicked").into_response()))
+        .layer(
+            TraceLayer::new_for_http().make_span_with(|req: &Request| {
+                let id = req
+                    .headers()
+                    .get(REQUEST_ID)
+                    .and_then(|v| v.to_str().ok())
+                    .unwrap_or("-");
+                tracing::info_span!("request", method = %req.method(), uri = %req.uri(), request_id = %id)
+            }),
+        )
+        .layer(PropagateRequestIdLayer::new(REQUEST_ID))
+        .layer(SetRequestIdLayer::new(REQUEST_ID, MakeRequestUuid))
+        .with_state(state)
+}
+
+/// Responses produced by layers (the timeout's bare 503) become
+/// problem+json too.
+async fn problem_for_bare_errors(req: Request, next: middleware::Next) -> Response {
+    let res = next.run(req).await;
+    let is_problem = res
+        .headers()
+        .get(axum::http::header::CONTENT_TYPE)
+        .is_some_and(|v| v.as_bytes().starts_with(b"application/problem+json"));
+    if res.status() == StatusCode::SERVICE_UNAVAILABLE && !is_problem {
+        return ApiError::busy(
+            1,
+            "the request took longer than the configured timeout (--request-timeout-s)",
+        )
+        .into_response();
+    }
+    res
+}

@@ -1,0 +1,45 @@
+//! The OpenAPI document, generated from the handlers and types. The
+//! committed `openapi.yaml` is this document; a test fails when they drift
+//! (regenerate with `cargo run -- openapi > openapi.yaml`).
+
+use utoipa::OpenApi;
+
+use super::{error, routes, types};
+
+/// The v1 API.
+#[derive(OpenApi)]
+#[openapi(
+    info(
+        title = "headneck",
+        description = "Two-pivot head–neck linkage model over HTTP: force-rotational admittance \
+(FRA) of a blow at a skull point, for injury-biomechanics research and helmet design.\n\n\
+Conventions: JSON, SI units, angles in degrees in fields ending `_deg`. World frame: `x` \
+horizontal (the face points to +x), `y` up, gravity −y. `c7_deg` is the lower neck link's angle \
+from vertical, `oc_deg` the head's angle relative to it; counter-clockwise positive, i.e. \
+positive = extension (top tipped backward). Head frame: origin at the head CoM, `y` along \
+OC → CoM, `x` anterior. Errors are RFC 9457 `application/problem+json`; validation failures list \
+`errors: [{field, message}]` with the JSON pointer of each field.",
+        license(name = "MIT OR Apache-2.0")
+    ),
+    paths(
+        routes::system::healthz,
+        routes::system::readyz,
+        routes::system::metrics,
+        routes::system::openapi_yaml,
+        routes::presets::presets,
+        routes::admittance::admittance,
+    ),
+    components(schemas(error::Problem, error::FieldError, types::PointSpec, types::ModelSpec)),
+    tags(
+        (name = "system", description = "Health, readiness, metrics, this document"),
+        (name = "model", description = "Presets and admittances of the linkage model"),
+    )
+)]
+pub struct ApiDoc;
+
+/// The document as YAML.
+pub fn yaml() -> String {
+    ApiDoc::openapi()
+        .to_yaml()
+        .expect("the OpenAPI document serialises")
+}

@@ -1,0 +1,89 @@
+//! Liveness, readiness, metrics and the OpenAPI document.
+
+use axum::{
+    Json, Router,
+    extract::State,
+    http::header,
+    response::{IntoResponse, Response},
+    routing::get,
+};
+use serde::Serialize;
+use utoipa::ToSchema;
+
+use crate::http::{ApiError, AppState, openapi};
+
+/// Routes of this module.
+pub fn router() -> Router<AppState> {
+    Router::new()
+        .route("/healthz", get(healthz))
+        .route("/readyz", get(readyz))
+        .route("/metrics", get(metrics))
+        .route("/openapi.yaml", get(openapi_yaml))
+}
+
+/// Health or readiness status.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct Status {
+    /// `ok` when healthy or ready.
+    pub status: &'static str,
+}
+
+/// Liveness: the process answers.
+#[utoipa::path(get, path = "/healthz", tag = "system",
+    responses((status = 200, description = "The process is alive", body = Status)))]
+pub async fn healthz() -> Json<Status> {
+    Json(Status { status: "ok" })
+}
+
+/// Readiness: the data directory is writable.
+#[utoipa::path(get, path = "/readyz", tag = "system",
+    responses(
+        (status = 200, description = "Ready to serve", body = Status),
+        (status = 503, description = "The data directory is not usable", body = crate::http::error::Problem,
+         content_type = "application/problem+json"),
+    ))]
+pub async fn readyz(State(state): State<AppState>) -> Result<Json<Status>, ApiError> {
+    let dir = state.data_dir.clone();
+    let probe = tokio::task::spawn_blocking(move || {
+        std::fs::create_dir_all(&dir)?;
+        let p = dir.join(".readyz");
+        std::fs::write(&p, b"ok")?;
+        std::fs::remove_file(&p)
+    })
+    .await;
+    match probe {
+        Ok(Ok(())) => Ok(Json(Status { status: "ok" })),
+        Ok(Err(e)) => {
+            tracing::warn!(error = %e, "data directory not writable");
+            Err(ApiError::busy(5, "the data directory is not writable"))
+        }
+        Err(e) => Err(ApiError::internal(e)),
+    }
+}
+
+/// Prometheus text exposition: `headneck_http_requests_total` and
+/// `headneck_http_request_duration_seconds` (histogram) by method, route
+/// and status; `headneck_http_requests_in_flight`.
+#[utoipa::path(get, path = "/metrics", tag = "system",
+    responses((status = 200, description = "Prometheus text format", body = String, content_type = "text/plain")))]
+pub async fn metrics(State(state): State<AppState>) -> Response {
+    (
+        [(
+            header::CONTENT_TYPE,
+            "text/plain; version=0.0.4; charset=utf-8",
+        )],
+        state.metrics.render(),
+    )
+        .into_response()
+}
+
+/// This document.
+#[utoipa::path(get, path = "/openapi.yaml", tag = "system",
+    responses((status = 200, description = "The OpenAPI 3.1 document", body = String, content_type = "application/yaml")))]
+pub async fn openapi_yaml() -> Response {
+    (
+        [(header::CONTENT_TYPE, "application/yaml")],
+        openapi::yaml(),
+    )
+        .into_response()
+}

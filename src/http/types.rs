@@ -1,0 +1,438 @@
+//! Shared request objects of the v1 API (API.md "Shared objects") and their
+//! conversion into domain types. Every field error names its JSON pointer.
+
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::error::{ApiError, ApiResult, FieldError};
+use crate::model::{
+    Anatomy, AnatomyParams, Configuration, Direction, HeadPoint, JointParams, Preset, Subject,
+    Torso, landmarks,
+};
+
+/// Collects field errors while a request is converted, so that one response
+/// lists every problem.
+#[derive(Debug, Default)]
+pub struct Issues(Vec<FieldError>);
+
+impl Issues {
+    /// Record a problem at `field` (a JSON pointer).
+    pub fn push(&mut self, field: impl Into<String>, message: impl Into<String>) {
+        self.0.push(FieldError {
+            field: field.into(),
+            message: message.into(),
+        });
+    }
+
+    /// Record a model error found under `base`.
+    pub fn model(&mut self, base: &str, e: crate::model::ModelError) {
+        self.0
+            .extend(super::error::model_error(base, e).errors().iter().cloned());
+    }
+
+    /// Number of problems recorded.
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    /// Whether nothing was recorded.
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    /// `Ok(value)` when nothing was recorded, else the 422 listing all.
+    pub fn finish<T>(self, value: Option<T>) -> ApiResult<T> {
+        match (self.0.is_empty(), value) {
+            (true, Some(v)) => Ok(v),
+            (true, None) => Err(ApiError::internal("conversion failed without an issue")),
+            (false, _) => Err(ApiError::invalid(self.0)),
+        }
+    }
+
+    /// A finite number, or record an issue.
+    pub fn finite(&mut self, field: &str, v: f64) -> Option<f64> {
+        if v.is_finite() {
+            Some(v)
+        } else {
+            self.push(field, "must be a finite number");
+            None
+        }
+    }
+
+    /// An angle in degrees within [-180, 180], returned in radians.
+    pub fn angle_deg(&mut self, field: &str, deg: f64) -> Option<f64> {
+        let v = self.finite(field, deg)?;
+        if (-180.0..=180.0).contains(&v) {
+            Some(v.to_radians())
+        } else {
+            self.push(
+                field,
+                format!("must be within [-180, 180] degrees (got {v})"),
+            );
+            None
+        }
+    }
+}
+
+/// Name of a built-in anatomy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, ToSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum PresetName {
+    /// 50th-percentile adult male (paper Table I), sliding torso.
+    Human,
+    /// Woodpecker (paper Table III), fixed torso.
+    Woodpecker,
+}
+
+impl From<PresetName> for Preset {
+    fn from(p: PresetName) -> Preset {
+        match p {
+            PresetName::Human => Preset::Human,
+            PresetName::Woodpecker => Preset::Woodpecker,
+        }
+    }
+}
+
+/// Torso mode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, ToSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum TorsoName {
+    /// Horizontal slider: generalized coordinates `[θ, φ, x]`.
+    Sliding,
+    /// Fixed base: `[θ, φ]`.
+    Fixed,
+}
+
+impl From<TorsoName> for Torso {
+    fn from(t: TorsoName) -> Torso {
+        match t {
+            TorsoName::Sliding => Torso::Sliding,
+            TorsoName::Fixed => Torso::Fixed,
+        }
+    }
+}
+
+impl From<Torso> for TorsoName {
+    fn from(t: Torso) -> TorsoName {
+        match t {
+            Torso::Sliding => TorsoName::Sliding,
+            Torso::Fixed => TorsoName::Fixed,
+        }
+    }
+}
+
+/// The linkage model: a preset, with any field overriding its value.
+/// Default `{"preset": "human"}`.
+#[derive(Debug, Clone, Default, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ModelSpec {
+    /// Preset to start from (default `human`).
+    pub preset: Option<PresetName>,
+    /// Head mass `m_H`, kg (> 0).
+    pub head_mass: Option<f64>,
+    /// Torso mass `m_B`, kg (> 0; unused with a fixed torso).
+    pub body_mass: Option<f64>,
+    /// Neck mass `m_N`, kg (≥ 0).
+    pub neck_mass: Option<f64>,
+    /// Lower link length `L` (C7 → OC), m (> 0).
+    pub lower_link_length: Option<f64>,
+    /// Upper link length `h` (OC → head CoM), m (> 0).
+    pub upper_link_length: Option<f64>,
+    /// Head moment of inertia about its CoM `H_zz`, kg·m² (> 0).
+    pub head_inertia: Option<f64>,
+    /// Neck moment of inertia about its CoM `N_zz`, kg·m² (≥ 0).
+    pub neck_inertia: Option<f64>,
+    /// Torso mode (preset's default: human sliding, woodpecker fixed).
+    pub torso: Option<TorsoName>,
+    /// Gravitational acceleration, m/s² (≥ 0; 0 switches gravity off).
+    pub gravity: Option<f64>,
+}
+
+/// A model resolved from a [`ModelSpec`].
+#[derive(Debug, Clone, Copy)]
+pub struct ResolvedModel {
+    /// The preset the spec started from (decides the named landmarks).
+    pub preset: Preset,
+    /// The validated anatomy.
+    pub anatomy: Anatomy,
+}
+
+impl ModelSpec {
+    /// Resolve into a validated anatomy; problems go to `issues` under `base`.
+    pub fn resolve(&self, base: &str, issues: &mut Issues) -> Option<ResolvedModel> {
+        let preset: Preset = self.preset.unwrap_or(PresetName::Human).into();
+        let d = preset.params();
+        let p = AnatomyParams {
+            head_mass: self.head_mass.unwrap_or(d.head_mass),
+            body_mass: self.body_mass.unwrap_or(d.body_mass),
+            neck_mass: self.neck_mass.unwrap_or(d.neck_mass),
+            lower_link_length: self.lower_link_length.unwrap_or(d.lower_link_length),
+            upper_link_length: self.upper_link_length.unwrap_or(d.upper_link_length),
+            head_inertia: self.head_inertia.unwrap_or(d.head_inertia),
+            neck_inertia: self.neck_inertia.unwrap_or(d.neck_inertia),
+            torso: self.torso.map(Torso::from).unwrap_or(d.torso),
+            gravity: self.gravity.unwrap_or(d.gravity),
+        };
+        match Anatomy::new(p) {
+            Ok(anatomy) => Some(ResolvedModel { preset, anatomy }),
+            Err(e) => {
+                issues.model(base, e);
+                None
+            }
+        }
+    }
+}
+
+/// Resolve an optional model spec (absent: the human preset).
+pub fn resolve_model(spec: &Option<ModelSpec>, issues: &mut Issues) -> Option<ResolvedModel> {
+    spec.clone().unwrap_or_default().resolve("/model", issues)
+}
+
+/// A head–neck posture. Torso at `x = 0`.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ConfigurationSpec {
+    /// C7 angle `θ`, degrees in [-180, 180]: lower link from vertical,
+    /// positive tips its top backward (extension).
+    pub c7_deg: f64,
+    /// OC angle `φ`, degrees in [-180, 180], relative to the lower link,
+    /// positive = extension.
+    pub oc_deg: f64,
+}
+
+impl ConfigurationSpec {
+    /// Convert; problems go to `issues` under `base`.
+    pub fn resolve(&self, base: &str, issues: &mut Issues) -> Option<Configuration> {
+        let theta = issues.angle_deg(&format!("{base}/c7_deg"), self.c7_deg);
+        let phi = issues.angle_deg(&format!("{base}/oc_deg"), self.oc_deg);
+        Some(Configuration {
+            theta: theta?,
+            phi: phi?,
+            x: 0.0,
+        })
+    }
+}
+
+/// A point fixed on the head, in exactly one of three forms: head-frame
+/// `{x, y}` (m, origin at the head CoM, `y` along OC → CoM, `x`
+/// anterior), the paper's polar `{rho, gamma_deg}` (eq. 9:
+/// `(x, y) = ρ(−sin γ, cos γ)`), or `{landmark}` (a named point of the
+/// model's preset, listed by `GET /v1/presets`).
+#[derive(Debug, Clone, Default, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PointSpec {
+    /// Head-frame anterior coordinate, m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub x: Option<f64>,
+    /// Head-frame superior coordinate (along OC → CoM), m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub y: Option<f64>,
+    /// Polar radius from the head CoM, m (≥ 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rho: Option<f64>,
+    /// Polar angle, degrees in [-180, 180]: `γ = atan2(−x, y)`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gamma_deg: Option<f64>,
+    /// Name of a landmark, e.g. `com`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub landmark: Option<String>,
+}
+
+impl PointSpec {
+    /// The head CoM.
+    pub fn com() -> PointSpec {
+        PointSpec {
+            landmark: Some("com".into()),
+            ..Default::default()
+        }
+    }
+
+    /// Convert; problems go to `issues` under `base`.
+    pub fn resolve(
+        &self,
+        base: &str,
+        model: &ResolvedModel,
+        issues: &mut Issues,
+    ) -> Option<HeadPoint> {
+        let cart = self.x.is_some() || self.y.is_some();
+        let polar = self.rho.is_some() || self.gamma_deg.is_some();
+        let named = self.landmark.is_some();
+        match (cart, polar, named) {
+            (true, false, false) => {
+                let (Some(x), Some(y)) = (self.x, self.y) else {
+                    let missing = if self.x.is_none() { "x" } else { "y" };
+                    issues.push(format!("{base}/{missing}"), "missing: give both x and y");
+                    return None;
+                };
+                let x = issues.finite(&format!("{base}/x"), x);
+                let y = issues.finite(&format!("{base}/y"), y);
+                Some(HeadPoint { x: x?, y: y? })
+            }
+            (false, true, false) => {
+                let (Some(rho), Some(gamma)) = (self.rho, self.gamma_deg) else {
+                    let missing = if self.rho.is_none() {
+                        "rho"
+                    } else {
+                        "gamma_deg"
+                    };
+                    issues.push(
+                        format!("{base}/{missing}"),
+                        "missing: give both rho and gamma_deg",
+                    );
+                    return None;
+                };
+                let r = issues.finite(&format!("{base}/rho"), rho);
+                if r.is_some_and(|r| r < 0.0) {
+                    issues.push(
+                        format!("{base}/rho"),
+                        format!("must not be negative (got {rho})"),
+                    );
+                    return None;
+                }
+                let g = issues.angle_deg(&format!("{base}/gamma_deg"), gamma);
+                Some(HeadPoint::from_polar(r?, g?))
+            }
+            (false, false, true) => {
+                let name = self.landmark.as_deref().unwrap_or_default();
+                let found = landmarks(model.preset, &model.anatomy)
+                    .into_iter()
+                    .find(|l| l.name == name);
+                match found {
+                    Some(l) => Some(l.point),
+                    None => {
+                        let known: Vec<_> = landmarks(model.preset, &model.anatomy)
+                            .into_iter()
+                            .map(|l| l.name)
+                            .collect();
+                        issues.push(
+                            format!("{base}/landmark"),
+                            format!(
+                                "unknown landmark `{name}` for the {} model; known: {}",
+                                model.preset.name(),
+                                known.join(", ")
+                            ),
+                        );
+                        None
+                    }
+                }
+            }
+            (false, false, false) => {
+                issues.push(base, "give {x, y}, {rho, gamma_deg} or {landmark}");
+                None
+            }
+            _ => {
+                issues.push(
+                    base,
+                    "give exactly one of {x, y}, {rho, gamma_deg}, {landmark}",
+                );
+                None
+            }
+        }
+    }
+}
+
+/// Resolve a direction `[ux, uy]` (world frame; normalised), default
+/// `[-1, 0]` (a blow from the front, pushing the head backward).
+pub fn resolve_direction(
+    d: Option<[f64; 2]>,
+    field: &str,
+    issues: &mut Issues,
+) -> Option<Direction> {
+    match d {
+        None => Some(Direction::BACKWARD),
+        Some([ux, uy]) => match Direction::new(ux, uy) {
+            Ok(d) => Some(d),
+            Err(e) => {
+                let msg = match e {
+                    crate::model::ModelError::InvalidParameters(v) => {
+                        v.into_iter().map(|(_, m)| m).collect::<Vec<_>>().join("; ")
+                    }
+                    other => other.to_string(),
+                };
+                issues.push(field, msg);
+                None
+            }
+        },
+    }
+}
+
+/// Joint spring-dampers: explicit values, or a subject of paper Table II at
+/// an activation level.
+#[derive(Debug, Clone, Default, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct JointsSpec {
+    /// C7 stiffness, N·m/rad (≥ 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub k_c7: Option<f64>,
+    /// OC stiffness, N·m/rad (≥ 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub k_oc: Option<f64>,
+    /// C7 damping, N·m·s/rad (≥ 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub b_c7: Option<f64>,
+    /// OC damping, N·m·s/rad (≥ 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub b_oc: Option<f64>,
+    /// Subject 1–5 of paper Table II.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub subject: Option<i64>,
+    /// Muscle activation in [0, 1] (0 relaxed, 1 tensed; default 0);
+    /// interpolates every parameter linearly.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub activation: Option<f64>,
+}
+
+impl JointsSpec {
+    /// Convert; problems go to `issues` under `base`.
+    pub fn resolve(&self, base: &str, issues: &mut Issues) -> Option<JointParams> {
+        let explicit = [self.k_c7, self.k_oc, self.b_c7, self.b_oc];
+        let any_explicit = explicit.iter().any(Option::is_some);
+        match (any_explicit, self.subject) {
+            (true, Some(_)) => {
+                issues.push(
+                    base,
+                    "give either {k_c7, k_oc, b_c7, b_oc} or {subject, activation}, not both",
+                );
+                None
+            }
+            (true, None) => {
+                if self.activation.is_some() {
+                    issues.push(format!("{base}/activation"), "only allowed with `subject`");
+                }
+                let names = ["k_c7", "k_oc", "b_c7", "b_oc"];
+                let mut v = [0.0; 4];
+                for (i, (name, x)) in names.iter().zip(explicit).enumerate() {
+                    match x {
+                        Some(x) => v[i] = x,
+                        None => issues.push(format!("{base}/{name}"), "missing"),
+                    }
+                }
+                if !issues.is_empty() {
+                    return None;
+                }
+                let jp = JointParams {
+                    k_c7: v[0],
+                    k_oc: v[1],
+                    b_c7: v[2],
+                    b_oc: v[3],
+                };
+                jp.validated().map_err(|e| issues.model(base, e)).ok()
+            }
+            (false, Some(id)) => {
+                let s = Subject::get(id).map_err(|e| issues.model(base, e)).ok()?;
+                let a = issues.finite(
+                    &format!("{base}/activation"),
+                    self.activation.unwrap_or(0.0),
+                )?;
+                s.at(a).map_err(|e| issues.model(base, e)).ok()
+            }
+            (false, None) => {
+                issues.push(
+                    base,
+                    "give {k_c7, k_oc, b_c7, b_oc} or {subject, activation}",
+                );
+                None
+            }
+        }
+    }
+}

@@ -1,0 +1,22 @@
+//! # headneck
+//!
+//! The two-pivot head–neck rigid-linkage model of *"Dependency of Head
+//! Impact Rotation on Head-Neck Positioning and Soft Tissue Forces"*: the
+//! cervical spine as a manipulator whose end effector is the head, with
+//! spring-damper soft tissue and the force-rotational admittance (FRA) that
+//! predicts how strongly a blow at a skull point rotates the head.
+//!
+//! ## Layout
+//!
+//! - [`model`] — anatomy and presets, subject joint parameters (Table II),
+//!   kinematics, the corrected equations of motion, admittances. Pure
+//!   functions on fixed-size types; no HTTP, runtime or storage.
+//! - [`http`] — the thin axum shell: routes, request types and their
+//!   validation into domain types, RFC 9457 errors, metrics, OpenAPI.
+//! - [`config`] — command-line and environment configuration.
+//!
+//! Dependencies point inward: `http` uses `model`, never the reverse.
+
+pub mod config;
+pub mod http;
+pub mod model;
