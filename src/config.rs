@@ -24,6 +24,10 @@ pub enum Command {
     Serve,
     /// Print the OpenAPI document (as committed in `openapi.yaml`).
     Openapi,
+    /// Probe `GET /healthz` of the server at `--addr` (loopback if it is a
+    /// wildcard); exit 0 when healthy. For container health checks, where
+    /// no curl is installed.
+    Healthcheck,
 }
 
 /// Settings of the HTTP service.

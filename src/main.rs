@@ -14,6 +14,13 @@ async fn main() -> std::process::ExitCode {
             print!("{}", http::openapi::yaml());
             std::process::ExitCode::SUCCESS
         }
+        Command::Healthcheck => match http::serve::healthcheck(cli.serve.addr) {
+            Ok(()) => std::process::ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("headneck healthcheck: {e}");
+                std::process::ExitCode::FAILURE
+            }
+        },
         Command::Serve => match http::serve::run(cli.serve).await {
             Ok(()) => std::process::ExitCode::SUCCESS,
             Err(e) => {

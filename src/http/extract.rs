@@ -56,6 +56,11 @@ pub fn is_json(ct: Option<&header::HeaderValue>) -> bool {
 pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
     let mut de = serde_json::Deserializer::from_slice(bytes);
     let value = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        // A type error may come before a syntax error later in the body
+        // (truncated JSON): an unparseable body is a 400 whatever it holds.
+        if let Err(syntax) = serde_json::from_slice::<serde::de::IgnoredAny>(bytes) {
+            return json_error(String::new(), &syntax);
+        }
         let pointer = pointer_of(e.path());
         let inner = e.into_inner();
         json_error(pointer, &inner)
@@ -72,10 +77,9 @@ fn json_error(pointer: String, e: &serde_json::Error) -> ApiError {
         }
         Category::Data => {
             let msg = strip_position(&e.to_string());
-            // serde reports a missing or unknown field at its parent: name it.
-            let field = ["missing field `", "unknown field `"]
-                .iter()
-                .find_map(|p| msg.strip_prefix(p))
+            // serde reports a missing field at its parent: name it.
+            let field = msg
+                .strip_prefix("missing field `")
                 .and_then(|rest| rest.split('`').next())
                 .map(|name| format!("{pointer}/{}", escape(name)))
                 .unwrap_or(pointer);
@@ -89,11 +93,27 @@ fn json_error(pointer: String, e: &serde_json::Error) -> ApiError {
     }
 }
 
+/// Drop serde's position suffix and its Rust type names (`struct Foo`,
+/// `enum Foo`), which mean nothing to a client: they are JSON objects.
 fn strip_position(msg: &str) -> String {
-    match msg.rfind(" at line ") {
-        Some(i) => msg[..i].to_string(),
-        None => msg.to_string(),
+    let msg = match msg.rfind(" at line ") {
+        Some(i) => &msg[..i],
+        None => msg,
+    };
+    let mut out = String::with_capacity(msg.len());
+    let mut rest = msg;
+    while let Some(i) = rest.find("struct ").or_else(|| rest.find("enum ")) {
+        out.push_str(&rest[..i]);
+        let after = &rest[i..];
+        let skip = after.find(' ').map_or(after.len(), |k| k + 1);
+        let name_len = after[skip..]
+            .find(|c: char| !c.is_alphanumeric() && c != '_')
+            .unwrap_or(after.len() - skip);
+        out.push_str("a JSON object");
+        rest = &after[skip + name_len..];
     }
+    out.push_str(rest);
+    out
 }
 
 fn escape(s: &str) -> String {

@@ -9,7 +9,8 @@ use crate::config::ServeConfig;
 pub fn init_logging(json: bool) {
     use tracing_subscriber::{EnvFilter, fmt};
     let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info"));
-    let builder = fmt().with_env_filter(filter);
+    let ansi = std::io::IsTerminal::is_terminal(&std::io::stdout());
+    let builder = fmt().with_env_filter(filter).with_ansi(ansi);
     let _ = if json {
         builder.json().try_init()
     } else {
@@ -30,7 +31,7 @@ pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
         .await
         .map_err(|e| format!("cannot listen on {}: {e}", cfg.addr))?;
     let local = listener.local_addr()?;
-    tracing::info!(addr = %local, data_dir = %cfg.data_dir.display(), "headneck listening");
+    tracing::info!(data_dir = %cfg.data_dir.display(), "listening on http://{local}");
     let app = router(AppState::new(cfg.limits, cfg.data_dir));
     axum::serve(listener, app)
         .with_graceful_shutdown(shutdown_signal())
@@ -59,4 +60,32 @@ async fn shutdown_signal() {
         _ = term => {},
     }
     tracing::info!("shutdown signal received; finishing in-flight requests");
+}
+
+/// `GET /healthz` on `addr` (a wildcard address probes loopback); `Ok` on
+/// a 200 within 5 s.
+pub fn healthcheck(addr: std::net::SocketAddr) -> Result<(), String> {
+    use std::io::{Read, Write};
+    let mut target = addr;
+    if target.ip().is_unspecified() {
+        target.set_ip(std::net::Ipv4Addr::LOCALHOST.into());
+    }
+    let t = std::time::Duration::from_secs(5);
+    let mut s = std::net::TcpStream::connect_timeout(&target, t).map_err(|e| e.to_string())?;
+    s.set_read_timeout(Some(t)).map_err(|e| e.to_string())?;
+    write!(
+        s,
+        "GET /healthz HTTP/1.1\r\nHost: {target}\r\nConnection: close\r\n\r\n"
+    )
+    .map_err(|e| e.to_string())?;
+    let mut buf = String::new();
+    s.read_to_string(&mut buf).map_err(|e| e.to_string())?;
+    if buf.starts_with("HTTP/1.1 200") {
+        Ok(())
+    } else {
+        Err(format!(
+            "unhealthy: {}",
+            buf.lines().next().unwrap_or("no response")
+        ))
+    }
 }

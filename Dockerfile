@@ -1,0 +1,22 @@
+# Multi-stage build of the release binary; slim runtime, non-root.
+FROM rust:1-slim-bookworm AS build
+WORKDIR /src
+COPY Cargo.toml Cargo.lock ./
+COPY src ./src
+COPY benches ./benches
+RUN cargo build --release --locked --bin headneck
+
+FROM debian:bookworm-slim
+RUN useradd --system --uid 10001 --user-group --no-create-home headneck \
+    && mkdir -p /data && chown headneck:headneck /data
+COPY --from=build /src/target/release/headneck /usr/local/bin/headneck
+USER headneck
+ENV HEADNECK_ADDR=0.0.0.0:8080 \
+    HEADNECK_DATA_DIR=/data \
+    HEADNECK_LOG_FORMAT=json
+VOLUME ["/data"]
+EXPOSE 8080
+HEALTHCHECK --interval=15s --timeout=6s --start-period=5s --retries=3 \
+    CMD ["headneck", "healthcheck"]
+ENTRYPOINT ["headneck"]
+CMD ["serve"]

@@ -1,0 +1,658 @@
+openapi: 3.1.0
+info:
+  title: headneck
+  description: |-
+    Two-pivot head–neck linkage model over HTTP: force-rotational admittance (FRA) of a blow at a skull point, for injury-biomechanics research and helmet design.
+
+    Conventions: JSON, SI units, angles in degrees in fields ending `_deg`. World frame: `x` horizontal (the face points to +x), `y` up, gravity −y. `c7_deg` is the lower neck link's angle from vertical, `oc_deg` the head's angle relative to it; counter-clockwise positive, i.e. positive = extension (top tipped backward). Head frame: origin at the head CoM, `y` along OC → CoM, `x` anterior. Errors are RFC 9457 `application/problem+json`; validation failures list `errors: [{field, message}]` with the JSON pointer of each field.
+  license:
+    name: MIT OR Apache-2.0
+  version: 0.1.0
+paths:
+  /healthz:
+    get:
+      tags:
+      - system
+      summary: 'Liveness: the process answers.'
+      operationId: healthz
+      responses:
+        '200':
+          description: The process is alive
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Status'
+  /metrics:
+    get:
+      tags:
+      - system
+      summary: |-
+        Prometheus text exposition: `headneck_http_requests_total` and
+        `headneck_http_request_duration_seconds` (histogram) by method, route
+        and status; `headneck_http_requests_in_flight`.
+      operationId: metrics
+      responses:
+        '200':
+          description: Prometheus text format
+          content:
+            text/plain:
+              schema:
+                type: string
+  /openapi.yaml:
+    get:
+      tags:
+      - system
+      summary: This document.
+      operationId: openapi_yaml
+      responses:
+        '200':
+          description: The OpenAPI 3.1 document
+          content:
+            application/yaml:
+              schema:
+                type: string
+  /readyz:
+    get:
+      tags:
+      - system
+      summary: 'Readiness: the data directory is writable.'
+      operationId: readyz
+      responses:
+        '200':
+          description: Ready to serve
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Status'
+        '503':
+          description: The data directory is not usable
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /v1/admittance:
+    post:
+      tags:
+      - model
+      summary: FRA, FLA and ratio at head points in given postures.
+      operationId: admittance
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/AdmittanceRequest'
+        required: true
+      responses:
+        '200':
+          description: One result per case, in order
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/AdmittanceResponse'
+        '400':
+          description: Body is not valid JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body over the size limit
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Content-Type is not JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Invalid values; `errors` names each field
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /v1/presets:
+    get:
+      tags:
+      - model
+      summary: Built-in models, subjects, defaults and limits.
+      operationId: presets
+      responses:
+        '200':
+          description: Presets
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/PresetsResponse'
+components:
+  schemas:
+    AdmittanceCase:
+      type: object
+      description: One admittance evaluation.
+      required:
+      - configuration
+      - point
+      properties:
+        configuration:
+          $ref: '#/components/schemas/ConfigurationSpec'
+          description: Posture.
+        direction:
+          type:
+          - array
+          - 'null'
+          items:
+            type: number
+            format: double
+          description: |-
+            Force direction `[ux, uy]`, world frame, normalised by the service;
+            default `[-1, 0]` (pushing the head backward).
+        point:
+          $ref: '#/components/schemas/PointSpec'
+          description: Point of application, fixed on the head.
+      additionalProperties: false
+    AdmittanceRequest:
+      type: object
+      description: Request of `POST /v1/admittance`.
+      required:
+      - cases
+      properties:
+        cases:
+          type: array
+          items:
+            $ref: '#/components/schemas/AdmittanceCase'
+          description: |-
+            Cases, answered in order; at most the server's `max_batch`
+            (`GET /v1/presets`, default 100 000).
+        model:
+          oneOf:
+          - $ref: '#/components/schemas/ModelSpec'
+            description: 'The model (default `{"preset": "human"}`).'
+          - type: 'null'
+      additionalProperties: false
+    AdmittanceResponse:
+      type: object
+      description: Response of `POST /v1/admittance`.
+      required:
+      - results
+      properties:
+        results:
+          type: array
+          items:
+            $ref: '#/components/schemas/AdmittanceResult'
+          description: One result per case, in case order.
+    AdmittanceResult:
+      type: object
+      description: Admittances of one case (MODEL.md §4; paper eqs. 13–16).
+      required:
+      - fra
+      - fla
+      - lambda_vw
+      - lambda_v
+      - point_world
+      - point_head
+      - direction
+      - com_admittance
+      - com_fla
+      properties:
+        com_admittance:
+          type: array
+          items:
+            type: array
+            items:
+              type: number
+              format: double
+          description: |-
+            Head-CoM linear admittance `J_com M⁻¹ J_vᵀ`, m/s² per N: the CoM
+            acceleration per unit force at the point (kinematic, world frame).
+        com_fla:
+          type: number
+          format: double
+          description: '`‖J_com M⁻¹ J_vᵀ u‖`, m/s² per N.'
+        direction:
+          type: array
+          items:
+            type: number
+            format: double
+          description: The unit force direction used, world frame.
+        fla:
+          type: number
+          format: double
+          description: Force-linear admittance `‖Λ_v u‖`, m/s² per N.
+        fra:
+          type: number
+          format: double
+          description: |-
+            Force-rotational admittance `u·Λ_vw`, rad/s² per N, signed:
+            positive tips the head backward (counter-clockwise, extension).
+        lambda_v:
+          type: array
+          items:
+            type: array
+            items:
+              type: number
+              format: double
+          description: '`Λ_v = J_v M⁻¹ J_vᵀ`, m/s² per N, rows and columns in world `x, y`.'
+        lambda_vw:
+          type: array
+          items:
+            type: number
+            format: double
+          description: '`Λ_vw = J_v M⁻¹ J_wᵀ`, rad/s² per N of each world force component.'
+        point_head:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Head-frame position of the point, m.
+        point_world:
+          type: array
+          items:
+            type: number
+            format: double
+          description: World position of the point, m, C7 at the origin (torso at x = 0).
+        ratio:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: |-
+            `|fra| / fla`, rad/m; `null` when `fla` is 0 (the force meets a
+            direction in which the chain cannot move, e.g. a vertical force on
+            the upright column, where `fra` is 0 too).
+    ConfigurationSpec:
+      type: object
+      description: A head–neck posture. Torso at `x = 0`.
+      required:
+      - c7_deg
+      - oc_deg
+      properties:
+        c7_deg:
+          type: number
+          format: double
+          description: |-
+            C7 angle `θ`, degrees in [-180, 180]: lower link from vertical,
+            positive tips its top backward (extension).
+        oc_deg:
+          type: number
+          format: double
+          description: |-
+            OC angle `φ`, degrees in [-180, 180], relative to the lower link,
+            positive = extension.
+      additionalProperties: false
+    Defaults:
+      type: object
+      description: Defaults applied when a request omits a field.
+      required:
+      - model
+      - direction
+      - point
+      - activation
+      properties:
+        activation:
+          type: number
+          format: double
+          description: Muscle activation with `subject`.
+        direction:
+          type: array
+          items:
+            type: number
+            format: double
+          description: 'Force direction, world frame: a blow from the front.'
+        model:
+          type: string
+          description: Model preset.
+        point:
+          type: string
+          description: Head point.
+    FieldError:
+      type: object
+      description: One invalid field of a request.
+      required:
+      - field
+      - message
+      properties:
+        field:
+          type: string
+          description: |-
+            JSON pointer (RFC 6901) of the field in the request body, e.g.
+            `/cases/3/direction`; for query parameters `?name`.
+        message:
+          type: string
+          description: What is wrong with it.
+    JointsOut:
+      type: object
+      description: Joint spring-damper values.
+      required:
+      - k_c7
+      - k_oc
+      - b_c7
+      - b_oc
+      properties:
+        b_c7:
+          type: number
+          format: double
+          description: C7 damping, N·m·s/rad.
+        b_oc:
+          type: number
+          format: double
+          description: OC damping, N·m·s/rad.
+        k_c7:
+          type: number
+          format: double
+          description: C7 stiffness, N·m/rad.
+        k_oc:
+          type: number
+          format: double
+          description: OC stiffness, N·m/rad.
+    LandmarkInfo:
+      type: object
+      description: A named head point.
+      required:
+      - name
+      - point
+      - description
+      properties:
+        description:
+          type: string
+          description: What it is.
+        name:
+          type: string
+          description: Name.
+        point:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Head-frame `[x, y]`, m.
+    LimitsOut:
+      type: object
+      description: Limits in force on this server.
+      required:
+      - max_body_bytes
+      - max_batch
+      properties:
+        max_batch:
+          type: integer
+          description: Most cases in one admittance batch.
+          minimum: 0
+        max_body_bytes:
+          type: integer
+          description: Largest request body, bytes.
+          minimum: 0
+    ModelPreset:
+      type: object
+      description: A built-in anatomy.
+      required:
+      - preset
+      - head_mass
+      - body_mass
+      - neck_mass
+      - lower_link_length
+      - upper_link_length
+      - head_inertia
+      - neck_inertia
+      - torso
+      - gravity
+      - source
+      - landmarks
+      properties:
+        body_mass:
+          type: number
+          format: double
+          description: Torso mass, kg.
+        gravity:
+          type: number
+          format: double
+          description: Gravity, m/s².
+        head_inertia:
+          type: number
+          format: double
+          description: Head inertia about its CoM, kg·m².
+        head_mass:
+          type: number
+          format: double
+          description: Head mass, kg.
+        landmarks:
+          type: array
+          items:
+            $ref: '#/components/schemas/LandmarkInfo'
+          description: 'Named head points usable as `{"landmark": name}`.'
+        lower_link_length:
+          type: number
+          format: double
+          description: C7 → OC, m.
+        neck_inertia:
+          type: number
+          format: double
+          description: Neck inertia about its CoM, kg·m².
+        neck_mass:
+          type: number
+          format: double
+          description: Neck mass, kg.
+        preset:
+          type: string
+          description: Preset name, usable as `model.preset`.
+        source:
+          type: string
+          description: Source of the values.
+        torso:
+          $ref: '#/components/schemas/TorsoName'
+          description: Torso mode.
+        upper_link_length:
+          type: number
+          format: double
+          description: OC → head CoM, m.
+    ModelSpec:
+      type: object
+      description: |-
+        The linkage model: a preset, with any field overriding its value.
+        Default `{"preset": "human"}`.
+      properties:
+        body_mass:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: Torso mass `m_B`, kg (> 0; unused with a fixed torso).
+        gravity:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: Gravitational acceleration, m/s² (≥ 0; 0 switches gravity off).
+        head_inertia:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: Head moment of inertia about its CoM `H_zz`, kg·m² (> 0).
+        head_mass:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: Head mass `m_H`, kg (> 0).
+        lower_link_length:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: Lower link length `L` (C7 → OC), m (> 0).
+        neck_inertia:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: Neck moment of inertia about its CoM `N_zz`, kg·m² (≥ 0).
+        neck_mass:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: Neck mass `m_N`, kg (≥ 0).
+        preset:
+          oneOf:
+          - $ref: '#/components/schemas/PresetName'
+            description: Preset to start from (default `human`).
+          - type: 'null'
+        torso:
+          oneOf:
+          - $ref: '#/components/schemas/TorsoName'
+            description: 'Torso mode (preset''s default: human sliding, woodpecker fixed).'
+          - type: 'null'
+        upper_link_length:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: Upper link length `h` (OC → head CoM), m (> 0).
+      additionalProperties: false
+    PointSpec:
+      type: object
+      description: |-
+        A point fixed on the head, in exactly one of three forms: head-frame
+        `{x, y}` (m, origin at the head CoM, `y` along OC → CoM, `x`
+        anterior), the paper's polar `{rho, gamma_deg}` (eq. 9:
+        `(x, y) = ρ(−sin γ, cos γ)`), or `{landmark}` (a named point of the
+        model's preset, listed by `GET /v1/presets`).
+      properties:
+        gamma_deg:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: 'Polar angle, degrees in [-180, 180]: `γ = atan2(−x, y)`.'
+        landmark:
+          type:
+          - string
+          - 'null'
+          description: Name of a landmark, e.g. `com`.
+        rho:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: Polar radius from the head CoM, m (≥ 0).
+        x:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: Head-frame anterior coordinate, m.
+        y:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: Head-frame superior coordinate (along OC → CoM), m.
+      additionalProperties: false
+    PresetName:
+      type: string
+      description: Name of a built-in anatomy.
+      enum:
+      - human
+      - woodpecker
+    PresetsResponse:
+      type: object
+      description: Response of `GET /v1/presets`.
+      required:
+      - models
+      - subjects
+      - defaults
+      - limits
+      properties:
+        defaults:
+          $ref: '#/components/schemas/Defaults'
+          description: Defaults.
+        limits:
+          $ref: '#/components/schemas/LimitsOut'
+          description: Limits.
+        models:
+          type: array
+          items:
+            $ref: '#/components/schemas/ModelPreset'
+          description: Built-in anatomies.
+        subjects:
+          type: array
+          items:
+            $ref: '#/components/schemas/SubjectInfo'
+          description: Paper Table II.
+    Problem:
+      type: object
+      description: RFC 9457 problem details.
+      required:
+      - type
+      - title
+      - status
+      - detail
+      properties:
+        detail:
+          type: string
+          description: What went wrong with this request.
+        errors:
+          type: array
+          items:
+            $ref: '#/components/schemas/FieldError'
+          description: Offending fields, for validation failures.
+        status:
+          type: integer
+          format: int32
+          description: HTTP status code.
+          minimum: 0
+        title:
+          type: string
+          description: Short summary of the kind of problem.
+        type:
+          type: string
+          description: URI reference naming the kind of problem, `urn:headneck:problem:<kind>`.
+    Status:
+      type: object
+      description: Health or readiness status.
+      required:
+      - status
+      properties:
+        status:
+          type: string
+          description: '`ok` when healthy or ready.'
+    SubjectInfo:
+      type: object
+      description: A subject of paper Table II.
+      required:
+      - subject
+      - relaxed
+      - relaxed_vaf
+      - tensed
+      - tensed_vaf
+      properties:
+        relaxed:
+          $ref: '#/components/schemas/JointsOut'
+          description: Relaxed (activation 0) fit.
+        relaxed_vaf:
+          type: number
+          format: double
+          description: VAF of the relaxed fit, %.
+        subject:
+          type: integer
+          format: int32
+          description: Subject number, usable as `joints.subject`.
+          minimum: 0
+        tensed:
+          $ref: '#/components/schemas/JointsOut'
+          description: Tensed (activation 1) fit.
+        tensed_vaf:
+          type: number
+          format: double
+          description: VAF of the tensed fit, %.
+    TorsoName:
+      type: string
+      description: Torso mode.
+      enum:
+      - sliding
+      - fixed
+tags:
+- name: system
+  description: Health, readiness, metrics, this document
+- name: model
+  description: Presets and admittances of the linkage model

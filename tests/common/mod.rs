@@ -1,0 +1,123 @@
+//! Helpers shared by the HTTP tests: the real router driven in process.
+#![allow(dead_code)]
+
+use axum::{
+    Router,
+    body::Body,
+    http::{Request, StatusCode, header},
+};
+use http_body_util::BodyExt;
+use serde_json::Value;
+use tower::ServiceExt;
+
+use headneck::{
+    config::Limits,
+    http::{AppState, router},
+};
+
+/// The application with default limits and a temporary data directory.
+pub fn app() -> Router {
+    app_with(Limits::default())
+}
+
+/// The application with the given limits.
+pub fn app_with(limits: Limits) -> Router {
+    let dir = std::env::temp_dir().join(format!("headneck-test-{}", std::process::id()));
+    router(AppState::new(limits, dir))
+}
+
+/// A response: status, content type, body bytes.
+pub struct Reply {
+    pub status: StatusCode,
+    pub content_type: String,
+    pub body: Vec<u8>,
+    pub headers: axum::http::HeaderMap,
+}
+
+impl Reply {
+    /// The body as JSON (panics if it is not).
+    pub fn json(&self) -> Value {
+        serde_json::from_slice(&self.body).unwrap_or_else(|e| {
+            panic!(
+                "body is not JSON ({e}): {}",
+                String::from_utf8_lossy(&self.body)
+            )
+        })
+    }
+
+    /// The body as text.
+    pub fn text(&self) -> String {
+        String::from_utf8_lossy(&self.body).into_owned()
+    }
+
+    /// Assert this is a problem+json with `status` naming `field` among its
+    /// errors (or, for `field == None`, any problem).
+    pub fn assert_problem(&self, status: u16, field: Option<&str>) -> Value {
+        assert_eq!(self.status.as_u16(), status, "body: {}", self.text());
+        assert_eq!(
+            self.content_type,
+            "application/problem+json",
+            "body: {}",
+            self.text()
+        );
+        let p = self.json();
+        assert_eq!(p["status"], status);
+        for k in ["type", "title", "detail"] {
+            assert!(p[k].is_string(), "problem lacks {k}: {p}");
+        }
+        if let Some(field) = field {
+            let fields: Vec<&str> = p["errors"]
+                .as_array()
+                .unwrap_or_else(|| panic!("no errors array: {p}"))
+                .iter()
+                .map(|e| e["field"].as_str().unwrap())
+                .collect();
+            assert!(
+                fields.contains(&field),
+                "expected field {field}, got {fields:?}: {p}"
+            );
+        }
+        p
+    }
+}
+
+/// Send a request.
+pub async fn send(app: &Router, req: Request<Body>) -> Reply {
+    let res = app.clone().oneshot(req).await.expect("infallible");
+    let status = res.status();
+    let headers = res.headers().clone();
+    let content_type = headers
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .unwrap_or("")
+        .to_string();
+    let body = res.into_body().collect().await.unwrap().to_bytes().to_vec();
+    Reply {
+        status,
+        content_type,
+        body,
+        headers,
+    }
+}
+
+/// GET a path.
+pub async fn get(app: &Router, path: &str) -> Reply {
+    send(app, Request::get(path).body(Body::empty()).unwrap()).await
+}
+
+/// POST raw bytes as JSON.
+pub async fn post_raw(app: &Router, path: &str, body: impl Into<Body>) -> Reply {
+    send(
+        app,
+        Request::post(path)
+            .header(header::CONTENT_TYPE, "application/json")
+            .body(body.into())
+            .unwrap(),
+    )
+    .await
+}
+
+/// POST a JSON value.
+pub async fn post(app: &Router, path: &str, body: &Value) -> Reply {
+    post_raw(app, path, serde_json::to_vec(body).unwrap()).await
+}

@@ -1,0 +1,435 @@
+//! `GET /v1/presets` and `POST /v1/admittance` through the real router.
+
+mod common;
+
+use common::{app, app_with, get, post, post_raw, send};
+use headneck::{
+    config::Limits,
+    model::{
+        Anatomy, AnatomyParams, Configuration, Direction, HeadPoint, Preset, Torso, admittance,
+    },
+};
+use serde_json::{Value, json};
+
+fn lib(anat: &Anatomy, c7: f64, oc: f64, p: HeadPoint, u: [f64; 2]) -> headneck::model::Admittance {
+    admittance(
+        anat,
+        &Configuration::from_degrees(c7, oc),
+        &p,
+        &Direction::new(u[0], u[1]).unwrap(),
+    )
+    .unwrap()
+}
+
+fn assert_same(r: &Value, a: &headneck::model::Admittance) {
+    // The service calls the same library function: bitwise equal.
+    assert_eq!(r["fra"].as_f64().unwrap(), a.fra, "{r}");
+    assert_eq!(r["fla"].as_f64().unwrap(), a.fla);
+    assert_eq!(r["ratio"].as_f64(), a.ratio);
+    assert_eq!(r["lambda_vw"][0].as_f64().unwrap(), a.lambda_vw.x);
+    assert_eq!(r["lambda_vw"][1].as_f64().unwrap(), a.lambda_vw.y);
+    assert_eq!(r["lambda_v"][0][1].as_f64().unwrap(), a.lambda_v[(0, 1)]);
+    assert_eq!(r["lambda_v"][1][1].as_f64().unwrap(), a.lambda_v[(1, 1)]);
+    assert_eq!(r["point_world"][0].as_f64().unwrap(), a.point_world.x);
+    assert_eq!(r["point_world"][1].as_f64().unwrap(), a.point_world.y);
+}
+
+#[tokio::test]
+async fn presets_list_models_subjects_and_landmarks() {
+    let r = get(&app(), "/v1/presets").await;
+    assert_eq!(r.status, 200);
+    let v = r.json();
+    let models = v["models"].as_array().unwrap();
+    assert_eq!(models[0]["preset"], "human");
+    assert_eq!(models[0]["head_mass"], 4.0);
+    assert_eq!(models[0]["torso"], "sliding");
+    assert_eq!(models[1]["preset"], "woodpecker");
+    assert_eq!(models[1]["torso"], "fixed");
+    assert_eq!(models[1]["head_inertia"], 1.25e-4);
+    assert!(
+        models[0]["landmarks"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|l| l["name"] == "com")
+    );
+    let subjects = v["subjects"].as_array().unwrap();
+    assert_eq!(subjects.len(), 5);
+    assert_eq!(subjects[4]["tensed"]["k_oc"], 46.72);
+    assert_eq!(subjects[0]["relaxed_vaf"], 90.6);
+    assert_eq!(v["defaults"]["direction"], json!([-1.0, 0.0]));
+    assert_eq!(v["limits"]["max_batch"], 100_000);
+}
+
+#[tokio::test]
+async fn human_cases_in_every_point_form_equal_the_library() {
+    let body = json!({"cases": [
+        {"configuration": {"c7_deg": 0, "oc_deg": 0}, "point": {"landmark": "com"}},
+        {"configuration": {"c7_deg": 10, "oc_deg": -20}, "point": {"x": 0.09, "y": -0.07}, "direction": [-3, 1]},
+        {"configuration": {"c7_deg": -15, "oc_deg": 5}, "point": {"rho": 0.1, "gamma_deg": -60}, "direction": [0, -2]},
+        {"configuration": {"c7_deg": 30, "oc_deg": 30}, "point": {"landmark": "oc"}, "direction": [1, 0]}
+    ]});
+    let r = post(&app(), "/v1/admittance", &body).await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    let res = r.json()["results"].as_array().unwrap().clone();
+    assert_eq!(res.len(), 4);
+    let h = Anatomy::human();
+    assert_same(&res[0], &lib(&h, 0.0, 0.0, HeadPoint::COM, [-1.0, 0.0]));
+    assert_same(
+        &res[1],
+        &lib(
+            &h,
+            10.0,
+            -20.0,
+            HeadPoint { x: 0.09, y: -0.07 },
+            [-3.0, 1.0],
+        ),
+    );
+    assert_same(
+        &res[2],
+        &lib(
+            &h,
+            -15.0,
+            5.0,
+            HeadPoint::from_polar(0.1, (-60f64).to_radians()),
+            [0.0, -2.0],
+        ),
+    );
+    assert_same(
+        &res[3],
+        &lib(&h, 30.0, 30.0, HeadPoint { x: 0.0, y: -0.06 }, [1.0, 0.0]),
+    );
+    // Upright, force at the CoM pushing backward: the head tips backward
+    // (positive FRA) and the point sits at (0, L + h).
+    assert!(res[0]["fra"].as_f64().unwrap() > 0.0);
+    assert_eq!(res[0]["point_world"], json!([0.0, 0.18]));
+    let d = &res[1]["direction"];
+    assert!((d[0].as_f64().unwrap() + 3.0 / 10f64.sqrt()).abs() < 1e-15);
+}
+
+#[tokio::test]
+async fn woodpecker_and_custom_anatomies_equal_the_library() {
+    let body = json!({"model": {"preset": "woodpecker"}, "cases": [
+        {"configuration": {"c7_deg": 40, "oc_deg": -30}, "point": {"x": 0.03, "y": 0.0}}
+    ]});
+    let r = post(&app(), "/v1/admittance", &body).await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    assert_same(
+        &r.json()["results"][0],
+        &lib(
+            &Anatomy::woodpecker(),
+            40.0,
+            -30.0,
+            HeadPoint { x: 0.03, y: 0.0 },
+            [-1.0, 0.0],
+        ),
+    );
+
+    let body = json!({"model": {"head_mass": 5.0, "upper_link_length": 0.07, "torso": "fixed", "neck_mass": 0},
+        "cases": [{"configuration": {"c7_deg": 5, "oc_deg": 12}, "point": {"x": 0.1, "y": 0.02}, "direction": [-1, -0.5]}]});
+    let r = post(&app(), "/v1/admittance", &body).await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    let anat = Anatomy::new(AnatomyParams {
+        head_mass: 5.0,
+        upper_link_length: 0.07,
+        torso: Torso::Fixed,
+        neck_mass: 0.0,
+        ..Preset::Human.params()
+    })
+    .unwrap();
+    assert_same(
+        &r.json()["results"][0],
+        &lib(
+            &anat,
+            5.0,
+            12.0,
+            HeadPoint { x: 0.1, y: 0.02 },
+            [-1.0, -0.5],
+        ),
+    );
+}
+
+#[tokio::test]
+async fn vertical_force_on_the_upright_column_has_a_null_ratio() {
+    let body = json!({"cases": [{"configuration": {"c7_deg": 0, "oc_deg": 0}, "point": {"landmark": "com"}, "direction": [0, -1]}]});
+    let r = post(&app(), "/v1/admittance", &body).await;
+    assert_eq!(r.status, 200);
+    assert_eq!(r.json()["results"][0]["ratio"], Value::Null);
+}
+
+fn case() -> Value {
+    json!({"configuration": {"c7_deg": 0, "oc_deg": 0}, "point": {"landmark": "com"}})
+}
+
+/// Each bad input gets the right 4xx problem+json naming the field.
+#[tokio::test]
+async fn bad_inputs_are_problems_naming_the_field() {
+    let app = app();
+    let cases: Vec<(&str, Value, u16, Option<&str>)> = vec![
+        (
+            "zero direction",
+            json!({"cases": [{"configuration": {"c7_deg": 0, "oc_deg": 0}, "point": {"landmark": "com"}, "direction": [0, 0]}]}),
+            422,
+            Some("/cases/0/direction"),
+        ),
+        (
+            "negative head mass",
+            json!({"model": {"head_mass": -1}, "cases": [case()]}),
+            422,
+            Some("/model/head_mass"),
+        ),
+        (
+            "zero body mass",
+            json!({"model": {"body_mass": 0}, "cases": [case()]}),
+            422,
+            Some("/model/body_mass"),
+        ),
+        (
+            "zero link length",
+            json!({"model": {"lower_link_length": 0}, "cases": [case()]}),
+            422,
+            Some("/model/lower_link_length"),
+        ),
+        (
+            "zero head inertia",
+            json!({"model": {"head_inertia": 0.0}, "cases": [case()]}),
+            422,
+            Some("/model/head_inertia"),
+        ),
+        (
+            "negative neck mass",
+            json!({"model": {"neck_mass": -0.1}, "cases": [case()]}),
+            422,
+            Some("/model/neck_mass"),
+        ),
+        (
+            "negative gravity",
+            json!({"model": {"gravity": -9.81}, "cases": [case()]}),
+            422,
+            Some("/model/gravity"),
+        ),
+        (
+            "unknown preset",
+            json!({"model": {"preset": "giraffe"}, "cases": [case()]}),
+            422,
+            Some("/model/preset"),
+        ),
+        (
+            "unknown torso",
+            json!({"model": {"torso": "floating"}, "cases": [case()]}),
+            422,
+            Some("/model/torso"),
+        ),
+        (
+            "string for number",
+            json!({"cases": [{"configuration": {"c7_deg": "ten", "oc_deg": 0}, "point": {"landmark": "com"}}]}),
+            422,
+            Some("/cases/0/configuration/c7_deg"),
+        ),
+        ("missing cases", json!({"model": {}}), 422, Some("/cases")),
+        (
+            "missing oc_deg",
+            json!({"cases": [{"configuration": {"c7_deg": 0}, "point": {"landmark": "com"}}]}),
+            422,
+            Some("/cases/0/configuration/oc_deg"),
+        ),
+        (
+            "missing point",
+            json!({"cases": [{"configuration": {"c7_deg": 0, "oc_deg": 0}}]}),
+            422,
+            Some("/cases/0/point"),
+        ),
+        (
+            "unknown field",
+            json!({"cases": [case()], "modle": {}}),
+            422,
+            Some("/modle"),
+        ),
+        (
+            "angle out of range",
+            json!({"cases": [{"configuration": {"c7_deg": 190, "oc_deg": 0}, "point": {"landmark": "com"}}]}),
+            422,
+            Some("/cases/0/configuration/c7_deg"),
+        ),
+        (
+            "unknown landmark",
+            json!({"cases": [{"configuration": {"c7_deg": 0, "oc_deg": 0}, "point": {"landmark": "nose_tip_x"}}]}),
+            422,
+            Some("/cases/0/point/landmark"),
+        ),
+        (
+            "two point forms",
+            json!({"cases": [{"configuration": {"c7_deg": 0, "oc_deg": 0}, "point": {"x": 0.1, "y": 0, "landmark": "com"}}]}),
+            422,
+            Some("/cases/0/point"),
+        ),
+        (
+            "half a point",
+            json!({"cases": [{"configuration": {"c7_deg": 0, "oc_deg": 0}, "point": {"x": 0.1}}]}),
+            422,
+            Some("/cases/0/point/y"),
+        ),
+        (
+            "negative rho",
+            json!({"cases": [{"configuration": {"c7_deg": 0, "oc_deg": 0}, "point": {"rho": -0.1, "gamma_deg": 0}}]}),
+            422,
+            Some("/cases/0/point/rho"),
+        ),
+        (
+            "short direction",
+            json!({"cases": [{"configuration": {"c7_deg": 0, "oc_deg": 0}, "point": {"landmark": "com"}, "direction": [1]}]}),
+            422,
+            Some("/cases/0/direction"),
+        ),
+        ("empty batch", json!({"cases": []}), 422, Some("/cases")),
+        (
+            "cases not an array",
+            json!({"cases": {"a": 1}}),
+            422,
+            Some("/cases"),
+        ),
+        ("body not an object", json!("text"), 422, Some("/")),
+    ];
+    for (name, body, status, field) in cases {
+        let r = post(&app, "/v1/admittance", &body).await;
+        eprintln!("{name}: {}", r.text());
+        r.assert_problem(status, field);
+    }
+    // Errors in several cases are all reported, each with its own pointer.
+    let r = post(&app, "/v1/admittance", &json!({"cases": [case(),
+        {"configuration": {"c7_deg": 0, "oc_deg": 0}, "point": {"landmark": "com"}, "direction": [0, 0]},
+        {"configuration": {"c7_deg": 0, "oc_deg": -200}, "point": {"landmark": "com"}}]})).await;
+    r.assert_problem(422, Some("/cases/1/direction"));
+    r.assert_problem(422, Some("/cases/2/configuration/oc_deg"));
+}
+
+#[tokio::test]
+async fn unparseable_bodies_are_400() {
+    let app = app();
+    for (name, body) in [
+        ("truncated", &b"{\"cases\": [{\"configuration\": {\"c7_deg\": 0"[..]),
+        ("not json", b"hello"),
+        ("binary", &[0xff, 0xfe, 0x00, 0x12][..]),
+        ("NaN literal", b"{\"cases\": [{\"configuration\": {\"c7_deg\": NaN, \"oc_deg\": 0}, \"point\": {\"landmark\": \"com\"}}]}"),
+        ("trailing garbage", b"{\"cases\": []} xyz"),
+        ("empty", b""),
+    ] {
+        let r = post_raw(&app, "/v1/admittance", body.to_vec()).await;
+        eprintln!("{name}: {}", r.text());
+        r.assert_problem(400, None);
+    }
+    // A number too large for f64 is unrepresentable: rejected, never infinite.
+    let r = post_raw(
+        &app,
+        "/v1/admittance",
+        &b"{\"cases\": [{\"configuration\": {\"c7_deg\": 1e999, \"oc_deg\": 0}, \"point\": {\"landmark\": \"com\"}}]}"[..],
+    )
+    .await;
+    assert!(r.status.is_client_error());
+    assert_eq!(r.content_type, "application/problem+json");
+    // Deep nesting stops at serde_json's recursion limit, with a 400.
+    let deep = format!("{}{}", "[".repeat(100_000), "]".repeat(100_000));
+    post_raw(&app, "/v1/admittance", deep)
+        .await
+        .assert_problem(400, None);
+}
+
+#[tokio::test]
+async fn wrong_content_type_is_415() {
+    let req = axum::http::Request::post("/v1/admittance")
+        .header("content-type", "text/plain")
+        .body(axum::body::Body::from("{}"))
+        .unwrap();
+    send(&app(), req).await.assert_problem(415, None);
+    let req = axum::http::Request::post("/v1/admittance")
+        .body(axum::body::Body::from("{}"))
+        .unwrap();
+    send(&app(), req).await.assert_problem(415, None);
+}
+
+#[tokio::test]
+async fn batch_and_body_limits() {
+    let app = app_with(Limits {
+        max_batch: 3,
+        max_body_bytes: 2000,
+        ..Limits::default()
+    });
+    let r = post(
+        &app,
+        "/v1/admittance",
+        &json!({"cases": [case(), case(), case()]}),
+    )
+    .await;
+    assert_eq!(r.status, 200);
+    let r = post(
+        &app,
+        "/v1/admittance",
+        &json!({"cases": [case(), case(), case(), case()]}),
+    )
+    .await;
+    let p = r.assert_problem(422, Some("/cases"));
+    assert!(p["detail"].as_str().unwrap().contains("limit of 3"), "{p}");
+    let big = json!({"cases": vec![case(); 40]});
+    let r = post(&app, "/v1/admittance", &big).await;
+    let p = r.assert_problem(413, None);
+    assert!(p["detail"].as_str().unwrap().contains("2000"), "{p}");
+}
+
+#[tokio::test]
+async fn unknown_routes_and_methods_are_problems() {
+    get(&app(), "/v1/nothing").await.assert_problem(404, None);
+    get(&app(), "/v1/admittance")
+        .await
+        .assert_problem(405, None);
+}
+
+#[tokio::test]
+async fn responses_carry_a_request_id() {
+    let r = get(&app(), "/healthz").await;
+    assert_eq!(r.status, 200);
+    assert!(r.headers.get("x-request-id").is_some());
+    let req = axum::http::Request::get("/healthz")
+        .header("x-request-id", "abc-123")
+        .body(axum::body::Body::empty())
+        .unwrap();
+    let r = send(&app(), req).await;
+    assert_eq!(r.headers["x-request-id"], "abc-123");
+}
+
+#[tokio::test]
+async fn health_readiness_and_metrics() {
+    let app = app();
+    assert_eq!(get(&app, "/healthz").await.json()["status"], "ok");
+    assert_eq!(get(&app, "/readyz").await.json()["status"], "ok");
+    post(&app, "/v1/admittance", &json!({"cases": [case()]})).await;
+    let m = get(&app, "/metrics").await;
+    assert_eq!(m.status, 200);
+    assert!(m.content_type.starts_with("text/plain"));
+    let text = m.text();
+    assert!(
+        text.lines()
+            .any(|l| l.starts_with("headneck_http_requests_total")
+                && l.contains("route=\"/v1/admittance\"")
+                && l.contains("status=\"200\"")),
+        "{text}"
+    );
+    assert!(
+        text.contains("headneck_http_request_duration_seconds_bucket"),
+        "{text}"
+    );
+}
+
+#[tokio::test]
+async fn readiness_fails_when_the_data_directory_is_unusable() {
+    // A data directory under a regular file cannot be created.
+    let file = std::env::temp_dir().join(format!("headneck-notadir-{}", std::process::id()));
+    std::fs::write(&file, b"x").unwrap();
+    let app = headneck::http::router(headneck::http::AppState::new(
+        Limits::default(),
+        file.join("data"),
+    ));
+    let r = get(&app, "/readyz").await;
+    r.assert_problem(503, None);
+    assert!(r.headers.get("retry-after").is_some());
+    std::fs::remove_file(file).unwrap();
+}
