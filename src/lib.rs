@@ -20,3 +20,4 @@
 pub mod config;
 pub mod http;
 pub mod model;
+pub mod render;

@@ -1,0 +1,1 @@
+//! Encoders and pictures: SVG/PNG plots, NPY arrays. (Being written.)
