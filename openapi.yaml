@@ -126,6 +126,156 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/PresetsResponse'
+  /v1/profile-admittance:
+    post:
+      tags:
+      - studies
+      summary: FRA, FLA and ratio along a head profile.
+      operationId: profile_admittance
+      parameters:
+      - name: format
+        in: query
+        description: |-
+          Encoding (else by `Accept`; default JSON): `json`, `csv` (one row
+          per point) or `svg` (the outline with a line per point, length
+          ∝ |FRA|, colour = sign).
+        required: false
+        schema:
+          $ref: '#/components/schemas/Format'
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/ProfileRequest'
+        required: true
+      responses:
+        '200':
+          description: 'Admittance along the profile. CSV columns: `arc_length,head_x,head_y,world_x,world_y,fra,fla,ratio`.'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ProfileResponse'
+            text/csv:
+              schema:
+                type: string
+            image/svg+xml:
+              schema:
+                type: string
+        '400':
+          description: Body is not valid JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '406':
+          description: No offered encoding is acceptable
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body over the size limit
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Content-Type is not JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Invalid values; `errors` names each field
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /v1/sweeps:
+    post:
+      tags:
+      - studies
+      summary: FRA, FLA and ratio over a grid of postures.
+      operationId: sweeps
+      parameters:
+      - name: format
+        in: query
+        description: |-
+          Encoding (else by `Accept`; default JSON): `json`, `csv` (long
+          form, one row per cell), `npy` (one grid, shape `[c7 steps, oc
+          steps]`), `svg` or `png` (heatmap of one grid).
+        required: false
+        schema:
+          $ref: '#/components/schemas/Format'
+      - name: field
+        in: query
+        description: 'Grid for `npy`, `svg`, `png`: `fra` (default), `fla`, `ratio`.'
+        required: false
+        schema:
+          $ref: '#/components/schemas/Field'
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/SweepRequest'
+        required: true
+      responses:
+        '200':
+          description: 'The grids. JSON: `SweepResponse`; CSV: `c7_deg,oc_deg,fra,fla,ratio[,contact_x,contact_y]` one row per cell (ratio empty where FLA = 0); NPY: `<f8` array of shape `[c7 steps, oc steps]` of `?field` (NaN where undefined); SVG/PNG: a heatmap of `?field` with the min/max |FRA| cells marked.'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SweepResponse'
+            text/csv:
+              schema:
+                type: string
+            application/octet-stream:
+              schema:
+                type: array
+                items:
+                  type: integer
+                  format: int32
+                  minimum: 0
+            image/svg+xml:
+              schema:
+                type: string
+            image/png:
+              schema:
+                type: array
+                items:
+                  type: integer
+                  format: int32
+                  minimum: 0
+        '400':
+          description: Body is not valid JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '406':
+          description: No offered encoding is acceptable
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body over the size limit
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Content-Type is not JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Invalid values (including grids over the synchronous limit); `errors` names each field
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
 components:
   schemas:
     AdmittanceCase:
@@ -261,6 +411,45 @@ components:
             `|fra| / fla`, rad/m; `null` when `fla` is 0 (the force meets a
             direction in which the chain cannot move, e.g. a vertical force on
             the upright column, where `fra` is 0 too).
+    CellValue:
+      type: object
+      description: A cell of the grid and its value.
+      required:
+      - c7_deg
+      - oc_deg
+      - fra
+      - fla
+      properties:
+        c7_deg:
+          type: number
+          format: double
+          description: C7 angle, degrees.
+        contact:
+          type:
+          - array
+          - 'null'
+          items:
+            type: number
+            format: double
+          description: 'Plane mode: the contact point, head frame, m.'
+        fla:
+          type: number
+          format: double
+          description: FLA there, m/s² per N.
+        fra:
+          type: number
+          format: double
+          description: FRA there, rad/s² per N (signed).
+        oc_deg:
+          type: number
+          format: double
+          description: OC angle, degrees.
+        ratio:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: Ratio there, rad/m.
     ConfigurationSpec:
       type: object
       description: A head–neck posture. Torso at `x = 0`.
@@ -280,6 +469,31 @@ components:
           description: |-
             OC angle `φ`, degrees in [-180, 180], relative to the lower link,
             positive = extension.
+      additionalProperties: false
+    ContactSpec:
+      type: object
+      description: |-
+        Where the force acts: `{"point": <point>}` (fixed on the head) or
+        `{"plane": {"normal"}, "profile"?}` (in each cell, the profile vertex
+        deepest toward the plane: minimum `p_world · n`, the first on ties).
+      properties:
+        plane:
+          oneOf:
+          - $ref: '#/components/schemas/PlaneSpec'
+            description: A plane.
+          - type: 'null'
+        point:
+          oneOf:
+          - $ref: '#/components/schemas/PointSpec'
+            description: A fixed head point.
+          - type: 'null'
+        profile:
+          oneOf:
+          - $ref: '#/components/schemas/ProfileSpec'
+            description: |-
+              Plane mode: candidate contact points (default: the model preset's
+              built-in profile, `human_face` or `woodpecker_beak`).
+          - type: 'null'
       additionalProperties: false
     Defaults:
       type: object
@@ -372,6 +586,7 @@ components:
       required:
       - max_body_bytes
       - max_batch
+      - max_grid_cells
       properties:
         max_batch:
           type: integer
@@ -380,6 +595,10 @@ components:
         max_body_bytes:
           type: integer
           description: Largest request body, bytes.
+          minimum: 0
+        max_grid_cells:
+          type: integer
+          description: Most cells in a synchronous sweep.
           minimum: 0
     ModelPreset:
       type: object
@@ -509,6 +728,45 @@ components:
           format: double
           description: Upper link length `h` (OC → head CoM), m (> 0).
       additionalProperties: false
+    NominalPosture:
+      type: object
+      description: A documented nominal posture.
+      required:
+      - preset
+      - c7_deg
+      - oc_deg
+      - derivation
+      properties:
+        c7_deg:
+          type: number
+          format: double
+          description: C7 angle, degrees.
+        derivation:
+          type: string
+          description: How it was derived.
+        oc_deg:
+          type: number
+          format: double
+          description: OC angle, degrees.
+        preset:
+          type: string
+          description: Model preset.
+    PlaneSpec:
+      type: object
+      description: Plane contact.
+      required:
+      - normal
+      properties:
+        normal:
+          type: array
+          items:
+            type: number
+            format: double
+          description: |-
+            Unit normal `[nx, ny]` (normalised by the service), world frame,
+            pointing from the plane toward the head. `[-1, 0]`: a vertical
+            plane in front of the face.
+      additionalProperties: false
     PointSpec:
       type: object
       description: |-
@@ -559,6 +817,8 @@ components:
       description: Response of `GET /v1/presets`.
       required:
       - models
+      - profiles
+      - nominal_postures
       - subjects
       - defaults
       - limits
@@ -574,6 +834,16 @@ components:
           items:
             $ref: '#/components/schemas/ModelPreset'
           description: Built-in anatomies.
+        nominal_postures:
+          type: array
+          items:
+            $ref: '#/components/schemas/NominalPosture'
+          description: Nominal postures.
+        profiles:
+          type: array
+          items:
+            $ref: '#/components/schemas/ProfileInfo'
+          description: Built-in head profiles.
         subjects:
           type: array
           items:
@@ -607,6 +877,183 @@ components:
         type:
           type: string
           description: URI reference naming the kind of problem, `urn:headneck:problem:<kind>`.
+    ProfileInfo:
+      type: object
+      description: A built-in head profile.
+      required:
+      - name
+      - preset
+      - vertices
+      - source
+      properties:
+        name:
+          type: string
+          description: Name, usable as `profile`.
+        preset:
+          type: string
+          description: The preset whose default profile this is.
+        source:
+          type: string
+          description: Source of the geometry.
+        vertices:
+          type: array
+          items:
+            type: array
+            items:
+              type: number
+              format: double
+          description: Vertices `[x, y]`, head frame, m.
+    ProfilePointOut:
+      type: object
+      description: Admittance at one point of the profile.
+      required:
+      - head
+      - world
+      - arc_length
+      - fra
+      - fla
+      properties:
+        arc_length:
+          type: number
+          format: double
+          description: Arc length from the first vertex, m.
+        fla:
+          type: number
+          format: double
+          description: FLA, m/s² per N.
+        fra:
+          type: number
+          format: double
+          description: FRA, rad/s² per N (signed; positive tips the head backward).
+        head:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Head-frame position, m.
+        ratio:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: '`|fra|/fla`, rad/m (`null` where FLA = 0).'
+        world:
+          type: array
+          items:
+            type: number
+            format: double
+          description: World position, m (C7 at the origin).
+    ProfileRequest:
+      type: object
+      description: Request of `POST /v1/profile-admittance`.
+      required:
+      - configuration
+      properties:
+        configuration:
+          $ref: '#/components/schemas/ConfigurationSpec'
+          description: Posture.
+        direction:
+          type:
+          - array
+          - 'null'
+          items:
+            type: number
+            format: double
+          description: |-
+            Force direction `[ux, uy]`, world frame (normalised); default
+            `[-1, 0]`.
+        model:
+          oneOf:
+          - $ref: '#/components/schemas/ModelSpec'
+            description: 'The model (default `{"preset": "human"}`).'
+          - type: 'null'
+        profile:
+          oneOf:
+          - $ref: '#/components/schemas/ProfileSpec'
+            description: 'Profile (default: the preset''s built-in one).'
+          - type: 'null'
+        samples:
+          type:
+          - integer
+          - 'null'
+          format: int64
+          description: |-
+            Evaluate at this many points equally spaced along the arc length,
+            ends included (1 to 100 000); default: at the profile's vertices.
+      additionalProperties: false
+    ProfileResponse:
+      type: object
+      description: Response of `POST /v1/profile-admittance`.
+      required:
+      - points
+      - min_abs_fra
+      - max_abs_fra
+      - profile
+      - direction
+      properties:
+        direction:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Unit force direction used, world frame.
+        max_abs_fra:
+          type: integer
+          description: Index into `points` of the maximum |FRA|.
+          minimum: 0
+        min_abs_fra:
+          type: integer
+          description: |-
+            Index into `points` of the minimum |FRA| (the optimal contact
+            point of paper Fig. 4a).
+          minimum: 0
+        points:
+          type: array
+          items:
+            $ref: '#/components/schemas/ProfilePointOut'
+          description: Points in profile order.
+        profile:
+          type: string
+          description: 'Profile used: built-in name or `custom`.'
+    ProfileSpec:
+      oneOf:
+      - type: string
+        description: A built-in profile's name.
+      - type: array
+        items:
+          type: array
+          items:
+            type: number
+            format: double
+        description: Vertices `[x, y]`, head frame, m.
+      description: |-
+        A head profile: the name of a built-in one (`human_face`,
+        `woodpecker_beak`) or a polyline `[[x, y], ...]` in the head frame, m
+        (at least 2 vertices, at most 10 000, not all coincident). A helmet
+        shell or facemask outline goes here.
+    RangeSpec:
+      type: object
+      description: An inclusive grid of angles.
+      required:
+      - from
+      - to
+      - steps
+      properties:
+        from:
+          type: number
+          format: double
+          description: First angle, degrees in [-180, 180].
+        steps:
+          type: integer
+          format: int64
+          description: 'Number of grid points, ends included, ≥ 1 (1: just `from`).'
+        to:
+          type: number
+          format: double
+          description: |-
+            Last angle, degrees in [-180, 180]; may be below `from` (the axis
+            then descends).
+      additionalProperties: false
     Status:
       type: object
       description: Health or readiness status.
@@ -645,6 +1092,174 @@ components:
           type: number
           format: double
           description: VAF of the tensed fit, %.
+    SweepRequest:
+      type: object
+      description: Request of `POST /v1/sweeps`.
+      required:
+      - c7_deg
+      - oc_deg
+      - contact
+      properties:
+        c7_deg:
+          $ref: '#/components/schemas/RangeSpec'
+          description: 'Rows: C7 angles.'
+        contact:
+          $ref: '#/components/schemas/ContactSpec'
+          description: Point or plane contact.
+        direction:
+          type:
+          - array
+          - 'null'
+          items:
+            type: number
+            format: double
+          description: |-
+            Force direction `[ux, uy]`, world frame (normalised). Default: the
+            plane normal in plane mode, `[-1, 0]` in point mode.
+        model:
+          oneOf:
+          - $ref: '#/components/schemas/ModelSpec'
+            description: 'The model (default `{"preset": "human"}`).'
+          - type: 'null'
+        oc_deg:
+          $ref: '#/components/schemas/RangeSpec'
+          description: 'Columns: OC angles.'
+      additionalProperties: false
+    SweepResponse:
+      type: object
+      description: Response of `POST /v1/sweeps` (JSON).
+      required:
+      - c7_deg
+      - oc_deg
+      - fra
+      - fla
+      - ratio
+      - summary
+      - settings
+      properties:
+        c7_deg:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Row angles (C7), degrees.
+        contact:
+          type:
+          - array
+          - 'null'
+          items:
+            type: array
+            items:
+              type: array
+              items:
+                type: number
+                format: double
+          description: |-
+            Plane mode: contact point of each cell, head frame `[x, y]`, m,
+            `[c7][oc]`.
+        fla:
+          type: array
+          items:
+            type: array
+            items:
+              type: number
+              format: double
+          description: FLA, m/s² per N, `[c7][oc]`.
+        fra:
+          type: array
+          items:
+            type: array
+            items:
+              type: number
+              format: double
+          description: FRA, rad/s² per N, `[c7][oc]`.
+        oc_deg:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Column angles (OC), degrees.
+        ratio:
+          type: array
+          items:
+            type: array
+            items:
+              type:
+              - number
+              - 'null'
+              format: double
+          description: '`|FRA|/FLA`, rad/m, `[c7][oc]`; `null` where FLA = 0.'
+        settings:
+          $ref: '#/components/schemas/SweepSettings'
+          description: Resolved settings.
+        summary:
+          $ref: '#/components/schemas/SweepSummaryOut'
+          description: Extremes.
+    SweepSettings:
+      type: object
+      description: What the service resolved.
+      required:
+      - contact
+      - direction
+      - preset
+      properties:
+        contact:
+          type: string
+          description: '`point` or `plane`.'
+        direction:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Unit force direction, world frame.
+        normal:
+          type:
+          - array
+          - 'null'
+          items:
+            type: number
+            format: double
+          description: 'Plane mode: unit normal.'
+        point:
+          type:
+          - array
+          - 'null'
+          items:
+            type: number
+            format: double
+          description: 'Point mode: the point, head frame, m.'
+        preset:
+          type: string
+          description: Model preset the parameters started from.
+        profile:
+          type:
+          - string
+          - 'null'
+          description: 'Plane mode: built-in profile name, or `custom`.'
+    SweepSummaryOut:
+      type: object
+      description: Extremes of the grid.
+      required:
+      - min_abs_fra
+      - max_abs_fra
+      properties:
+        fra_span:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: '`max |FRA| / min |FRA|` over the grid (`null` when min is 0).'
+        max_abs_fra:
+          $ref: '#/components/schemas/CellValue'
+          description: Cell of maximum |FRA|.
+        max_ratio:
+          oneOf:
+          - $ref: '#/components/schemas/CellValue'
+            description: Cell of maximum ratio (`null` if FLA is 0 everywhere).
+          - type: 'null'
+        min_abs_fra:
+          $ref: '#/components/schemas/CellValue'
+          description: Cell of minimum |FRA|.
     TorsoName:
       type: string
       description: Torso mode.
@@ -656,3 +1271,5 @@ tags:
   description: Health, readiness, metrics, this document
 - name: model
   description: Presets and admittances of the linkage model
+- name: studies
+  description: Posture sweeps and profile scans (paper Figs. 3, 4a, 6)

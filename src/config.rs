@@ -57,6 +57,10 @@ pub struct Limits {
     /// Most cases in one `POST /v1/admittance`.
     #[arg(long, env = "HEADNECK_MAX_BATCH", default_value_t = 100_000)]
     pub max_batch: usize,
+    /// Most cells in a synchronous sweep (`c7 steps × oc steps`); larger
+    /// grids get 422 naming the limit.
+    #[arg(long, env = "HEADNECK_MAX_GRID_CELLS", default_value_t = 2_000_000)]
+    pub max_grid_cells: usize,
     /// Most heavy computations running at once (default: the number of
     /// cores); further requests wait for a slot.
     #[arg(long, env = "HEADNECK_MAX_CONCURRENT", default_value_t = default_parallelism())]
@@ -71,6 +75,7 @@ impl Default for Limits {
         Limits {
             max_body_bytes: 16 * 1024 * 1024,
             max_batch: 100_000,
+            max_grid_cells: 2_000_000,
             max_concurrent: default_parallelism(),
             request_timeout_s: 60,
         }

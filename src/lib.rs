@@ -21,3 +21,5 @@ pub mod config;
 pub mod http;
 pub mod model;
 pub mod render;
+pub mod sim;
+pub mod study;

@@ -2,6 +2,7 @@
 //! the OpenAPI document. Handlers translate requests into domain calls and
 //! run anything heavier than microseconds on the blocking pool.
 
+pub mod encoding;
 pub mod error;
 pub mod extract;
 mod metrics;
@@ -85,6 +86,8 @@ pub fn router(state: AppState) -> Router {
         .merge(routes::system::router())
         .merge(routes::presets::router())
         .merge(routes::admittance::router())
+        .merge(routes::sweeps::router())
+        .merge(routes::profile_admittance::router())
         .fallback(|| async { ApiError::not_found("no such route; see /openapi.yaml") })
         .method_not_allowed_fallback(|| async { ApiError::method_not_allowed() })
         .layer(DefaultBodyLimit::max(state.limits.max_body_bytes))

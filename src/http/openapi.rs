@@ -28,11 +28,14 @@ OC → CoM, `x` anterior. Errors are RFC 9457 `application/problem+json`; valida
         routes::system::openapi_yaml,
         routes::presets::presets,
         routes::admittance::admittance,
+        routes::sweeps::sweeps,
+        routes::profile_admittance::profile_admittance,
     ),
     components(schemas(error::Problem, error::FieldError, types::PointSpec, types::ModelSpec)),
     tags(
         (name = "system", description = "Health, readiness, metrics, this document"),
         (name = "model", description = "Presets and admittances of the linkage model"),
+        (name = "studies", description = "Posture sweeps and profile scans (paper Figs. 3, 4a, 6)"),
     )
 )]
 pub struct ApiDoc;

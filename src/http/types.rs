@@ -436,3 +436,109 @@ impl JointsSpec {
         }
     }
 }
+
+/// A head profile: the name of a built-in one (`human_face`,
+/// `woodpecker_beak`) or a polyline `[[x, y], ...]` in the head frame, m
+/// (at least 2 vertices, at most 10 000, not all coincident). A helmet
+/// shell or facemask outline goes here.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+#[serde(untagged)]
+pub enum ProfileSpec {
+    /// A built-in profile's name.
+    Named(String),
+    /// Vertices `[x, y]`, head frame, m.
+    Polyline(Vec<[f64; 2]>),
+}
+
+impl<'de> Deserialize<'de> for ProfileSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = ProfileSpec;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a built-in profile name or an array of [x, y] vertices")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<ProfileSpec, E> {
+                Ok(ProfileSpec::Named(v.to_string()))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<ProfileSpec, A::Error> {
+                let mut out = Vec::new();
+                while let Some(p) = seq.next_element::<[f64; 2]>()? {
+                    if out.len() >= crate::model::MAX_PROFILE_VERTICES {
+                        return Err(serde::de::Error::custom(format!(
+                            "more than {} vertices",
+                            crate::model::MAX_PROFILE_VERTICES
+                        )));
+                    }
+                    out.push(p);
+                }
+                Ok(ProfileSpec::Polyline(out))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// A resolved profile with its name (built-in) or `None` (user polyline).
+#[derive(Debug, Clone)]
+pub struct ResolvedProfile {
+    /// Built-in name, if any.
+    pub name: Option<&'static str>,
+    /// The polyline.
+    pub profile: crate::model::Profile,
+}
+
+/// Resolve an optional profile (absent: the model preset's built-in one).
+pub fn resolve_profile(
+    spec: Option<&ProfileSpec>,
+    field: &str,
+    model: &ResolvedModel,
+    issues: &mut Issues,
+) -> Option<ResolvedProfile> {
+    use crate::model::{BuiltinProfile, Profile};
+    match spec {
+        None => {
+            let b = BuiltinProfile::of_preset(model.preset);
+            Some(ResolvedProfile {
+                name: Some(b.name()),
+                profile: b.profile(),
+            })
+        }
+        Some(ProfileSpec::Named(n)) => match BuiltinProfile::from_name(n) {
+            Some(b) => Some(ResolvedProfile {
+                name: Some(b.name()),
+                profile: b.profile(),
+            }),
+            None => {
+                let known: Vec<_> = BuiltinProfile::ALL.iter().map(|b| b.name()).collect();
+                issues.push(
+                    field,
+                    format!("unknown profile `{n}`; built-in: {}", known.join(", ")),
+                );
+                None
+            }
+        },
+        Some(ProfileSpec::Polyline(v)) => {
+            let pts = v.iter().map(|p| HeadPoint { x: p[0], y: p[1] }).collect();
+            match Profile::new(pts) {
+                Ok(profile) => Some(ResolvedProfile {
+                    name: None,
+                    profile,
+                }),
+                Err(crate::model::ModelError::InvalidParameters(errs)) => {
+                    for (_, m) in errs {
+                        issues.push(field, m);
+                    }
+                    None
+                }
+                Err(e) => {
+                    issues.push(field, e.to_string());
+                    None
+                }
+            }
+        }
+    }
+}

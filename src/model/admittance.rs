@@ -1,14 +1,15 @@
 //! Force admittances of a head point (MODEL.md §4; paper eqs. 13–16).
 //!
-//! With `W = L⁻¹ [J_wᵀ, J_vᵀ, J_comᵀ]` (`M = L Lᵀ`), every admittance is a
-//! Gram product of the columns of `W`, so one forward substitution per
-//! column serves all of them and the products come out exactly symmetric.
+//! With `M = L D Lᵀ` and `W = L⁻¹ [J_wᵀ, J_vᵀ, J_comᵀ]`, every admittance
+//! is a `D⁻¹`-weighted Gram product of the columns of `W`, so one forward
+//! substitution per column serves all of them and `Λ_v` comes out exactly
+//! symmetric.
 
 use nalgebra::{Matrix2, Matrix2x3, Vector2, Vector3};
 
 use super::{
     ANGULAR_JACOBIAN, Anatomy, Configuration, Direction, HeadPoint, ModelError, Pose,
-    dynamics::{Cholesky3, mass_matrix},
+    dynamics::{Ldl3, mass_matrix},
 };
 
 /// Admittances of one head point in one configuration, for one force
@@ -36,6 +37,27 @@ pub struct Admittance {
     pub point_world: Vector2<f64>,
 }
 
+/// The FRA and FLA alone: what the grid kernels need per cell.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PointAdmittance {
+    /// `u · Λ_vw`, rad/s² per N.
+    pub fra: f64,
+    /// `‖Λ_v u‖`, m/s² per N.
+    pub fla: f64,
+    /// `Λ_vw`, rad/s² per N.
+    pub lambda_vw: Vector2<f64>,
+    /// `Λ_v`, m/s² per N.
+    pub lambda_v: Matrix2<f64>,
+}
+
+impl PointAdmittance {
+    /// `|FRA| / FLA`, rad/m, `None` when `FLA = 0`.
+    #[inline]
+    pub fn ratio(&self) -> Option<f64> {
+        (self.fla > 0.0).then(|| self.fra.abs() / self.fla)
+    }
+}
+
 /// Admittances at head point `p` in configuration `q` for direction `u`.
 pub fn admittance(
     anat: &Anatomy,
@@ -46,55 +68,82 @@ pub fn admittance(
     admittance_at_pose(anat, &Pose::new(q), p, u)
 }
 
-/// [`admittance`] on precomputed trigonometry (the grid kernels' entry).
-#[inline]
+/// [`admittance`] on precomputed trigonometry.
 pub fn admittance_at_pose(
     anat: &Anatomy,
     pose: &Pose,
     p: &HeadPoint,
     u: &Direction,
 ) -> Result<Admittance, ModelError> {
-    let chol = Cholesky3::new(&mass_matrix(anat, pose)).ok_or(ModelError::Singular)?;
-    let jv = pose.point_jacobian(anat, p);
-    let jc = pose.point_jacobian(anat, &HeadPoint::COM);
-    let w = chol.forward(&ANGULAR_JACOBIAN);
-    let v = columns(&chol, &jv);
-    let c = columns(&chol, &jc);
-    let lambda_vw = Vector2::new(v[0].dot(&w), v[1].dot(&w));
-    let lambda_v = gram(&v, &v);
-    let com_admittance = gram(&c, &v);
-    let uu = u.unit();
-    let fra = uu.dot(&lambda_vw);
-    let fla = (lambda_v * uu).norm();
-    let ratio = (fla > 0.0).then(|| fra.abs() / fla);
+    let ldl = Ldl3::new(&mass_matrix(anat, pose)).ok_or(ModelError::Singular)?;
+    let core = point_core(anat, pose, &ldl, p, u);
+    let v = rows(&ldl, &pose.point_jacobian(anat, p));
+    let c = rows(&ldl, &pose.point_jacobian(anat, &HeadPoint::COM));
+    let com_admittance = gram(&ldl, &c, &v);
     Ok(Admittance {
-        fra,
-        fla,
-        ratio,
-        lambda_vw,
-        lambda_v,
+        fra: core.fra,
+        fla: core.fla,
+        ratio: core.ratio(),
+        lambda_vw: core.lambda_vw,
+        lambda_v: core.lambda_v,
         com_admittance,
-        com_fla: (com_admittance * uu).norm(),
+        com_fla: (com_admittance * u.unit()).norm(),
         point_world: pose.point_world(anat, p),
     })
 }
 
-/// Forward-substituted rows of a 2×3 Jacobian: `L⁻¹ Jᵀ` as two 3-vectors.
+/// FRA and FLA at a head point: the grid kernels' entry. `None` when the
+/// mass matrix is not positive definite (cannot happen for a validated
+/// anatomy short of round-off disasters).
 #[inline]
-fn columns(chol: &Cholesky3, j: &Matrix2x3<f64>) -> [Vector3<f64>; 2] {
-    [
-        chol.forward(&j.row(0).transpose()),
-        chol.forward(&j.row(1).transpose()),
-    ]
+pub fn point_admittance(
+    anat: &Anatomy,
+    pose: &Pose,
+    p: &HeadPoint,
+    u: &Direction,
+) -> Option<PointAdmittance> {
+    let ldl = Ldl3::new(&mass_matrix(anat, pose))?;
+    Some(point_core(anat, pose, &ldl, p, u))
 }
 
 #[inline]
-fn gram(a: &[Vector3<f64>; 2], b: &[Vector3<f64>; 2]) -> Matrix2<f64> {
+fn point_core(
+    anat: &Anatomy,
+    pose: &Pose,
+    ldl: &Ldl3,
+    p: &HeadPoint,
+    u: &Direction,
+) -> PointAdmittance {
+    let v = rows(ldl, &pose.point_jacobian(anat, p));
+    let w = ldl.forward(&ANGULAR_JACOBIAN);
+    let lambda_vw = Vector2::new(ldl.inner(&v[0], &w), ldl.inner(&v[1], &w));
+    let lambda_v = gram(ldl, &v, &v);
+    let uu = u.unit();
+    PointAdmittance {
+        fra: uu.dot(&lambda_vw),
+        fla: (lambda_v * uu).norm(),
+        lambda_vw,
+        lambda_v,
+    }
+}
+
+/// Forward-substituted rows of a 2×3 Jacobian: `L⁻¹ Jᵀ` as two 3-vectors.
+#[inline]
+fn rows(ldl: &Ldl3, j: &Matrix2x3<f64>) -> [Vector3<f64>; 2] {
+    [
+        ldl.forward(&Vector3::new(j[(0, 0)], j[(0, 1)], j[(0, 2)])),
+        ldl.forward(&Vector3::new(j[(1, 0)], j[(1, 1)], j[(1, 2)])),
+    ]
+}
+
+/// `A M⁻¹ Bᵀ` from forward-substituted rows.
+#[inline]
+fn gram(ldl: &Ldl3, a: &[Vector3<f64>; 2], b: &[Vector3<f64>; 2]) -> Matrix2<f64> {
     Matrix2::new(
-        a[0].dot(&b[0]),
-        a[0].dot(&b[1]),
-        a[1].dot(&b[0]),
-        a[1].dot(&b[1]),
+        ldl.inner(&a[0], &b[0]),
+        ldl.inner(&a[0], &b[1]),
+        ldl.inner(&a[1], &b[0]),
+        ldl.inner(&a[1], &b[1]),
     )
 }
 

@@ -66,64 +66,72 @@ pub fn potential_energy(anat: &Anatomy, pose: &Pose) -> f64 {
     g * (0.5 * m_n * l * pose.c_theta + m_h * (l * pose.c_theta + h * pose.c_psi))
 }
 
-/// Cholesky factor `M = L Lᵀ` of a 3×3 symmetric positive definite matrix,
-/// in closed form (no general inverse, no allocation).
+/// `M = L D Lᵀ` factorisation of a 3×3 symmetric positive definite matrix
+/// (`L` unit lower triangular, `D` diagonal), in closed form: no square
+/// roots, three divisions, no allocation, and never a general inverse.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Cholesky3 {
-    l11: f64,
+pub struct Ldl3 {
     l21: f64,
     l31: f64,
-    l22: f64,
     l32: f64,
-    l33: f64,
+    /// `1 / D`, the inverse pivots.
+    inv_d: [f64; 3],
 }
 
-impl Cholesky3 {
+impl Ldl3 {
     /// Factor `m`, reading its lower triangle. `None` when `m` is not
-    /// positive definite (a pivot is not positive or not finite).
+    /// positive definite (a pivot is not positive and finite).
     #[inline]
-    pub fn new(m: &Matrix3<f64>) -> Option<Cholesky3> {
-        let l11 = m[(0, 0)].sqrt();
-        let l21 = m[(1, 0)] / l11;
-        let l31 = m[(2, 0)] / l11;
-        let d22 = m[(1, 1)] - l21 * l21;
-        let l22 = d22.sqrt();
-        let l32 = (m[(2, 1)] - l31 * l21) / l22;
-        let d33 = m[(2, 2)] - l31 * l31 - l32 * l32;
-        let l33 = d33.sqrt();
-        let ok = m[(0, 0)] > 0.0 && d22 > 0.0 && d33 > 0.0 && l33.is_finite() && l32.is_finite();
-        ok.then_some(Cholesky3 {
-            l11,
+    pub fn new(m: &Matrix3<f64>) -> Option<Ldl3> {
+        let d1 = m[(0, 0)];
+        let i1 = 1.0 / d1;
+        let l21 = m[(1, 0)] * i1;
+        let l31 = m[(2, 0)] * i1;
+        let d2 = m[(1, 1)] - l21 * l21 * d1;
+        let i2 = 1.0 / d2;
+        let l32 = (m[(2, 1)] - l31 * l21 * d1) * i2;
+        let d3 = m[(2, 2)] - l31 * l31 * d1 - l32 * l32 * d2;
+        let i3 = 1.0 / d3;
+        let ok =
+            d1 > 0.0 && d2 > 0.0 && d3 > 0.0 && i1.is_finite() && i2.is_finite() && i3.is_finite();
+        ok.then_some(Ldl3 {
             l21,
             l31,
-            l22,
             l32,
-            l33,
+            inv_d: [i1, i2, i3],
         })
     }
 
-    /// Forward substitution: `L⁻¹ b`.
+    /// Forward substitution with the unit factor: `L⁻¹ b`.
     #[inline]
     pub fn forward(&self, b: &Vector3<f64>) -> Vector3<f64> {
-        let y1 = b[0] / self.l11;
-        let y2 = (b[1] - self.l21 * y1) / self.l22;
-        let y3 = (b[2] - self.l31 * y1 - self.l32 * y2) / self.l33;
+        let y1 = b[0];
+        let y2 = b[1] - self.l21 * y1;
+        let y3 = b[2] - self.l31 * y1 - self.l32 * y2;
         Vector3::new(y1, y2, y3)
     }
 
-    /// Back substitution: `L⁻ᵀ y`.
+    /// `aᵀ M⁻¹ b` from forward-substituted `ya = L⁻¹ a`, `yb = L⁻¹ b`.
     #[inline]
-    pub fn backward(&self, y: &Vector3<f64>) -> Vector3<f64> {
-        let x3 = y[2] / self.l33;
-        let x2 = (y[1] - self.l32 * x3) / self.l22;
-        let x1 = (y[0] - self.l21 * x2 - self.l31 * x3) / self.l11;
-        Vector3::new(x1, x2, x3)
+    pub fn inner(&self, ya: &Vector3<f64>, yb: &Vector3<f64>) -> f64 {
+        ya[0] * yb[0] * self.inv_d[0]
+            + ya[1] * yb[1] * self.inv_d[1]
+            + ya[2] * yb[2] * self.inv_d[2]
     }
 
     /// Solve `M x = b`.
     #[inline]
     pub fn solve(&self, b: &Vector3<f64>) -> Vector3<f64> {
-        self.backward(&self.forward(b))
+        let y = self.forward(b);
+        let z = Vector3::new(
+            y[0] * self.inv_d[0],
+            y[1] * self.inv_d[1],
+            y[2] * self.inv_d[2],
+        );
+        let x3 = z[2];
+        let x2 = z[1] - self.l32 * x3;
+        let x1 = z[0] - self.l21 * x2 - self.l31 * x3;
+        Vector3::new(x1, x2, x3)
     }
 }
 
@@ -161,20 +169,20 @@ mod tests {
             assert_eq!(m, m.transpose());
             let eig = m.symmetric_eigenvalues();
             assert!(eig.min() > 0.0, "{m} has eigenvalues {eig}");
-            assert!(Cholesky3::new(&m).is_some());
+            assert!(Ldl3::new(&m).is_some());
         }
     }
 
     #[test]
-    fn cholesky_solves() {
+    fn ldl_solves() {
         for (anat, q) in states() {
             let m = mass_matrix(&anat, &Pose::new(&q));
             let b = Vector3::new(1.0, -2.0, 0.5);
-            let x = Cholesky3::new(&m).unwrap().solve(&b);
+            let x = Ldl3::new(&m).unwrap().solve(&b);
             assert!((m * x - b).norm() < 1e-12 * b.norm() * m.norm());
         }
         let not_pd = Matrix3::new(1.0, 2.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 1.0);
-        assert!(Cholesky3::new(&not_pd).is_none());
+        assert!(Ldl3::new(&not_pd).is_none());
     }
 
     #[test]

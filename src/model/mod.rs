@@ -7,13 +7,17 @@ mod anatomy;
 pub mod dynamics;
 mod joints;
 mod kinematics;
-mod landmarks;
+mod profile;
 
-pub use admittance::{Admittance, admittance, admittance_at_pose};
+pub use admittance::{
+    Admittance, PointAdmittance, admittance, admittance_at_pose, point_admittance,
+};
 pub use anatomy::{Anatomy, AnatomyParams, Preset, STANDARD_GRAVITY, Torso};
 pub use joints::{JointParams, SUBJECTS, Subject};
 pub use kinematics::{ANGULAR_JACOBIAN, Configuration, Direction, HeadPoint, Pose};
-pub use landmarks::{Landmark, landmarks};
+pub use profile::{
+    BuiltinProfile, Landmark, MAX_PROFILE_VERTICES, Profile, WOODPECKER_NOMINAL_DEG, landmarks,
+};
 
 /// Errors of the model layer. Field names are the API's.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -2,4 +2,6 @@
 
 pub mod admittance;
 pub mod presets;
+pub mod profile_admittance;
+pub mod sweeps;
 pub mod system;

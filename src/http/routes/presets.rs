@@ -7,7 +7,9 @@ use utoipa::ToSchema;
 
 use crate::{
     http::{AppState, types::TorsoName},
-    model::{Anatomy, JointParams, Preset, SUBJECTS, landmarks},
+    model::{
+        Anatomy, BuiltinProfile, JointParams, Preset, SUBJECTS, WOODPECKER_NOMINAL_DEG, landmarks,
+    },
 };
 
 /// Routes of this module.
@@ -114,6 +116,34 @@ pub struct LimitsOut {
     pub max_body_bytes: usize,
     /// Most cases in one admittance batch.
     pub max_batch: usize,
+    /// Most cells in a synchronous sweep.
+    pub max_grid_cells: usize,
+}
+
+/// A built-in head profile.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct ProfileInfo {
+    /// Name, usable as `profile`.
+    pub name: &'static str,
+    /// The preset whose default profile this is.
+    pub preset: &'static str,
+    /// Vertices `[x, y]`, head frame, m.
+    pub vertices: Vec<[f64; 2]>,
+    /// Source of the geometry.
+    pub source: &'static str,
+}
+
+/// A documented nominal posture.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct NominalPosture {
+    /// Model preset.
+    pub preset: &'static str,
+    /// C7 angle, degrees.
+    pub c7_deg: f64,
+    /// OC angle, degrees.
+    pub oc_deg: f64,
+    /// How it was derived.
+    pub derivation: &'static str,
 }
 
 /// Response of `GET /v1/presets`.
@@ -121,6 +151,10 @@ pub struct LimitsOut {
 pub struct PresetsResponse {
     /// Built-in anatomies.
     pub models: Vec<ModelPreset>,
+    /// Built-in head profiles.
+    pub profiles: Vec<ProfileInfo>,
+    /// Nominal postures.
+    pub nominal_postures: Vec<NominalPosture>,
     /// Paper Table II.
     pub subjects: Vec<SubjectInfo>,
     /// Defaults.
@@ -174,8 +208,29 @@ pub async fn presets(State(state): State<AppState>) -> Json<PresetsResponse> {
             tensed_vaf: s.tensed_vaf,
         })
         .collect();
+    let profiles = BuiltinProfile::ALL
+        .into_iter()
+        .map(|b| ProfileInfo {
+            name: b.name(),
+            preset: match b {
+                BuiltinProfile::HumanFace => "human",
+                BuiltinProfile::WoodpeckerBeak => "woodpecker",
+            },
+            vertices: b.profile().vertices().iter().map(|v| [v.x, v.y]).collect(),
+            source: b.source(),
+        })
+        .collect();
+    let nominal_postures = vec![NominalPosture {
+        preset: "woodpecker",
+        c7_deg: WOODPECKER_NOMINAL_DEG.0,
+        oc_deg: WOODPECKER_NOMINAL_DEG.1,
+        derivation: "beak 79° from the vertical trunk, i.e. 11° below horizontal, along the head's anterior axis: \
+                     θ + φ = −11°; lower link assumed leaning back 30° (θ = 30°), so φ = −41° (the paper gives no split)",
+    }];
     Json(PresetsResponse {
         models,
+        profiles,
+        nominal_postures,
         subjects,
         defaults: Defaults {
             model: "human",
@@ -186,6 +241,7 @@ pub async fn presets(State(state): State<AppState>) -> Json<PresetsResponse> {
         limits: LimitsOut {
             max_body_bytes: state.limits.max_body_bytes,
             max_batch: state.limits.max_batch,
+            max_grid_cells: state.limits.max_grid_cells,
         },
     })
 }

@@ -1,0 +1,533 @@
+//! `POST /v1/sweeps`: FRA, FLA and ratio over a C7 × OC grid (paper
+//! Figs. 3, 6), as JSON, CSV, NPY, SVG or PNG.
+
+use axum::{Router, extract::State, http::HeaderMap, response::Response, routing::post};
+use serde::{Deserialize, Serialize};
+use utoipa::{IntoParams, ToSchema};
+
+use crate::{
+    http::{
+        ApiError, ApiResult, AppState,
+        encoding::{self, Format, Rows, csv_num},
+        extract::{ApiJson, ApiQuery},
+        types::{
+            Issues, ModelSpec, PointSpec, ProfileSpec, ResolvedProfile, resolve_direction,
+            resolve_model, resolve_profile,
+        },
+    },
+    model::Direction,
+    render::{self, Heatmap, Marker},
+    study::sweep::{AngleRange, Contact, SweepError, SweepGrids, SweepSpec, sweep},
+};
+
+/// Routes of this module.
+pub fn router() -> Router<AppState> {
+    Router::new().route("/v1/sweeps", post(sweeps))
+}
+
+/// An inclusive grid of angles.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RangeSpec {
+    /// First angle, degrees in [-180, 180].
+    pub from: f64,
+    /// Last angle, degrees in [-180, 180]; may be below `from` (the axis
+    /// then descends).
+    pub to: f64,
+    /// Number of grid points, ends included, ≥ 1 (1: just `from`).
+    pub steps: i64,
+}
+
+/// Plane contact.
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PlaneSpec {
+    /// Unit normal `[nx, ny]` (normalised by the service), world frame,
+    /// pointing from the plane toward the head. `[-1, 0]`: a vertical
+    /// plane in front of the face.
+    pub normal: [f64; 2],
+}
+
+/// Where the force acts: `{"point": <point>}` (fixed on the head) or
+/// `{"plane": {"normal"}, "profile"?}` (in each cell, the profile vertex
+/// deepest toward the plane: minimum `p_world · n`, the first on ties).
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ContactSpec {
+    /// A fixed head point.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub point: Option<PointSpec>,
+    /// A plane.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub plane: Option<PlaneSpec>,
+    /// Plane mode: candidate contact points (default: the model preset's
+    /// built-in profile, `human_face` or `woodpecker_beak`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub profile: Option<ProfileSpec>,
+}
+
+/// Request of `POST /v1/sweeps`.
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SweepRequest {
+    /// The model (default `{"preset": "human"}`).
+    pub model: Option<ModelSpec>,
+    /// Rows: C7 angles.
+    pub c7_deg: RangeSpec,
+    /// Columns: OC angles.
+    pub oc_deg: RangeSpec,
+    /// Point or plane contact.
+    pub contact: ContactSpec,
+    /// Force direction `[ux, uy]`, world frame (normalised). Default: the
+    /// plane normal in plane mode, `[-1, 0]` in point mode.
+    pub direction: Option<[f64; 2]>,
+}
+
+/// Grid whose values an NPY, SVG or PNG response carries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, ToSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum Field {
+    /// FRA, rad/s² per N.
+    Fra,
+    /// FLA, m/s² per N.
+    Fla,
+    /// FRA/FLA, rad/m.
+    Ratio,
+}
+
+/// Query parameters.
+#[derive(Debug, Deserialize, IntoParams)]
+#[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
+pub struct SweepQuery {
+    /// Encoding (else by `Accept`; default JSON): `json`, `csv` (long
+    /// form, one row per cell), `npy` (one grid, shape `[c7 steps, oc
+    /// steps]`), `svg` or `png` (heatmap of one grid).
+    pub format: Option<Format>,
+    /// Grid for `npy`, `svg`, `png`: `fra` (default), `fla`, `ratio`.
+    pub field: Option<Field>,
+}
+
+/// A cell of the grid and its value.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct CellValue {
+    /// C7 angle, degrees.
+    pub c7_deg: f64,
+    /// OC angle, degrees.
+    pub oc_deg: f64,
+    /// FRA there, rad/s² per N (signed).
+    pub fra: f64,
+    /// FLA there, m/s² per N.
+    pub fla: f64,
+    /// Ratio there, rad/m.
+    pub ratio: Option<f64>,
+    /// Plane mode: the contact point, head frame, m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub contact: Option<[f64; 2]>,
+}
+
+/// Extremes of the grid.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct SweepSummaryOut {
+    /// Cell of minimum |FRA|.
+    pub min_abs_fra: CellValue,
+    /// Cell of maximum |FRA|.
+    pub max_abs_fra: CellValue,
+    /// Cell of maximum ratio (`null` if FLA is 0 everywhere).
+    pub max_ratio: Option<CellValue>,
+    /// `max |FRA| / min |FRA|` over the grid (`null` when min is 0).
+    pub fra_span: Option<f64>,
+}
+
+/// What the service resolved.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct SweepSettings {
+    /// `point` or `plane`.
+    pub contact: &'static str,
+    /// Unit force direction, world frame.
+    pub direction: [f64; 2],
+    /// Plane mode: unit normal.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub normal: Option<[f64; 2]>,
+    /// Plane mode: built-in profile name, or `custom`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub profile: Option<String>,
+    /// Point mode: the point, head frame, m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub point: Option<[f64; 2]>,
+    /// Model preset the parameters started from.
+    pub preset: &'static str,
+}
+
+/// Response of `POST /v1/sweeps` (JSON).
+#[derive(Debug, Serialize, ToSchema)]
+pub struct SweepResponse<'a> {
+    /// Row angles (C7), degrees.
+    pub c7_deg: &'a [f64],
+    /// Column angles (OC), degrees.
+    pub oc_deg: &'a [f64],
+    /// FRA, rad/s² per N, `[c7][oc]`.
+    #[schema(value_type = Vec<Vec<f64>>)]
+    pub fra: Rows<'a>,
+    /// FLA, m/s² per N, `[c7][oc]`.
+    #[schema(value_type = Vec<Vec<f64>>)]
+    pub fla: Rows<'a>,
+    /// `|FRA|/FLA`, rad/m, `[c7][oc]`; `null` where FLA = 0.
+    #[schema(value_type = Vec<Vec<Option<f64>>>)]
+    pub ratio: Rows<'a>,
+    /// Plane mode: contact point of each cell, head frame `[x, y]`, m,
+    /// `[c7][oc]`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Option<Vec<Vec<[f64; 2]>>>)]
+    pub contact: Option<ContactRows<'a>>,
+    /// Extremes.
+    pub summary: SweepSummaryOut,
+    /// Resolved settings.
+    pub settings: SweepSettings,
+}
+
+/// Contact points per cell, serialised as `[[[x, y], ...], ...]`.
+#[derive(Debug)]
+pub struct ContactRows<'a> {
+    index: &'a [u32],
+    cols: usize,
+    vertices: &'a [crate::model::HeadPoint],
+}
+
+impl Serialize for ContactRows<'_> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeSeq;
+        let mut outer = s.serialize_seq(Some(self.index.len() / self.cols.max(1)))?;
+        for row in self.index.chunks(self.cols.max(1)) {
+            let pts: Vec<[f64; 2]> = row
+                .iter()
+                .map(|&k| {
+                    let v = self.vertices[k as usize];
+                    [v.x, v.y]
+                })
+                .collect();
+            outer.serialize_element(&pts)?;
+        }
+        outer.end()
+    }
+}
+
+/// A validated sweep.
+struct Prepared {
+    spec: SweepSpec,
+    settings: SweepSettings,
+}
+
+fn range(r: &RangeSpec, base: &str, max_steps: usize, issues: &mut Issues) -> Option<AngleRange> {
+    let from = issues.angle_deg(&format!("{base}/from"), r.from);
+    let to = issues.angle_deg(&format!("{base}/to"), r.to);
+    if r.steps < 1 {
+        issues.push(
+            format!("{base}/steps"),
+            format!("must be at least 1 (got {})", r.steps),
+        );
+        return None;
+    }
+    if r.steps as u64 > max_steps as u64 {
+        issues.push(
+            format!("{base}/steps"),
+            format!(
+                "{} exceeds the grid limit of {max_steps} cells (--max-grid-cells)",
+                r.steps
+            ),
+        );
+        return None;
+    }
+    from?;
+    to?;
+    Some(AngleRange {
+        from: r.from,
+        to: r.to,
+        steps: r.steps as usize,
+    })
+}
+
+fn prepare(req: &SweepRequest, max_cells: usize) -> ApiResult<Prepared> {
+    let mut issues = Issues::default();
+    let model = resolve_model(&req.model, &mut issues);
+    let c7 = range(&req.c7_deg, "/c7_deg", max_cells, &mut issues);
+    let oc = range(&req.oc_deg, "/oc_deg", max_cells, &mut issues);
+    if let (Some(c7), Some(oc)) = (c7, oc) {
+        let cells = c7.steps as u128 * oc.steps as u128;
+        if cells > max_cells as u128 {
+            issues.push(
+                "/c7_deg/steps",
+                format!(
+                    "{} × {} = {cells} cells exceed the synchronous grid limit of {max_cells} (--max-grid-cells)",
+                    c7.steps, oc.steps
+                ),
+            );
+        }
+    }
+    let Some(model) = model else {
+        return issues.finish(None);
+    };
+    let c = &req.contact;
+    let contact = match (&c.point, &c.plane) {
+        (Some(p), None) => {
+            if c.profile.is_some() {
+                issues.push("/contact/profile", "only used with `plane` contact");
+            }
+            p.resolve("/contact/point", &model, &mut issues)
+                .map(|p| (Contact::Point(p), None))
+        }
+        (None, Some(plane)) => {
+            let n = resolve_direction(Some(plane.normal), "/contact/plane/normal", &mut issues);
+            let prof = resolve_profile(c.profile.as_ref(), "/contact/profile", &model, &mut issues);
+            match (n, prof) {
+                (Some(normal), Some(ResolvedProfile { name, profile })) => Some((
+                    Contact::Plane { normal, profile },
+                    Some(name.unwrap_or("custom").to_string()),
+                )),
+                _ => None,
+            }
+        }
+        (Some(_), Some(_)) => {
+            issues.push("/contact", "give either `point` or `plane`, not both");
+            None
+        }
+        (None, None) => {
+            issues.push("/contact", "give `point` or `plane`");
+            None
+        }
+    };
+    let default_dir = match &contact {
+        Some((Contact::Plane { normal, .. }, _)) => *normal,
+        _ => Direction::BACKWARD,
+    };
+    let direction = match req.direction {
+        None => Some(default_dir),
+        Some(d) => resolve_direction(Some(d), "/direction", &mut issues),
+    };
+    issues.finish(Some(()))?;
+    let (Some((contact, profile)), Some(direction), Some(c7), Some(oc)) =
+        (contact, direction, c7, oc)
+    else {
+        return Err(ApiError::internal("sweep validation incomplete"));
+    };
+    let u = direction.unit();
+    let settings = SweepSettings {
+        contact: if profile.is_some() { "plane" } else { "point" },
+        direction: [u.x, u.y],
+        normal: match &contact {
+            Contact::Plane { normal, .. } => Some([normal.unit().x, normal.unit().y]),
+            Contact::Point(_) => None,
+        },
+        profile,
+        point: match &contact {
+            Contact::Point(p) => Some([p.x, p.y]),
+            Contact::Plane { .. } => None,
+        },
+        preset: model.preset.name(),
+    };
+    Ok(Prepared {
+        spec: SweepSpec {
+            anatomy: model.anatomy,
+            c7,
+            oc,
+            contact,
+            direction,
+        },
+        settings,
+    })
+}
+
+fn cell(g: &SweepGrids, spec: &SweepSpec, row: usize, col: usize) -> CellValue {
+    let k = row * g.oc_deg.len() + col;
+    let contact = match (&spec.contact, &g.contact) {
+        (Contact::Plane { profile, .. }, Some(idx)) => {
+            let v = profile.vertices()[idx[k] as usize];
+            Some([v.x, v.y])
+        }
+        _ => None,
+    };
+    CellValue {
+        c7_deg: g.c7_deg[row],
+        oc_deg: g.oc_deg[col],
+        fra: g.fra[k],
+        fla: g.fla[k],
+        ratio: g.ratio[k].is_finite().then_some(g.ratio[k]),
+        contact,
+    }
+}
+
+/// FRA, FLA and ratio over a grid of postures.
+#[utoipa::path(post, path = "/v1/sweeps", tag = "studies",
+    request_body = SweepRequest,
+    params(SweepQuery),
+    responses(
+        (status = 200, description = "The grids. JSON: `SweepResponse`; CSV: `c7_deg,oc_deg,fra,fla,ratio[,contact_x,contact_y]` one row per cell (ratio empty where FLA = 0); NPY: `<f8` array of shape `[c7 steps, oc steps]` of `?field` (NaN where undefined); SVG/PNG: a heatmap of `?field` with the min/max |FRA| cells marked.",
+         body = SweepResponse,
+         content(
+            (SweepResponse = "application/json"),
+            (String = "text/csv"),
+            (Vec<u8> = "application/octet-stream"),
+            (String = "image/svg+xml"),
+            (Vec<u8> = "image/png"),
+         )),
+        (status = 400, description = "Body is not valid JSON", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 406, description = "No offered encoding is acceptable", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Body over the size limit", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Content-Type is not JSON", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid values (including grids over the synchronous limit); `errors` names each field", body = crate::http::error::Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn sweeps(
+    State(state): State<AppState>,
+    ApiQuery(query): ApiQuery<SweepQuery>,
+    headers: HeaderMap,
+    ApiJson(req): ApiJson<SweepRequest>,
+) -> ApiResult<Response> {
+    let format = encoding::negotiate(
+        query.format,
+        &headers,
+        &[
+            Format::Json,
+            Format::Csv,
+            Format::Npy,
+            Format::Svg,
+            Format::Png,
+        ],
+    )?;
+    let field = query.field.unwrap_or(Field::Fra);
+    let max_cells = state.limits.max_grid_cells;
+    state
+        .blocking(move || {
+            let p = prepare(&req, max_cells)?;
+            let grids = sweep(&p.spec, &|| false).map_err(|e| match e {
+                SweepError::Singular { .. } => ApiError::invalid_field("/model", e.to_string()),
+                SweepError::Cancelled => ApiError::busy(1, "the sweep was cancelled"),
+            })?;
+            metrics::counter!("headneck_sweep_cells_total").increment(grids.fra.len() as u64);
+            encode(&p, &grids, format, field)
+        })
+        .await
+}
+
+fn encode(p: &Prepared, g: &SweepGrids, format: Format, field: Field) -> ApiResult<Response> {
+    let nc = g.oc_deg.len();
+    let s = g.summary();
+    let values = match field {
+        Field::Fra => &g.fra,
+        Field::Fla => &g.fla,
+        Field::Ratio => &g.ratio,
+    };
+    match format {
+        Format::Json => {
+            let summary = SweepSummaryOut {
+                min_abs_fra: cell(g, &p.spec, s.min_abs_fra.row, s.min_abs_fra.col),
+                max_abs_fra: cell(g, &p.spec, s.max_abs_fra.row, s.max_abs_fra.col),
+                max_ratio: s.max_ratio.map(|e| cell(g, &p.spec, e.row, e.col)),
+                fra_span: (s.min_abs_fra.value != 0.0)
+                    .then(|| s.max_abs_fra.value.abs() / s.min_abs_fra.value.abs()),
+            };
+            let contact = match (&p.spec.contact, &g.contact) {
+                (Contact::Plane { profile, .. }, Some(index)) => Some(ContactRows {
+                    index,
+                    cols: nc,
+                    vertices: profile.vertices(),
+                }),
+                _ => None,
+            };
+            encoding::json(&SweepResponse {
+                c7_deg: &g.c7_deg,
+                oc_deg: &g.oc_deg,
+                fra: Rows {
+                    data: &g.fra,
+                    cols: nc,
+                },
+                fla: Rows {
+                    data: &g.fla,
+                    cols: nc,
+                },
+                ratio: Rows {
+                    data: &g.ratio,
+                    cols: nc,
+                },
+                contact,
+                summary,
+                settings: p.settings.clone(),
+            })
+        }
+        Format::Csv => {
+            let plane = g.contact.is_some();
+            let mut out = String::with_capacity(g.fra.len() * 64);
+            out.push_str("c7_deg,oc_deg,fra,fla,ratio");
+            if plane {
+                out.push_str(",contact_x,contact_y");
+            }
+            out.push('\n');
+            for i in 0..g.c7_deg.len() {
+                for j in 0..nc {
+                    let k = i * nc + j;
+                    out.push_str(&format!(
+                        "{},{},{},{},{}",
+                        g.c7_deg[i],
+                        g.oc_deg[j],
+                        csv_num(g.fra[k]),
+                        csv_num(g.fla[k]),
+                        csv_num(g.ratio[k])
+                    ));
+                    if let (Some(idx), Contact::Plane { profile, .. }) =
+                        (&g.contact, &p.spec.contact)
+                    {
+                        let v = profile.vertices()[idx[k] as usize];
+                        out.push_str(&format!(",{},{}", v.x, v.y));
+                    }
+                    out.push('\n');
+                }
+            }
+            Ok(encoding::body(Format::Csv, out.into_bytes()))
+        }
+        Format::Npy => {
+            let bytes =
+                render::npy_f64(&[g.c7_deg.len(), nc], values).map_err(ApiError::internal)?;
+            Ok(encoding::body(Format::Npy, bytes))
+        }
+        Format::Svg | Format::Png => {
+            let (label, diverging) = match field {
+                Field::Fra => ("FRA (rad/s² per N)", true),
+                Field::Fla => ("FLA (m/s² per N)", false),
+                Field::Ratio => ("|FRA|/FLA (rad/m)", false),
+            };
+            let markers = vec![
+                Marker {
+                    x: s.min_abs_fra.oc_deg,
+                    y: s.min_abs_fra.c7_deg,
+                    label: format!("min |FRA| {:.3}", s.min_abs_fra.value.abs()),
+                },
+                Marker {
+                    x: s.max_abs_fra.oc_deg,
+                    y: s.max_abs_fra.c7_deg,
+                    label: format!("max |FRA| {:.3}", s.max_abs_fra.value.abs()),
+                },
+            ];
+            let title = match &p.settings.profile {
+                Some(name) => format!("{label} — plane contact, profile {name}"),
+                None => format!("{label} — fixed point"),
+            };
+            let h = Heatmap {
+                title: &title,
+                x: &g.oc_deg,
+                y: &g.c7_deg,
+                x_label: "OC angle φ (deg)",
+                y_label: "C7 angle θ (deg)",
+                values,
+                colorbar_label: label,
+                diverging,
+                markers: &markers,
+            };
+            if format == Format::Svg {
+                let svg = render::heatmap_svg(&h).map_err(ApiError::internal)?;
+                Ok(encoding::body(Format::Svg, svg.into_bytes()))
+            } else {
+                let png = render::heatmap_png(&h).map_err(ApiError::internal)?;
+                Ok(encoding::body(Format::Png, png))
+            }
+        }
+    }
+}

@@ -1,0 +1,281 @@
+//! Time integration behind a small trait, so the engine can be swapped.
+//!
+//! The default engine is the adaptive Dormand–Prince 5(4) method (DOPRI5,
+//! 4th-order continuous extension for dense output) of the
+//! `differential-equations` crate. (Its DOP853 was tried first: its steps
+//! are accurate but its dense output is not — 7.5e-7 error on a unit
+//! oscillator at rtol 1e-10, against 6.5e-9 for DOPRI5; see the test
+//! below.) The driver here restarts it at every
+//! force breakpoint (where the load or its derivative jumps, MODEL.md §5),
+//! never lets a step cross one, and reads the state at the sample times
+//! from the dense output. The state is a fixed-size 6-vector: no heap
+//! allocation per step.
+
+use differential_equations::{
+    interpolate::Interpolation,
+    methods::ExplicitRungeKutta,
+    ode::{ODE, OrdinaryNumericalMethod},
+};
+use nalgebra::SVector;
+
+/// State `[θ, φ, x, θ̇, φ̇, ẋ]` (rad, m, rad/s, m/s).
+pub type State = SVector<f64, 6>;
+
+/// Right-hand side `ẏ = f(t, y)`.
+pub trait Rhs {
+    /// Derivative of the state at time `t`, s.
+    fn rhs(&self, t: f64, y: &State) -> State;
+}
+
+/// Tolerances and bounds of an integration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tolerances {
+    /// Relative tolerance per step.
+    pub rtol: f64,
+    /// Absolute tolerance per step (rad, m, rad/s, m/s alike).
+    pub atol: f64,
+    /// Most accepted-or-rejected steps over the whole integration.
+    pub max_steps: usize,
+}
+
+impl Default for Tolerances {
+    /// `rtol = 1e-9`, `atol = 1e-11`: every trace of the MuJoCo/SciPy
+    /// oracle within 3.4e-7 of its peak (the target is 1e-6; rtol 1e-8
+    /// misses it at 1.3e-6, rtol 1e-10 reaches 7.6e-8 at 1.6× the steps),
+    /// about 330 steps for a 300 ms laboratory impact.
+    fn default() -> Self {
+        Tolerances {
+            rtol: 1e-9,
+            atol: 1e-11,
+            max_steps: 200_000,
+        }
+    }
+}
+
+/// Integration statistics.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Stats {
+    /// Steps attempted (accepted and rejected).
+    pub steps: usize,
+    /// Right-hand-side evaluations.
+    pub evaluations: usize,
+    /// Restarts at breakpoints.
+    pub pieces: usize,
+}
+
+/// Why an integration stopped early.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum IntegrateError {
+    /// More than `max_steps` steps were needed.
+    #[error("the integration needed more than {0} steps")]
+    TooManySteps(usize),
+    /// The step size collapsed or the state became non-finite.
+    #[error("the integration failed at t = {t} s: {reason}")]
+    Failed {
+        /// Time, s.
+        t: f64,
+        /// Engine message.
+        reason: String,
+    },
+    /// Stopped by the caller (cancelled or out of time).
+    #[error("stopped: {0}")]
+    Stopped(&'static str),
+}
+
+/// An ODE integrator.
+pub trait Integrator {
+    /// Integrate `y' = f(t, y)` from `(0, y0)` to `times.last()`,
+    /// restarting at each of `breaks` (sorted), and call `out(i, y)` at
+    /// every `times[i]` (sorted, starting at or after 0) in order.
+    /// `stop()` is polled every few steps; returning `Some(reason)` ends
+    /// the integration.
+    fn integrate<F: Rhs>(
+        &self,
+        f: &F,
+        y0: State,
+        breaks: &[f64],
+        times: &[f64],
+        out: &mut dyn FnMut(usize, &State),
+        stop: &dyn Fn() -> Option<&'static str>,
+    ) -> Result<Stats, IntegrateError>;
+}
+
+/// DOPRI5 from `differential-equations`.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Dopri5 {
+    /// Tolerances.
+    pub tol: Tolerances,
+}
+
+/// The engine's state type: a plain array (the engine links its own
+/// nalgebra version, so our `SVector` is converted at the boundary).
+type Raw = [f64; 6];
+
+struct Adapter<'a, F: Rhs>(&'a F, std::cell::Cell<usize>);
+
+impl<F: Rhs> ODE<f64, Raw> for Adapter<'_, F> {
+    fn diff(&self, t: f64, y: &Raw, dydt: &mut Raw) {
+        self.1.set(self.1.get() + 1);
+        *dydt = self.0.rhs(t, &State::from(*y)).into();
+    }
+}
+
+impl Integrator for Dopri5 {
+    fn integrate<F: Rhs>(
+        &self,
+        f: &F,
+        y0: State,
+        breaks: &[f64],
+        times: &[f64],
+        out: &mut dyn FnMut(usize, &State),
+        stop: &dyn Fn() -> Option<&'static str>,
+    ) -> Result<Stats, IntegrateError> {
+        let Some(&t_end) = times.last() else {
+            return Ok(Stats::default());
+        };
+        let ode = Adapter(f, std::cell::Cell::new(0));
+        let mut stats = Stats::default();
+        let mut y = y0;
+        let mut next = 0; // next sample index
+        while next < times.len() && times[next] <= 0.0 {
+            out(next, &y);
+            next += 1;
+        }
+        // Piece boundaries: breakpoints strictly inside (0, t_end), then t_end.
+        let mut bounds: Vec<f64> = breaks
+            .iter()
+            .copied()
+            .filter(|&b| b > 0.0 && b < t_end)
+            .collect();
+        bounds.push(t_end);
+        let mut a = 0.0;
+        for &b in &bounds {
+            if b <= a {
+                continue;
+            }
+            stats.pieces += 1;
+            let mut m = ExplicitRungeKutta::dopri5()
+                .rtol(self.tol.rtol)
+                .atol(self.tol.atol);
+            let raw: Raw = y.into();
+            m.init(&ode, a, b, &raw).map_err(|e| fail(a, e))?;
+            loop {
+                let t = m.t();
+                let left = b - t;
+                if left <= 8.0 * f64::EPSILON * b.abs() {
+                    break;
+                }
+                if m.h() > left {
+                    m.set_h(left);
+                }
+                stats.steps += 1;
+                if stats.steps > self.tol.max_steps {
+                    return Err(IntegrateError::TooManySteps(self.tol.max_steps));
+                }
+                if stats.steps % 64 == 0
+                    && let Some(reason) = stop()
+                {
+                    return Err(IntegrateError::Stopped(reason));
+                }
+                m.step(&ode).map_err(|e| fail(m.t(), e))?;
+                let t_now = m.t();
+                if !m.y().iter().all(|v| v.is_finite()) {
+                    return Err(IntegrateError::Failed {
+                        t: t_now,
+                        reason: "the state became non-finite".into(),
+                    });
+                }
+                // Emit samples reached by this step (strictly before the
+                // piece end when the step stopped short of it).
+                while next < times.len() && times[next] <= t_now && times[next] < b {
+                    let ts = times[next];
+                    let ys: Raw = if ts == t_now {
+                        *m.y()
+                    } else {
+                        m.interpolate(ts).map_err(|e| fail(ts, e))?
+                    };
+                    out(next, &State::from(ys));
+                    next += 1;
+                }
+            }
+            y = State::from(*m.y());
+            while next < times.len() && times[next] <= b {
+                out(next, &y);
+                next += 1;
+            }
+            a = b;
+        }
+        stats.evaluations = ode.1.get();
+        Ok(stats)
+    }
+}
+
+fn fail<E: std::fmt::Debug>(t: f64, e: E) -> IntegrateError {
+    let reason = format!("{e:?}");
+    let reason = reason.split(" {").next().unwrap_or("error").to_string();
+    IntegrateError::Failed { t, reason }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Undamped unit oscillator: closed form `x = cos t`.
+    struct Osc;
+    impl Rhs for Osc {
+        fn rhs(&self, _t: f64, y: &State) -> State {
+            let mut d = State::zeros();
+            d[0] = y[3];
+            d[3] = -y[0];
+            d
+        }
+    }
+
+    #[test]
+    fn integrates_an_oscillator_to_tolerance_with_dense_output() {
+        let mut y0 = State::zeros();
+        y0[0] = 1.0;
+        let times: Vec<f64> = (0..=1000).map(|i| i as f64 * 0.01).collect();
+        let mut worst: f64 = 0.0;
+        let mut seen = 0;
+        let tol = Tolerances {
+            rtol: 1e-10,
+            atol: 1e-12,
+            ..Tolerances::default()
+        };
+        let stats = Dopri5 { tol }
+            .integrate(
+                &Osc,
+                y0,
+                &[0.5, 3.3333, 7.0],
+                &times,
+                &mut |i, y| {
+                    assert_eq!(i, seen);
+                    seen += 1;
+                    worst = worst.max((y[0] - times[i].cos()).abs());
+                },
+                &|| None,
+            )
+            .unwrap();
+        assert_eq!(seen, times.len());
+        // Dense output between steps of ~0.03 s: 4th-order accurate.
+        assert!(worst < 2e-8, "{worst}");
+        assert_eq!(stats.pieces, 4);
+    }
+
+    #[test]
+    fn step_limit_and_stop_are_honoured() {
+        let mut y0 = State::zeros();
+        y0[0] = 1.0;
+        let times = [0.0, 1000.0];
+        let tol = Tolerances {
+            max_steps: 10,
+            ..Tolerances::default()
+        };
+        let e = Dopri5 { tol }.integrate(&Osc, y0, &[], &times, &mut |_, _| {}, &|| None);
+        assert_eq!(e, Err(IntegrateError::TooManySteps(10)));
+        let e = Dopri5::default()
+            .integrate(&Osc, y0, &[], &times, &mut |_, _| {}, &|| Some("cancelled"));
+        assert_eq!(e, Err(IntegrateError::Stopped("cancelled")));
+    }
+}

@@ -1,0 +1,258 @@
+//! Kinematic injury metrics of sagittal head motion (MODEL.md §7).
+
+/// Standard gravity, m/s², for accelerations in g (ISO 80000-3).
+pub const G0: f64 = 9.80665;
+
+/// BrIC critical sagittal angular velocity (Takhounts et al. 2013,
+/// `ω_ycr`), rad/s.
+pub const BRIC_OMEGA_CRIT: f64 = 56.45;
+
+/// DAMAGE oscillator stiffness (Gabler, Crandall & Panzer 2018), s⁻².
+pub const DAMAGE_K: f64 = 23493.0;
+/// DAMAGE oscillator damping, s⁻¹: `5.9148e-3 · k`.
+pub const DAMAGE_C: f64 = 5.9148e-3 * DAMAGE_K;
+/// DAMAGE scale factor `β`.
+pub const DAMAGE_BETA: f64 = 2.9903;
+
+/// Rowson & Duma (2013) combined-probability coefficients
+/// `β₀, β₁ (1/g), β₂ (s²/rad), β₃`.
+pub const CP_COEFFS: [f64; 4] = [-10.2, 0.0433, 0.000873, -9.2e-7];
+
+/// A peak of a signal: the value with the largest magnitude and its time.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Peak {
+    /// Signed value at the peak (units of the signal).
+    pub value: f64,
+    /// Time of the peak, s.
+    pub time: f64,
+}
+
+/// HIC with the window that attains it.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Hic {
+    /// HIC value (dimensionless, accelerations in g, time in s).
+    pub value: f64,
+    /// Window start, s.
+    pub t1: f64,
+    /// Window end, s.
+    pub t2: f64,
+}
+
+/// Injury metrics; each present when its inputs are.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Metrics {
+    /// Largest |angular velocity|, rad/s.
+    pub peak_angular_velocity: Option<Peak>,
+    /// Largest |angular acceleration|, rad/s².
+    pub peak_angular_acceleration: Option<Peak>,
+    /// Largest resultant linear acceleration, m/s².
+    pub peak_linear_acceleration: Option<Peak>,
+    /// HIC over windows up to 15 ms.
+    pub hic15: Option<Hic>,
+    /// HIC over windows up to 36 ms.
+    pub hic36: Option<Hic>,
+    /// Sagittal BrIC, `|ω|max / 56.45 rad/s`.
+    pub bric: Option<f64>,
+    /// Sagittal DAMAGE.
+    pub damage: Option<f64>,
+    /// Rowson–Duma combined concussion probability, 0–1.
+    pub concussion_probability: Option<f64>,
+}
+
+/// Sample with the largest magnitude (first on ties); `None` if empty.
+pub fn peak(t: &[f64], v: &[f64]) -> Option<Peak> {
+    let mut best: Option<usize> = None;
+    for (i, x) in v.iter().enumerate() {
+        if best.is_none_or(|b| x.abs() > v[b].abs()) {
+            best = Some(i);
+        }
+    }
+    best.map(|i| Peak {
+        value: v[i],
+        time: t[i],
+    })
+}
+
+/// HIC (MODEL.md §7): the maximum over sample pairs `t₁ < t₂` with
+/// `t₂ − t₁ ≤ window` of `(t₂−t₁)·[∫a dt / (t₂−t₁)]^2.5`, `a` the resultant
+/// acceleration in g, the integral by the trapezoid rule on the samples.
+/// Exact over all sample pairs (O(n · samples per window)).
+pub fn hic(t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
+    let n = t.len().min(a_g.len());
+    if n < 2 {
+        return None;
+    }
+    let mut s = vec![0.0; n];
+    for i in 1..n {
+        s[i] = s[i - 1] + 0.5 * (a_g[i] + a_g[i - 1]) * (t[i] - t[i - 1]);
+    }
+    let mut best = Hic::default();
+    for i in 0..n {
+        for j in i + 1..n {
+            let dt = t[j] - t[i];
+            if dt > window * (1.0 + 1e-12) {
+                break;
+            }
+            let ds = s[j] - s[i];
+            if ds <= 0.0 {
+                continue;
+            }
+            // dt·(ds/dt)^2.5 = ds²·√ds / (dt·√dt)
+            let v = ds * ds * ds.sqrt() / (dt * dt.sqrt());
+            if v > best.value {
+                best = Hic {
+                    value: v,
+                    t1: t[i],
+                    t2: t[j],
+                };
+            }
+        }
+    }
+    Some(best)
+}
+
+/// DAMAGE along one axis: `δ̈ + c δ̇ + k δ = α(t)` from rest, integrated by
+/// Newmark-β (average acceleration, γ = ½, β = ¼, unconditionally stable)
+/// on the samples with α linear between them; `DAMAGE = 2.9903·max|δ|`.
+pub fn damage(t: &[f64], alpha: &[f64]) -> Option<f64> {
+    let n = t.len().min(alpha.len());
+    if n < 2 {
+        return None;
+    }
+    let (k, c) = (DAMAGE_K, DAMAGE_C);
+    let (gamma, beta) = (0.5, 0.25);
+    let (mut d, mut v) = (0.0, 0.0);
+    let mut a = alpha[0];
+    let mut max: f64 = 0.0;
+    for i in 1..n {
+        let dt = t[i] - t[i - 1];
+        let pred_v = v + dt * (1.0 - gamma) * a;
+        let pred_d = d + dt * v + dt * dt * (0.5 - beta) * a;
+        let a_new =
+            (alpha[i] - c * pred_v - k * pred_d) / (1.0 + c * gamma * dt + k * beta * dt * dt);
+        v = pred_v + dt * gamma * a_new;
+        d = pred_d + dt * dt * beta * a_new;
+        a = a_new;
+        max = max.max(d.abs());
+    }
+    Some(DAMAGE_BETA * max)
+}
+
+/// Rowson & Duma (2013) combined probability from peak linear
+/// acceleration `a_g` (g) and peak angular acceleration `alpha` (rad/s²).
+pub fn concussion_probability(a_g: f64, alpha: f64) -> f64 {
+    let [b0, b1, b2, b3] = CP_COEFFS;
+    1.0 / (1.0 + (-(b0 + b1 * a_g + b2 * alpha + b3 * a_g * alpha)).exp())
+}
+
+/// All metrics whose inputs are given: `omega` (rad/s), `alpha`
+/// (rad/s²), `lin` (resultant linear acceleration, m/s²) at times `t` (s).
+pub fn kinematic_metrics(
+    t: &[f64],
+    omega: Option<&[f64]>,
+    alpha: Option<&[f64]>,
+    lin: Option<&[f64]>,
+) -> Metrics {
+    let mut m = Metrics::default();
+    if let Some(w) = omega {
+        m.peak_angular_velocity = peak(t, w);
+        m.bric = m
+            .peak_angular_velocity
+            .map(|p| p.value.abs() / BRIC_OMEGA_CRIT);
+    }
+    if let Some(a) = alpha {
+        m.peak_angular_acceleration = peak(t, a);
+        m.damage = damage(t, a);
+    }
+    if let Some(l) = lin {
+        m.peak_linear_acceleration = peak(t, l).map(|p| Peak {
+            value: p.value.abs(),
+            time: p.time,
+        });
+        let g: Vec<f64> = l.iter().map(|x| x.abs() / G0).collect();
+        m.hic15 = hic(t, &g, 0.015);
+        m.hic36 = hic(t, &g, 0.036);
+    }
+    if let (Some(pa), Some(pl)) = (m.peak_angular_acceleration, m.peak_linear_acceleration) {
+        m.concussion_probability = Some(concussion_probability(pl.value / G0, pa.value.abs()));
+    }
+    m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A rectangular pulse of `A` g lasting `D ≤ window`: HIC = D·A^2.5.
+    #[test]
+    fn hic_of_a_rectangular_pulse_is_closed_form() {
+        let dt = 1e-4;
+        let t: Vec<f64> = (0..2000).map(|i| i as f64 * dt).collect();
+        let a: Vec<f64> = t
+            .iter()
+            .map(|&x| if (0.05..0.06).contains(&x) { 80.0 } else { 0.0 })
+            .collect();
+        let h = hic(&t, &a, 0.015).unwrap();
+        // The trapezoid ramps at the pulse edges (one sample each) make the
+        // sampled pulse a trapezoid: compare with its exact maximum.
+        let expected = 0.01 * 80f64.powf(2.5);
+        assert!(
+            (h.value - expected).abs() / expected < 0.02,
+            "{} vs {expected}",
+            h.value
+        );
+    }
+
+    /// Against brute force on a smooth half-sine pulse: the same maximum
+    /// from an independent O(n²) search with `powf`.
+    #[test]
+    fn hic_matches_brute_force_on_a_half_sine() {
+        let dt = 2e-4;
+        let t: Vec<f64> = (0..600).map(|i| i as f64 * dt).collect();
+        let a: Vec<f64> = t
+            .iter()
+            .map(|&x| {
+                if x < 0.03 {
+                    120.0 * (std::f64::consts::PI * x / 0.03).sin()
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        for w in [0.015, 0.036] {
+            let h = hic(&t, &a, w).unwrap();
+            let mut best: f64 = 0.0;
+            for i in 0..t.len() {
+                for j in i + 1..t.len() {
+                    let d = t[j] - t[i];
+                    if d > w + 1e-12 {
+                        continue;
+                    }
+                    let integral: f64 = (i..j).map(|k| 0.5 * (a[k] + a[k + 1]) * dt).sum();
+                    best = best.max(d * (integral / d).powf(2.5));
+                }
+            }
+            assert!(
+                (h.value - best).abs() <= 1e-9 * best,
+                "{} vs {best}",
+                h.value
+            );
+        }
+    }
+
+    #[test]
+    fn bric_and_probability() {
+        let t = [0.0, 0.001, 0.002];
+        let m = kinematic_metrics(
+            &t,
+            Some(&[0.0, -56.45, 10.0]),
+            Some(&[0.0, 5000.0, 0.0]),
+            Some(&[0.0, 981.0, 0.0]),
+        );
+        assert!((m.bric.unwrap() - 1.0).abs() < 1e-15);
+        let cp = m.concussion_probability.unwrap();
+        let x = -10.2 + 0.0433 * (981.0 / G0) + 0.000873 * 5000.0 - 9.2e-7 * (981.0 / G0) * 5000.0;
+        assert!((cp - 1.0 / (1.0 + (-x).exp())).abs() < 1e-15);
+        assert!(kinematic_metrics(&t, None, None, None).damage.is_none());
+    }
+}

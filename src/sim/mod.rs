@@ -1,0 +1,12 @@
+//! Impact simulation (MODEL.md §3, §5) and kinematic injury metrics
+//! (MODEL.md §7). Plain functions on plain types; no HTTP.
+
+pub mod force;
+pub mod impact;
+pub mod integrate;
+pub mod metrics;
+
+pub use force::{ForceError, ForceProfile};
+pub use impact::{ImpactSpec, ImpactTrace, Preload, SimError, simulate};
+pub use integrate::{Integrator, Tolerances};
+pub use metrics::{Metrics, Peak, damage, hic, kinematic_metrics};

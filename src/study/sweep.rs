@@ -1,0 +1,340 @@
+//! FRA, FLA and ratio over a grid of C7 × OC angles (paper Figs. 3, 6).
+//!
+//! The kernel is parallel over rows (C7 angles) with rayon. Sines and
+//! cosines of every grid angle are computed once per request; each cell
+//! builds its pose by angle addition, so the inner loop has no
+//! trigonometric calls and no allocation. Every cell is computed by the
+//! same sequential code whatever the pool size, so results are bitwise
+//! identical for any thread count.
+
+use rayon::prelude::*;
+
+use crate::model::{Anatomy, Direction, HeadPoint, Pose, Profile, point_admittance};
+
+/// An inclusive range of angles: `steps` points from `from` to `to`, ends
+/// included (`steps = 1`: just `from`). Degrees.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AngleRange {
+    /// First angle, degrees.
+    pub from: f64,
+    /// Last angle, degrees (may be below `from`: the grid then descends).
+    pub to: f64,
+    /// Number of points, ≥ 1.
+    pub steps: usize,
+}
+
+impl AngleRange {
+    /// The `i`-th angle, degrees.
+    #[inline]
+    pub fn at(&self, i: usize) -> f64 {
+        if self.steps <= 1 {
+            self.from
+        } else if i + 1 == self.steps {
+            self.to
+        } else {
+            self.from + (self.to - self.from) * (i as f64 / (self.steps - 1) as f64)
+        }
+    }
+
+    /// All angles, degrees.
+    pub fn values(&self) -> Vec<f64> {
+        (0..self.steps).map(|i| self.at(i)).collect()
+    }
+}
+
+/// Where the force acts in each cell.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Contact {
+    /// A fixed head point.
+    Point(HeadPoint),
+    /// The profile vertex deepest toward a plane with unit normal `normal`
+    /// (from the plane toward the head).
+    Plane {
+        /// Plane normal.
+        normal: Direction,
+        /// Candidate contact points.
+        profile: Profile,
+    },
+}
+
+/// A sweep request in domain terms.
+#[derive(Debug, Clone)]
+pub struct SweepSpec {
+    /// Model.
+    pub anatomy: Anatomy,
+    /// C7 angles (rows).
+    pub c7: AngleRange,
+    /// OC angles (columns).
+    pub oc: AngleRange,
+    /// Point or plane contact.
+    pub contact: Contact,
+    /// Force direction; with plane contact `None` means the plane normal.
+    pub direction: Direction,
+}
+
+/// Grids of a sweep, row-major `[c7][oc]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepGrids {
+    /// Rows: C7 angles, degrees.
+    pub c7_deg: Vec<f64>,
+    /// Columns: OC angles, degrees.
+    pub oc_deg: Vec<f64>,
+    /// FRA, rad/s² per N.
+    pub fra: Vec<f64>,
+    /// FLA, m/s² per N.
+    pub fla: Vec<f64>,
+    /// `|FRA|/FLA`, rad/m; NaN where FLA = 0.
+    pub ratio: Vec<f64>,
+    /// Plane mode: the contact vertex index of each cell.
+    pub contact: Option<Vec<u32>>,
+}
+
+/// A grid cell's location and value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Extremum {
+    /// C7 angle, degrees.
+    pub c7_deg: f64,
+    /// OC angle, degrees.
+    pub oc_deg: f64,
+    /// The value there.
+    pub value: f64,
+    /// Row index.
+    pub row: usize,
+    /// Column index.
+    pub col: usize,
+}
+
+/// Summary of a sweep.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SweepSummary {
+    /// Minimum |FRA| (the value reported is the signed FRA there).
+    pub min_abs_fra: Extremum,
+    /// Maximum |FRA| (signed FRA).
+    pub max_abs_fra: Extremum,
+    /// Maximum ratio, rad/m (`None` if every cell has FLA = 0).
+    pub max_ratio: Option<Extremum>,
+}
+
+/// Failure of a sweep.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SweepError {
+    /// The mass matrix was not positive definite in some cell.
+    #[error("the mass matrix is not positive definite at C7 {c7_deg}°, OC {oc_deg}°")]
+    Singular {
+        /// Where.
+        c7_deg: f64,
+        /// Where.
+        oc_deg: f64,
+    },
+    /// Cancelled by the caller.
+    #[error("cancelled")]
+    Cancelled,
+}
+
+/// Evaluate a sweep on the current rayon pool. `cancel` is polled once
+/// per row.
+pub fn sweep(
+    spec: &SweepSpec,
+    cancel: &(dyn Fn() -> bool + Sync),
+) -> Result<SweepGrids, SweepError> {
+    let (nr, nc) = (spec.c7.steps, spec.oc.steps);
+    let c7_deg = spec.c7.values();
+    let oc_deg = spec.oc.values();
+    let row_trig: Vec<(f64, f64)> = c7_deg.iter().map(|d| d.to_radians().sin_cos()).collect();
+    let col_trig: Vec<(f64, f64)> = oc_deg.iter().map(|d| d.to_radians().sin_cos()).collect();
+    let mut fra = vec![0.0; nr * nc];
+    let mut fla = vec![0.0; nr * nc];
+    let mut ratio = vec![0.0; nr * nc];
+    let plane = matches!(spec.contact, Contact::Plane { .. });
+    let mut contact = vec![0u32; if plane { nr * nc } else { 0 }];
+    let contact_rows: Vec<&mut [u32]> = if plane {
+        contact.chunks_mut(nc).collect()
+    } else {
+        (0..nr).map(|_| &mut [][..]).collect()
+    };
+    fra.par_chunks_mut(nc)
+        .zip(fla.par_chunks_mut(nc))
+        .zip(ratio.par_chunks_mut(nc))
+        .zip(contact_rows.into_par_iter())
+        .enumerate()
+        .try_for_each(|(i, (((fra_r, fla_r), ratio_r), contact_r))| {
+            if cancel() {
+                return Err(SweepError::Cancelled);
+            }
+            let (st, ct) = row_trig[i];
+            for j in 0..nc {
+                let (sp, cp) = col_trig[j];
+                let pose = Pose::from_trig(st, ct, sp, cp);
+                let (point, u) = match &spec.contact {
+                    Contact::Point(p) => (*p, spec.direction),
+                    Contact::Plane { normal, profile } => {
+                        let k = profile.contact_index(&pose, normal);
+                        contact_r[j] = k as u32;
+                        (profile.vertices()[k], spec.direction)
+                    }
+                };
+                let a = point_admittance(&spec.anatomy, &pose, &point, &u).ok_or(
+                    SweepError::Singular {
+                        c7_deg: c7_deg[i],
+                        oc_deg: oc_deg[j],
+                    },
+                )?;
+                fra_r[j] = a.fra;
+                fla_r[j] = a.fla;
+                ratio_r[j] = a.ratio().unwrap_or(f64::NAN);
+            }
+            Ok(())
+        })?;
+    Ok(SweepGrids {
+        c7_deg,
+        oc_deg,
+        fra,
+        fla,
+        ratio,
+        contact: plane.then_some(contact),
+    })
+}
+
+impl SweepGrids {
+    /// Min/max |FRA| and max ratio with their configurations (first cell
+    /// in row-major order on ties).
+    pub fn summary(&self) -> SweepSummary {
+        let nc = self.oc_deg.len();
+        let at = |k: usize, value: f64| Extremum {
+            c7_deg: self.c7_deg[k / nc],
+            oc_deg: self.oc_deg[k % nc],
+            value,
+            row: k / nc,
+            col: k % nc,
+        };
+        let (mut kmin, mut kmax) = (0, 0);
+        let mut kr: Option<usize> = None;
+        for k in 0..self.fra.len() {
+            if self.fra[k].abs() < self.fra[kmin].abs() {
+                kmin = k;
+            }
+            if self.fra[k].abs() > self.fra[kmax].abs() {
+                kmax = k;
+            }
+            let r = self.ratio[k];
+            if !r.is_nan() && kr.is_none_or(|b| r > self.ratio[b]) {
+                kr = Some(k);
+            }
+        }
+        SweepSummary {
+            min_abs_fra: at(kmin, self.fra[kmin]),
+            max_abs_fra: at(kmax, self.fra[kmax]),
+            max_ratio: kr.map(|k| at(k, self.ratio[k])),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{BuiltinProfile, Configuration, admittance};
+
+    fn spec(contact: Contact) -> SweepSpec {
+        SweepSpec {
+            anatomy: Anatomy::human(),
+            c7: AngleRange {
+                from: -10.0,
+                to: 10.0,
+                steps: 21,
+            },
+            oc: AngleRange {
+                from: -10.0,
+                to: 10.0,
+                steps: 17,
+            },
+            contact,
+            direction: Direction::BACKWARD,
+        }
+    }
+
+    #[test]
+    fn ranges_include_both_ends() {
+        let r = AngleRange {
+            from: -20.0,
+            to: 20.0,
+            steps: 5,
+        };
+        assert_eq!(r.values(), vec![-20.0, -10.0, 0.0, 10.0, 20.0]);
+        assert_eq!(
+            AngleRange {
+                from: 3.0,
+                to: 9.0,
+                steps: 1
+            }
+            .values(),
+            vec![3.0]
+        );
+        assert_eq!(
+            AngleRange {
+                from: 5.0,
+                to: -5.0,
+                steps: 3
+            }
+            .values(),
+            vec![5.0, 0.0, -5.0]
+        );
+    }
+
+    #[test]
+    fn point_grid_equals_single_evaluations() {
+        let p = HeadPoint { x: 0.09, y: -0.1 };
+        let s = spec(Contact::Point(p));
+        let g = sweep(&s, &|| false).unwrap();
+        for (i, c7) in g.c7_deg.iter().enumerate() {
+            for (j, oc) in g.oc_deg.iter().enumerate() {
+                let a = admittance(
+                    &s.anatomy,
+                    &Configuration::from_degrees(*c7, *oc),
+                    &p,
+                    &s.direction,
+                )
+                .unwrap();
+                let k = i * g.oc_deg.len() + j;
+                // Angle addition vs direct sin/cos of θ+φ: round-off only.
+                assert!((g.fra[k] - a.fra).abs() <= 1e-12 * a.fra.abs().max(1e-3));
+                assert!((g.fla[k] - a.fla).abs() <= 1e-12 * a.fla);
+            }
+        }
+    }
+
+    #[test]
+    fn cancellation_stops_the_sweep() {
+        let s = spec(Contact::Point(HeadPoint::COM));
+        assert_eq!(sweep(&s, &|| true), Err(SweepError::Cancelled));
+    }
+
+    #[test]
+    fn plane_contact_matches_brute_force() {
+        let profile = BuiltinProfile::HumanFace.profile();
+        let normal = Direction::new(-1.0, 0.0).unwrap();
+        let s = spec(Contact::Plane {
+            normal,
+            profile: profile.clone(),
+        });
+        let g = sweep(&s, &|| false).unwrap();
+        let contact = g.contact.as_ref().unwrap();
+        for (i, c7) in g.c7_deg.iter().enumerate() {
+            for (j, oc) in g.oc_deg.iter().enumerate() {
+                let pose = Pose::new(&Configuration::from_degrees(*c7, *oc));
+                let depths: Vec<f64> = profile
+                    .vertices()
+                    .iter()
+                    .map(|v| pose.point_world(&s.anatomy, v).dot(&normal.unit()))
+                    .collect();
+                let min = depths.iter().cloned().fold(f64::INFINITY, f64::min);
+                let k = contact[i * g.oc_deg.len() + j] as usize;
+                // The chosen vertex is (to round-off) the deepest one.
+                assert!(
+                    depths[k] <= min + 1e-12,
+                    "cell ({c7}, {oc}): {} vs {min}",
+                    depths[k]
+                );
+            }
+        }
+    }
+}

@@ -1,0 +1,172 @@
+//! Impact traces against an independent engine: MuJoCo 4.0.1 dynamics
+//! integrated by SciPy's DOP853 at rtol 1e-12 / atol 1e-14, restarted at
+//! every force breakpoint and output sample (`tools/oracle/gen_impacts.py`,
+//! fixtures `tests/fixtures/impacts.json`; the generator measured its own
+//! error below 4e-13 of each trace's peak).
+//!
+//! Tolerance: every sample of every trace within 1e-6 of that trace's
+//! peak |value| (the criterion), at the service's default
+//! integrator tolerances.
+
+use headneck::{
+    model::{Anatomy, AnatomyParams, Configuration, Direction, HeadPoint, JointParams, Torso},
+    sim::{ForceProfile, ImpactSpec, Preload, Tolerances, simulate},
+};
+use serde_json::Value;
+
+const TOL: f64 = 1e-6;
+
+fn f(v: &Value) -> f64 {
+    v.as_f64().expect("number")
+}
+fn vecf(v: &Value) -> Vec<f64> {
+    v.as_array().unwrap().iter().map(f).collect()
+}
+
+fn spec(s: &Value) -> ImpactSpec {
+    let a = &s["anatomy"];
+    let anatomy = Anatomy::new(AnatomyParams {
+        head_mass: f(&a["head_mass"]),
+        body_mass: f(&a["body_mass"]),
+        neck_mass: f(&a["neck_mass"]),
+        lower_link_length: f(&a["lower_link_length"]),
+        upper_link_length: f(&a["upper_link_length"]),
+        head_inertia: f(&a["head_inertia"]),
+        neck_inertia: f(&a["neck_inertia"]),
+        torso: if a["torso"] == "fixed" {
+            Torso::Fixed
+        } else {
+            Torso::Sliding
+        },
+        gravity: f(&a["gravity"]),
+    })
+    .unwrap();
+    let j = &s["joints"];
+    let joints = JointParams {
+        k_c7: f(&j["k_c7"]),
+        k_oc: f(&j["k_oc"]),
+        b_c7: f(&j["b_c7"]),
+        b_oc: f(&j["b_oc"]),
+    };
+    let initial =
+        Configuration::from_degrees(f(&s["initial"]["c7_deg"]), f(&s["initial"]["oc_deg"]));
+    let p = vecf(&s["point_head"]);
+    let fo = &s["force"];
+    let dir = || {
+        let d = vecf(&s["direction"]);
+        Direction::new(d[0], d[1]).unwrap()
+    };
+    let start = fo.get("start").map(f).unwrap_or(0.0);
+    let force = match fo["type"].as_str().unwrap() {
+        "half_sine" => {
+            ForceProfile::half_sine(f(&fo["peak"]), f(&fo["duration"]), start, dir()).unwrap()
+        }
+        "impulse" => {
+            ForceProfile::impulse(f(&fo["impulse"]), f(&fo["duration"]), start, dir()).unwrap()
+        }
+        "trace" => ForceProfile::trace(vecf(&fo["t"]), vecf(&fo["fx"]), vecf(&fo["fy"])).unwrap(),
+        other => panic!("unknown force type {other}"),
+    };
+    ImpactSpec {
+        anatomy,
+        joints,
+        initial,
+        rest: (initial.theta, initial.phi),
+        preload: if s["gravity_preload"].as_bool().unwrap() {
+            Preload::Gravity
+        } else {
+            Preload::None
+        },
+        point: HeadPoint { x: p[0], y: p[1] },
+        force,
+        duration: f(&s["duration"]),
+        sample_rate: f(&s["sample_rate"]),
+        tolerances: Tolerances::default(),
+        time_limit: None,
+    }
+}
+
+fn compare(name: &str, what: &str, ours: &[f64], theirs: &[f64]) -> f64 {
+    assert_eq!(ours.len(), theirs.len(), "{name} {what}: sample count");
+    let peak = theirs.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let err = ours
+        .iter()
+        .zip(theirs)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    let rel = if peak > 0.0 { err / peak } else { err };
+    assert!(
+        rel <= TOL,
+        "{name}: {what} differs by {rel:e} of its peak {peak}"
+    );
+    rel
+}
+
+#[test]
+fn impact_traces_match_mujoco_scipy() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/impacts.json"
+    ))
+    .unwrap();
+    let fx: Value = serde_json::from_str(&text).unwrap();
+    let scenarios = fx["scenarios"].as_array().unwrap();
+    assert!(scenarios.len() >= 8);
+    let mut worst: f64 = 0.0;
+    for s in scenarios {
+        let name = s["name"].as_str().unwrap();
+        let tr = simulate(&spec(s), &|| false).unwrap();
+        let t = vecf(&s["t"]);
+        assert_eq!(tr.t.len(), t.len(), "{name}: samples");
+        for (a, b) in tr.t.iter().zip(&t) {
+            assert!((a - b).abs() < 1e-12);
+        }
+        let q: Vec<Vec<f64>> = s["q"].as_array().unwrap().iter().map(vecf).collect();
+        let col = |k: usize| q.iter().map(|r| r[k]).collect::<Vec<_>>();
+        worst = worst.max(compare(name, "theta", &tr.theta, &col(0)));
+        worst = worst.max(compare(name, "phi", &tr.phi, &col(1)));
+        if q[0].len() == 3 {
+            worst = worst.max(compare(name, "torso x", &tr.torso_x, &col(2)));
+        }
+        worst = worst.max(compare(
+            name,
+            "angular velocity",
+            &tr.angular_velocity,
+            &vecf(&s["angular_velocity"]),
+        ));
+        worst = worst.max(compare(
+            name,
+            "angular acceleration",
+            &tr.angular_acceleration,
+            &vecf(&s["angular_acceleration"]),
+        ));
+        let lin: Vec<Vec<f64>> = s["linear_acceleration"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(vecf)
+            .collect();
+        for k in 0..2 {
+            let ours: Vec<f64> = tr.linear_acceleration.iter().map(|a| a[k]).collect();
+            let theirs: Vec<f64> = lin.iter().map(|a| a[k]).collect();
+            worst = worst.max(compare(name, "linear acceleration", &ours, &theirs));
+        }
+        let fs: Vec<Vec<f64>> = s["force_samples"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(vecf)
+            .collect();
+        let ours: Vec<f64> = tr.force.iter().map(|a| a[0]).collect();
+        compare(
+            name,
+            "force x",
+            &ours,
+            &fs.iter().map(|a| a[0]).collect::<Vec<_>>(),
+        );
+        eprintln!(
+            "{name}: {} steps, {} evaluations",
+            tr.stats.steps, tr.stats.evaluations
+        );
+    }
+    eprintln!("worst difference from MuJoCo+SciPy: {worst:e} of peak");
+}
