@@ -9,7 +9,7 @@
 
 use rayon::prelude::*;
 
-use crate::model::{Anatomy, Direction, HeadPoint, Pose, Profile, point_admittance};
+use crate::model::{Anatomy, Direction, HeadPoint, Pose, Profile, Torso};
 
 /// An inclusive range of angles: `steps` points from `from` to `to`, ends
 /// included (`steps = 1`: just `from`). Degrees.
@@ -152,6 +152,8 @@ pub fn sweep(
     } else {
         (0..nr).map(|_| &mut [][..]).collect()
     };
+    let kernel = Kernel::new(&spec.anatomy, &col_trig);
+    let u = spec.direction.unit();
     fra.par_chunks_mut(nc)
         .zip(fla.par_chunks_mut(nc))
         .zip(ratio.par_chunks_mut(nc))
@@ -164,24 +166,24 @@ pub fn sweep(
             let (st, ct) = row_trig[i];
             for j in 0..nc {
                 let (sp, cp) = col_trig[j];
-                let pose = Pose::from_trig(st, ct, sp, cp);
-                let (point, u) = match &spec.contact {
-                    Contact::Point(p) => (*p, spec.direction),
+                let point = match &spec.contact {
+                    Contact::Point(p) => *p,
                     Contact::Plane { normal, profile } => {
-                        let k = profile.contact_index(&pose, normal);
+                        let k = profile.contact_index(&Pose::from_trig(st, ct, sp, cp), normal);
                         contact_r[j] = k as u32;
-                        (profile.vertices()[k], spec.direction)
+                        profile.vertices()[k]
                     }
                 };
-                let a = point_admittance(&spec.anatomy, &pose, &point, &u).ok_or(
-                    SweepError::Singular {
-                        c7_deg: c7_deg[i],
-                        oc_deg: oc_deg[j],
-                    },
-                )?;
-                fra_r[j] = a.fra;
-                fla_r[j] = a.fla;
-                ratio_r[j] = a.ratio().unwrap_or(f64::NAN);
+                let (f, l) =
+                    kernel
+                        .cell(j, st, ct, &point, u.x, u.y)
+                        .ok_or(SweepError::Singular {
+                            c7_deg: c7_deg[i],
+                            oc_deg: oc_deg[j],
+                        })?;
+                fra_r[j] = f;
+                fla_r[j] = l;
+                ratio_r[j] = if l > 0.0 { f.abs() / l } else { f64::NAN };
             }
             Ok(())
         })?;
@@ -193,6 +195,126 @@ pub fn sweep(
         ratio,
         contact: plane.then_some(contact),
     })
+}
+
+/// Per-column terms of the mass matrix and its `LDLᵀ` factor: `M11`,
+/// `M12` and hence `d1`, `l21`, `d2` depend on the OC angle only.
+#[derive(Debug, Clone, Copy)]
+struct Column {
+    s_phi: f64,
+    c_phi: f64,
+    m12: f64,
+    inv_d1: f64,
+    l21: f64,
+    d2: f64,
+    inv_d2: f64,
+}
+
+/// The sweep's cell kernel: the FRA and FLA of MODEL.md §4 with the
+/// `LDLᵀ` solve unrolled, the column terms precomputed, one division and
+/// one square root per cell. Agrees with [`crate::model::admittance`] to
+/// round-off (tested to 1e-12 relative).
+struct Kernel {
+    cols: Vec<Column>,
+    l: f64,
+    h: f64,
+    m_h: f64,
+    m_n: f64,
+    m33: f64,
+    slide: f64,
+}
+
+impl Kernel {
+    fn new(anat: &Anatomy, col_trig: &[(f64, f64)]) -> Kernel {
+        let (m_h, m_n, l, h) = (anat.m_h(), anat.m_n(), anat.l(), anat.h());
+        let m22 = anat.h_zz() + m_h * h * h;
+        let cols = col_trig
+            .iter()
+            .map(|&(s_phi, c_phi)| {
+                let hl_c = m_h * h * l * c_phi;
+                let m11 = anat.h_zz()
+                    + anat.n_zz()
+                    + m_h * (h * h + l * l)
+                    + 2.0 * hl_c
+                    + 0.25 * m_n * l * l;
+                let m12 = m22 + hl_c;
+                let inv_d1 = 1.0 / m11;
+                let l21 = m12 * inv_d1;
+                let d2 = m22 - l21 * m12;
+                Column {
+                    s_phi,
+                    c_phi,
+                    m12,
+                    inv_d1,
+                    l21,
+                    d2,
+                    inv_d2: 1.0 / d2,
+                }
+            })
+            .collect();
+        let sliding = anat.torso() == Torso::Sliding;
+        Kernel {
+            cols,
+            l,
+            h,
+            m_h,
+            m_n,
+            m33: if sliding { m_h + anat.m_b() + m_n } else { 1.0 },
+            slide: if sliding { 1.0 } else { 0.0 },
+        }
+    }
+
+    /// `(FRA, FLA)` at column `j`, C7 trig `(st, ct)`, head point `p`,
+    /// unit direction `(ux, uy)`. `None` if `M` is not positive definite.
+    #[inline(always)]
+    fn cell(
+        &self,
+        j: usize,
+        st: f64,
+        ct: f64,
+        p: &HeadPoint,
+        ux: f64,
+        uy: f64,
+    ) -> Option<(f64, f64)> {
+        let c = &self.cols[j];
+        let s_psi = st * c.c_phi + ct * c.s_phi;
+        let c_psi = ct * c.c_phi - st * c.s_phi;
+        // Mass-matrix column 3 (zero with a fixed torso) and its factor.
+        let (m13, m23) = (
+            self.slide
+                * (-self.m_h * (self.l * ct + self.h * c_psi) - 0.5 * self.m_n * self.l * ct),
+            self.slide * (-self.m_h * self.h * c_psi),
+        );
+        let l31 = m13 * c.inv_d1;
+        let l32 = (m23 - l31 * c.m12) * c.inv_d2;
+        let d3 = self.m33 - l31 * m13 - l32 * l32 * c.d2;
+        let inv_d3 = 1.0 / d3;
+        if d3.is_nan() || d3 <= 0.0 || !inv_d3.is_finite() || c.d2.is_nan() || c.d2 <= 0.0 {
+            return None;
+        }
+        // Point offset from OC, from C7; Jacobian rows.
+        let dx = -self.h * s_psi + c_psi * p.x - s_psi * p.y;
+        let dy = self.h * c_psi + s_psi * p.x + c_psi * p.y;
+        let rx = -self.l * st + dx;
+        let ry = self.l * ct + dy;
+        // Forward substitution with the unit factor.
+        let w2 = 1.0 - c.l21;
+        let w3 = -l31 - l32 * w2;
+        let a1 = -ry;
+        let a2 = -dy - c.l21 * a1;
+        let a3 = self.slide - l31 * a1 - l32 * a2;
+        let b1 = rx;
+        let b2 = dx - c.l21 * b1;
+        let b3 = -l31 * b1 - l32 * b2;
+        let (i1, i2, i3) = (c.inv_d1, c.inv_d2, inv_d3);
+        let lvw_x = a1 * i1 + a2 * w2 * i2 + a3 * w3 * i3;
+        let lvw_y = b1 * i1 + b2 * w2 * i2 + b3 * w3 * i3;
+        let fra = ux * lvw_x + uy * lvw_y;
+        let (z1, z2, z3) = (ux * a1 + uy * b1, ux * a2 + uy * b2, ux * a3 + uy * b3);
+        let ex = a1 * z1 * i1 + a2 * z2 * i2 + a3 * z3 * i3;
+        let ey = b1 * z1 * i1 + b2 * z2 * i2 + b3 * z3 * i3;
+        Some((fra, (ex * ex + ey * ey).sqrt()))
+    }
 }
 
 impl SweepGrids {
@@ -283,21 +405,37 @@ mod tests {
     #[test]
     fn point_grid_equals_single_evaluations() {
         let p = HeadPoint { x: 0.09, y: -0.1 };
-        let s = spec(Contact::Point(p));
-        let g = sweep(&s, &|| false).unwrap();
-        for (i, c7) in g.c7_deg.iter().enumerate() {
-            for (j, oc) in g.oc_deg.iter().enumerate() {
-                let a = admittance(
-                    &s.anatomy,
-                    &Configuration::from_degrees(*c7, *oc),
-                    &p,
-                    &s.direction,
-                )
-                .unwrap();
-                let k = i * g.oc_deg.len() + j;
-                // Angle addition vs direct sin/cos of θ+φ: round-off only.
-                assert!((g.fra[k] - a.fra).abs() <= 1e-12 * a.fra.abs().max(1e-3));
-                assert!((g.fla[k] - a.fla).abs() <= 1e-12 * a.fla);
+        // Sliding (human) and fixed (woodpecker) torso, two directions.
+        for (anatomy, u) in [
+            (Anatomy::human(), Direction::BACKWARD),
+            (Anatomy::woodpecker(), Direction::new(-0.3, 1.0).unwrap()),
+        ] {
+            let s = SweepSpec {
+                anatomy,
+                direction: u,
+                ..spec(Contact::Point(p))
+            };
+            let g = sweep(&s, &|| false).unwrap();
+            for (i, c7) in g.c7_deg.iter().enumerate() {
+                for (j, oc) in g.oc_deg.iter().enumerate() {
+                    let a = admittance(
+                        &s.anatomy,
+                        &Configuration::from_degrees(*c7, *oc),
+                        &p,
+                        &s.direction,
+                    )
+                    .unwrap();
+                    let k = i * g.oc_deg.len() + j;
+                    // Unrolled kernel and angle addition vs the general
+                    // path: round-off only.
+                    assert!(
+                        (g.fra[k] - a.fra).abs() <= 1e-12 * a.fra.abs().max(1e-3),
+                        "{} vs {}",
+                        g.fra[k],
+                        a.fra
+                    );
+                    assert!((g.fla[k] - a.fla).abs() <= 1e-12 * a.fla);
+                }
             }
         }
     }
