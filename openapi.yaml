@@ -113,6 +113,53 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+  /v1/kinematics/metrics:
+    post:
+      tags:
+      - simulation
+      summary: Injury metrics of measured kinematics.
+      operationId: kinematics_metrics
+      requestBody:
+        description: 'JSON, or `text/csv` with a header row naming the columns: `t` and any of `angular_velocity`, `angular_acceleration`, `linear_acceleration_x` + `linear_acceleration_y` or `linear_acceleration`; one row per sample.'
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/KinematicsRequest'
+          text/csv:
+            schema:
+              type: string
+        required: true
+      responses:
+        '200':
+          description: The metrics object, each metric present when its inputs are
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/MetricsOut'
+        '400':
+          description: Body is not valid JSON or CSV
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body over the size limit
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Content-Type is neither JSON nor CSV
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Invalid values; `errors` names each field (for CSV, `/column/row`)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
   /v1/presets:
     get:
       tags:
@@ -187,6 +234,78 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid values; `errors` names each field
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /v1/simulations:
+    post:
+      tags:
+      - simulation
+      summary: Simulate an impact.
+      operationId: simulations
+      parameters:
+      - name: format
+        in: query
+        description: |-
+          Encoding (else by `Accept`; default JSON): `json`, `csv` (one row
+          per sample), `svg` or `png` (angular velocity and acceleration over
+          time with the force shaded).
+        required: false
+        schema:
+          $ref: '#/components/schemas/Format'
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/SimulationRequest'
+        required: true
+      responses:
+        '200':
+          description: 'The sampled response. CSV columns: `t,c7_deg,oc_deg,torso_x,angular_velocity,angular_acceleration,linear_acceleration_x,linear_acceleration_y,force_x,force_y`. `linear_acceleration` is the head CoM''s kinematic acceleration in the world frame, without gravity: to compare with an accelerometer, add `[0, g]` and rotate into the sensor''s axes.'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SimulationResponse'
+            text/csv:
+              schema:
+                type: string
+            image/svg+xml:
+              schema:
+                type: string
+            image/png:
+              schema:
+                type: array
+                items:
+                  type: integer
+                  format: int32
+                  minimum: 0
+        '400':
+          description: Body is not valid JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '406':
+          description: No offered encoding is acceptable
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body over the size limit
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Content-Type is not JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Invalid values, or over the sample, step or time limits; `errors` names each field
           content:
             application/problem+json:
               schema:
@@ -535,6 +654,74 @@ components:
         message:
           type: string
           description: What is wrong with it.
+    ForceSpec:
+      type: object
+      description: |-
+        The load: `{"type": "half_sine", "peak", "duration", "start"?}`,
+        `{"type": "impulse", "impulse", "duration", "start"?}` or
+        `{"type": "trace", "t", "fx", "fy"}`.
+      required:
+      - type
+      properties:
+        duration:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: Pulse duration, s (half_sine, impulse).
+        fx:
+          type:
+          - array
+          - 'null'
+          items:
+            type: number
+            format: double
+          description: Trace `F_x`, N, world frame.
+        fy:
+          type:
+          - array
+          - 'null'
+          items:
+            type: number
+            format: double
+          description: Trace `F_y`, N, world frame.
+        impulse:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: Impulse `∫F dt`, N·s (impulse).
+        peak:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: Peak force, N (half_sine).
+        start:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: Pulse start, s (default 0).
+        t:
+          type:
+          - array
+          - 'null'
+          items:
+            type: number
+            format: double
+          description: Trace sample times, s, strictly increasing, ≥ 0.
+        type:
+          $ref: '#/components/schemas/ForceType'
+          description: Force type.
+      additionalProperties: false
+    ForceType:
+      type: string
+      description: Force type.
+      enum:
+      - half_sine
+      - impulse
+      - trace
     JointsOut:
       type: object
       description: Joint spring-damper values.
@@ -560,6 +747,90 @@ components:
           type: number
           format: double
           description: OC stiffness, N·m/rad.
+    JointsSpec:
+      type: object
+      description: |-
+        Joint spring-dampers: explicit values, or a subject of paper Table II at
+        an activation level.
+      properties:
+        activation:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: |-
+            Muscle activation in [0, 1] (0 relaxed, 1 tensed; default 0);
+            interpolates every parameter linearly.
+        b_c7:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: C7 damping, N·m·s/rad (≥ 0).
+        b_oc:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: OC damping, N·m·s/rad (≥ 0).
+        k_c7:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: C7 stiffness, N·m/rad (≥ 0).
+        k_oc:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: OC stiffness, N·m/rad (≥ 0).
+        subject:
+          type:
+          - integer
+          - 'null'
+          format: int64
+          description: Subject 1–5 of paper Table II.
+      additionalProperties: false
+    KinematicsRequest:
+      type: object
+      description: Measured sagittal kinematics.
+      required:
+      - t
+      properties:
+        angular_acceleration:
+          type:
+          - array
+          - 'null'
+          items:
+            type: number
+            format: double
+          description: |-
+            Head angular acceleration, rad/s² (for DAMAGE, the probability and
+            its peak).
+        angular_velocity:
+          type:
+          - array
+          - 'null'
+          items:
+            type: number
+            format: double
+          description: Head angular velocity, rad/s (for BrIC and its peak).
+        linear_acceleration:
+          type:
+          - array
+          - 'null'
+          items: {}
+          description: |-
+            Head-CoM linear acceleration, m/s²: `[[ax, ay], ...]` components or
+            `[a, ...]` resultant (for HIC, the probability and its peak).
+        t:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Sample times, s, strictly increasing.
+      additionalProperties: false
     LandmarkInfo:
       type: object
       description: A named head point.
@@ -600,6 +871,83 @@ components:
           type: integer
           description: Most cells in a synchronous sweep.
           minimum: 0
+    MetricsOut:
+      type: object
+      description: Injury metrics (MODEL.md §7), each present when its inputs are.
+      properties:
+        bric:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: 'Sagittal BrIC: `|ω|max / 56.45 rad/s` (Takhounts et al. 2013).'
+        concussion_probability:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: |-
+            Rowson & Duma (2013) combined concussion probability, 0–1, from the
+            peak linear (g) and angular (rad/s²) accelerations.
+        damage:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: |-
+            Sagittal DAMAGE (Gabler, Crandall & Panzer 2018), from the angular
+            acceleration.
+        hic15:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: |-
+            HIC15 (windows ≤ 15 ms; FMVSS 208 limit 700), from the resultant
+            linear acceleration in g, exact over sample pairs.
+        hic15_window:
+          type:
+          - array
+          - 'null'
+          items:
+            type: number
+            format: double
+          description: '`[t1, t2]` of the HIC15 window, s.'
+        hic36:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: HIC36 (windows ≤ 36 ms; limit 1000).
+        hic36_window:
+          type:
+          - array
+          - 'null'
+          items:
+            type: number
+            format: double
+          description: '`[t1, t2]` of the HIC36 window, s.'
+        peak_angular_acceleration:
+          oneOf:
+          - $ref: '#/components/schemas/PeakOut'
+            description: Largest |angular acceleration|, rad/s².
+          - type: 'null'
+        peak_angular_velocity:
+          oneOf:
+          - $ref: '#/components/schemas/PeakOut'
+            description: Largest |angular velocity|, rad/s.
+          - type: 'null'
+        peak_linear_acceleration:
+          oneOf:
+          - $ref: '#/components/schemas/PeakOut'
+            description: Largest resultant linear acceleration, m/s².
+          - type: 'null'
+        peak_linear_acceleration_g:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: The same in g (9.80665 m/s²).
     ModelPreset:
       type: object
       description: A built-in anatomy.
@@ -751,6 +1099,40 @@ components:
         preset:
           type: string
           description: Model preset.
+    PeakOut:
+      type: object
+      description: 'A peak: the largest magnitude and when.'
+      required:
+      - value
+      - time
+      properties:
+        time:
+          type: number
+          format: double
+          description: Time, s.
+        value:
+          type: number
+          format: double
+          description: Signed value at the peak (magnitude for linear acceleration).
+    PeaksOut:
+      type: object
+      description: Peaks of the response.
+      properties:
+        angular_acceleration:
+          oneOf:
+          - $ref: '#/components/schemas/PeakOut'
+            description: Largest |angular acceleration|, rad/s².
+          - type: 'null'
+        angular_velocity:
+          oneOf:
+          - $ref: '#/components/schemas/PeakOut'
+            description: Largest |angular velocity|, rad/s.
+          - type: 'null'
+        linear_acceleration:
+          oneOf:
+          - $ref: '#/components/schemas/PeakOut'
+            description: Largest resultant linear acceleration, m/s².
+          - type: 'null'
     PlaneSpec:
       type: object
       description: Plane contact.
@@ -1054,6 +1436,241 @@ components:
             Last angle, degrees in [-180, 180]; may be below `from` (the axis
             then descends).
       additionalProperties: false
+    SimulationRequest:
+      type: object
+      description: Request of `POST /v1/simulations`.
+      required:
+      - joints
+      - force
+      - duration
+      properties:
+        direction:
+          type:
+          - array
+          - 'null'
+          items:
+            type: number
+            format: double
+          description: |-
+            Force direction `[ux, uy]`, world frame (half_sine, impulse;
+            normalised; default `[-1, 0]`).
+        duration:
+          type: number
+          format: double
+          description: Simulated time, s (> 0).
+        force:
+          $ref: '#/components/schemas/ForceSpec'
+          description: The load.
+        gravity_preload:
+          type:
+          - boolean
+          - 'null'
+          description: |-
+            Hold the initial posture against gravity with a constant preload
+            `−G(q₀)` (default true; false lets gravity act from t = 0).
+        initial:
+          oneOf:
+          - $ref: '#/components/schemas/ConfigurationSpec'
+            description: Posture at t = 0, at rest (default upright).
+          - type: 'null'
+        joints:
+          $ref: '#/components/schemas/JointsSpec'
+          description: 'Joint spring-dampers (required): explicit or `{subject, activation}`.'
+        model:
+          oneOf:
+          - $ref: '#/components/schemas/ModelSpec'
+            description: |-
+              The model (default `{"preset": "human"}`); `gravity: 0` switches
+              gravity off.
+          - type: 'null'
+        point:
+          oneOf:
+          - $ref: '#/components/schemas/PointSpec'
+            description: Point of application (default the head CoM).
+          - type: 'null'
+        rest:
+          oneOf:
+          - $ref: '#/components/schemas/ConfigurationSpec'
+            description: 'Spring rest angles (default: the initial posture).'
+          - type: 'null'
+        sample_rate:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: |-
+            Output samples per second, Hz (default 10 000): samples at
+            `i / sample_rate`, `i = 0 … round(duration · sample_rate)`.
+        tolerances:
+          oneOf:
+          - $ref: '#/components/schemas/TolerancesSpec'
+            description: Integrator tolerances.
+          - type: 'null'
+      additionalProperties: false
+    SimulationResponse:
+      type: object
+      description: Response of `POST /v1/simulations` (JSON).
+      required:
+      - t
+      - c7_deg
+      - oc_deg
+      - torso_x
+      - angular_velocity
+      - angular_acceleration
+      - linear_acceleration
+      - force
+      - peaks
+      - metrics
+      - settings
+      properties:
+        angular_acceleration:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Head angular acceleration, rad/s².
+        angular_velocity:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Head angular velocity `θ̇ + φ̇`, rad/s (positive = extension).
+        c7_deg:
+          type: array
+          items:
+            type: number
+            format: double
+          description: C7 angle, degrees.
+        force:
+          type: array
+          items:
+            type: array
+            items:
+              type: number
+              format: double
+          description: Applied force `[fx, fy]`, world frame, N.
+        linear_acceleration:
+          type: array
+          items:
+            type: array
+            items:
+              type: number
+              format: double
+          description: |-
+            Head-CoM kinematic acceleration `[ax, ay]`, world frame, m/s²,
+            gravity not included. An accelerometer at the CoM, upright, reads
+            this plus `[0, g]` (expressed in its own axes).
+        metrics:
+          $ref: '#/components/schemas/MetricsOut'
+          description: Injury metrics.
+        oc_deg:
+          type: array
+          items:
+            type: number
+            format: double
+          description: OC angle, degrees.
+        peaks:
+          $ref: '#/components/schemas/PeaksOut'
+          description: Peaks (the same as in `metrics`).
+        settings:
+          $ref: '#/components/schemas/SimulationSettings'
+          description: Resolved settings.
+        t:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Sample times, s.
+        torso_x:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Torso position, m (0 with a fixed torso).
+    SimulationSettings:
+      type: object
+      description: What the service resolved for a simulation.
+      required:
+      - gravity
+      - gravity_preload
+      - preload_torque
+      - rest_deg
+      - torso
+      - joints
+      - point
+      - integrator
+      - rtol
+      - atol
+      - steps
+      - evaluations
+      - samples
+      - sample_rate
+      - linear_acceleration
+      properties:
+        atol:
+          type: number
+          format: double
+          description: Absolute tolerance.
+        evaluations:
+          type: integer
+          description: Right-hand-side evaluations.
+          minimum: 0
+        gravity:
+          type: number
+          format: double
+          description: Gravity used, m/s² (0 = off).
+        gravity_preload:
+          type: boolean
+          description: Whether the preload `−G(q₀)` held the initial posture.
+        integrator:
+          type: string
+          description: Integrator.
+        joints:
+          type: array
+          items:
+            type: number
+            format: double
+          description: 'Joint values used: `[k_c7, k_oc, b_c7, b_oc]`, N·m/rad and N·m·s/rad.'
+        linear_acceleration:
+          type: string
+          description: What `linear_acceleration` is.
+        point:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Point of application, head frame, m.
+        preload_torque:
+          type: array
+          items:
+            type: number
+            format: double
+          description: The preload's generalized torques at C7 and OC, N·m.
+        rest_deg:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Spring rest angles `[c7, oc]`, degrees.
+        rtol:
+          type: number
+          format: double
+          description: Relative tolerance.
+        sample_rate:
+          type: number
+          format: double
+          description: Sample rate, Hz.
+        samples:
+          type: integer
+          description: Output samples.
+          minimum: 0
+        steps:
+          type: integer
+          description: Integrator steps taken.
+          minimum: 0
+        torso:
+          type: string
+          description: Torso mode.
     Status:
       type: object
       description: Health or readiness status.
@@ -1260,6 +1877,23 @@ components:
         min_abs_fra:
           $ref: '#/components/schemas/CellValue'
           description: Cell of minimum |FRA|.
+    TolerancesSpec:
+      type: object
+      description: Integrator tolerances (optional).
+      properties:
+        atol:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: Absolute tolerance per step, in [1e-15, 1e-3] (default 1e-11).
+        rtol:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: Relative tolerance per step, in [1e-13, 1e-3] (default 1e-9).
+      additionalProperties: false
     TorsoName:
       type: string
       description: Torso mode.
@@ -1271,5 +1905,7 @@ tags:
   description: Health, readiness, metrics, this document
 - name: model
   description: Presets and admittances of the linkage model
+- name: simulation
+  description: Impact simulation and injury metrics (paper Figs. 2, 4b, 5c–e)
 - name: studies
   description: Posture sweeps and profile scans (paper Figs. 3, 4a, 6)

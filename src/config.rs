@@ -61,6 +61,20 @@ pub struct Limits {
     /// grids get 422 naming the limit.
     #[arg(long, env = "HEADNECK_MAX_GRID_CELLS", default_value_t = 2_000_000)]
     pub max_grid_cells: usize,
+    /// Most output samples of a simulation (`duration × sample_rate + 1`)
+    /// and most input samples of a metrics request.
+    #[arg(long, env = "HEADNECK_MAX_SAMPLES", default_value_t = 1_000_000)]
+    pub max_samples: usize,
+    /// Most integrator steps of one simulation.
+    #[arg(
+        long,
+        env = "HEADNECK_MAX_INTEGRATOR_STEPS",
+        default_value_t = 1_000_000
+    )]
+    pub max_integrator_steps: usize,
+    /// Wall-time budget of one simulation, s.
+    #[arg(long, env = "HEADNECK_MAX_SIM_SECONDS", default_value_t = 20.0)]
+    pub max_sim_seconds: f64,
     /// Most heavy computations running at once (default: the number of
     /// cores); further requests wait for a slot.
     #[arg(long, env = "HEADNECK_MAX_CONCURRENT", default_value_t = default_parallelism())]
@@ -76,6 +90,9 @@ impl Default for Limits {
             max_body_bytes: 16 * 1024 * 1024,
             max_batch: 100_000,
             max_grid_cells: 2_000_000,
+            max_samples: 1_000_000,
+            max_integrator_steps: 1_000_000,
+            max_sim_seconds: 20.0,
             max_concurrent: default_parallelism(),
             request_timeout_s: 60,
         }

@@ -88,6 +88,7 @@ pub fn router(state: AppState) -> Router {
         .merge(routes::admittance::router())
         .merge(routes::sweeps::router())
         .merge(routes::profile_admittance::router())
+        .merge(routes::simulations::router())
         .fallback(|| async { ApiError::not_found("no such route; see /openapi.yaml") })
         .method_not_allowed_fallback(|| async { ApiError::method_not_allowed() })
         .layer(DefaultBodyLimit::max(state.limits.max_body_bytes))

@@ -132,19 +132,15 @@ pub struct Pose {
 }
 
 impl Pose {
-    /// Trigonometry of `q`.
+    /// Trigonometry of `q` (two `sin_cos` calls; `θ + φ` by angle
+    /// addition).
+    #[inline]
     pub fn new(q: &Configuration) -> Pose {
         let (s_theta, c_theta) = q.theta.sin_cos();
         let (s_phi, c_phi) = q.phi.sin_cos();
-        let (s_psi, c_psi) = (q.theta + q.phi).sin_cos();
         Pose {
-            s_theta,
-            c_theta,
-            s_phi,
-            c_phi,
-            s_psi,
-            c_psi,
             x: q.x,
+            ..Pose::from_trig(s_theta, c_theta, s_phi, c_phi)
         }
     }
 

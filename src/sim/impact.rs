@@ -75,8 +75,6 @@ pub struct ImpactTrace {
     pub linear_acceleration: Vec<[f64; 2]>,
     /// Applied force, world frame, N.
     pub force: Vec<[f64; 2]>,
-    /// Injury metrics of the trace.
-    pub metrics: Metrics,
     /// Integrator statistics.
     pub stats: Stats,
 }
@@ -141,8 +139,12 @@ impl Rhs for System<'_> {
 /// `r̈ = J q̈ + J̇ q̇` in closed form.
 pub fn com_acceleration(anat: &Anatomy, y: &State, qdd: &Vector3<f64>) -> Vector2<f64> {
     let (l, h) = (anat.l(), anat.h());
-    let (st, ct) = y[0].sin_cos();
-    let (sp, cp) = (y[0] + y[1]).sin_cos();
+    let pose = Pose::new(&Configuration {
+        theta: y[0],
+        phi: y[1],
+        x: 0.0,
+    });
+    let (st, ct, sp, cp) = (pose.s_theta, pose.c_theta, pose.s_psi, pose.c_psi);
     let (td, pd) = (y[3], y[3] + y[4]);
     let (tdd, pdd) = (qdd[0], qdd[0] + qdd[1]);
     let xdd = if anat.torso() == Torso::Sliding {
@@ -186,7 +188,6 @@ pub fn simulate(spec: &ImpactSpec, cancel: &dyn Fn() -> bool) -> Result<ImpactTr
         angular_acceleration: vec![0.0; n],
         linear_acceleration: vec![[0.0; 2]; n],
         force: vec![[0.0; 2]; n],
-        metrics: Metrics::default(),
         stats: Stats::default(),
     };
     let y0 = State::new(q0.theta, q0.phi, 0.0, 0.0, 0.0, 0.0);
@@ -230,16 +231,24 @@ pub fn simulate(spec: &ImpactSpec, cancel: &dyn Fn() -> bool) -> Result<ImpactTr
         return Err(SimError::Singular);
     }
     tr.stats = stats;
-    let lin: Vec<f64> = tr
-        .linear_acceleration
-        .iter()
-        .map(|a| a[0].hypot(a[1]))
-        .collect();
-    tr.metrics = kinematic_metrics(
-        &tr.t,
-        Some(&tr.angular_velocity),
-        Some(&tr.angular_acceleration),
-        Some(&lin),
-    );
     Ok(tr)
+}
+
+impl ImpactTrace {
+    /// Injury metrics of the trace (MODEL.md §7). Separate from
+    /// [`simulate`] because exact HIC over every sample pair can cost more
+    /// than the integration at high sample rates.
+    pub fn metrics(&self) -> Metrics {
+        let lin: Vec<f64> = self
+            .linear_acceleration
+            .iter()
+            .map(|a| a[0].hypot(a[1]))
+            .collect();
+        kinematic_metrics(
+            &self.t,
+            Some(&self.angular_velocity),
+            Some(&self.angular_acceleration),
+            Some(&lin),
+        )
+    }
 }

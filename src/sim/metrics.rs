@@ -86,26 +86,67 @@ pub fn hic(t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
     for i in 1..n {
         s[i] = s[i - 1] + 0.5 * (a_g[i] + a_g[i - 1]) * (t[i] - t[i - 1]);
     }
-    let mut best = Hic::default();
+    let limit = window * (1.0 + 1e-12);
+    // end[i]: first sample beyond the window starting at i.
+    let mut end = vec![0usize; n];
+    let mut e = 0;
+    for (i, slot) in end.iter_mut().enumerate() {
+        e = e.max(i + 1);
+        while e < n && t[e] - t[i] <= limit {
+            e += 1;
+        }
+        *slot = e;
+    }
+    // amax[i]: max of a over [i, end[i]) (sliding-window maximum). The mean
+    // over any window from i is at most amax[i], so `span·amax^2.5` bounds
+    // every HIC candidate starting at i and lets most starts be skipped
+    // exactly (no candidate is dropped that could exceed the best).
+    let mut amax = vec![0.0; n];
+    let mut dq: std::collections::VecDeque<usize> = std::collections::VecDeque::new();
+    let mut pushed = 0;
     for i in 0..n {
-        for j in i + 1..n {
-            let dt = t[j] - t[i];
-            if dt > window * (1.0 + 1e-12) {
-                break;
+        while pushed < end[i] {
+            while dq.back().is_some_and(|&b| a_g[b] <= a_g[pushed]) {
+                dq.pop_back();
             }
-            let ds = s[j] - s[i];
-            if ds <= 0.0 {
-                continue;
-            }
-            // dt·(ds/dt)^2.5 = ds²·√ds / (dt·√dt)
-            let v = ds * ds * ds.sqrt() / (dt * dt.sqrt());
+            dq.push_back(pushed);
+            pushed += 1;
+        }
+        while dq.front().is_some_and(|&f| f < i) {
+            dq.pop_front();
+        }
+        amax[i] = dq.front().map_or(0.0, |&f| a_g[f].max(0.0));
+    }
+    let mut best = Hic::default();
+    let scan = |i: usize, best: &mut Hic| {
+        let (si, ti) = (s[i], t[i]);
+        let value = |j: usize| {
+            let ds = (s[j] - si).max(0.0);
+            let dt = t[j] - ti;
+            ds * ds * ds.sqrt() / (dt * dt.sqrt())
+        };
+        #[allow(clippy::needless_range_loop)]
+        for j in i + 1..end[i] {
+            let v = value(j);
             if v > best.value {
-                best = Hic {
+                *best = Hic {
                     value: v,
-                    t1: t[i],
+                    t1: ti,
                     t2: t[j],
                 };
             }
+        }
+    };
+    // Seed with the starts whose window holds the largest sample.
+    let peak = (0..n).fold(0, |b, k| if a_g[k] > a_g[b] { k } else { b });
+    for i in (0..=peak).rev().take_while(|&i| end[i] > peak) {
+        scan(i, &mut best);
+    }
+    for i in 0..n {
+        let span = t[end[i] - 1] - t[i];
+        let bound = span * amax[i] * amax[i] * amax[i].sqrt();
+        if bound > best.value {
+            scan(i, &mut best);
         }
     }
     Some(best)

@@ -3,5 +3,6 @@
 pub mod admittance;
 pub mod presets;
 pub mod profile_admittance;
+pub mod simulations;
 pub mod sweeps;
 pub mod system;

@@ -1,0 +1,367 @@
+//! `POST /v1/simulations` and `POST /v1/kinematics/metrics` through the
+//! router, and the paper's Fig. 4b check.
+
+mod common;
+
+use common::{app, app_with, post, send};
+use headneck::{
+    config::Limits,
+    model::{Anatomy, BuiltinProfile, Configuration, Direction, Subject, admittance},
+    sim::{ForceProfile, ImpactSpec, Preload, Tolerances, simulate},
+};
+use serde_json::{Value, json};
+
+fn f(v: &Value) -> f64 {
+    v.as_f64().unwrap_or(f64::NAN)
+}
+
+fn lab() -> Value {
+    json!({"joints": {"subject": 2, "activation": 1},
+           "force": {"type": "half_sine", "peak": 180, "duration": 0.07},
+           "duration": 0.3, "sample_rate": 2000})
+}
+
+#[tokio::test]
+async fn simulation_equals_the_library_and_reports_metrics() {
+    let r = post(&app(), "/v1/simulations", &lab()).await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    let v = r.json();
+    let spec = ImpactSpec {
+        anatomy: Anatomy::human(),
+        joints: Subject::get(2).unwrap().tensed,
+        initial: Configuration::default(),
+        rest: (0.0, 0.0),
+        preload: Preload::Gravity,
+        point: headneck::model::HeadPoint::COM,
+        force: ForceProfile::half_sine(180.0, 0.07, 0.0, Direction::BACKWARD).unwrap(),
+        duration: 0.3,
+        sample_rate: 2000.0,
+        tolerances: Tolerances {
+            max_steps: 1_000_000,
+            ..Tolerances::default()
+        },
+        time_limit: None,
+    };
+    let tr = simulate(&spec, &|| false).unwrap();
+    assert_eq!(v["t"].as_array().unwrap().len(), 601);
+    for i in [0, 100, 333, 600] {
+        assert_eq!(f(&v["angular_velocity"][i]), tr.angular_velocity[i]);
+        assert_eq!(f(&v["angular_acceleration"][i]), tr.angular_acceleration[i]);
+        assert_eq!(
+            f(&v["linear_acceleration"][i][0]),
+            tr.linear_acceleration[i][0]
+        );
+        assert_eq!(f(&v["c7_deg"][i]), tr.theta[i].to_degrees());
+    }
+    // A backward push extends the neck: positive angular velocity.
+    assert!(f(&v["peaks"]["angular_velocity"]["value"]) > 0.0);
+    let m = &v["metrics"];
+    for k in ["hic15", "hic36", "bric", "damage", "concussion_probability"] {
+        assert!(m[k].is_number(), "metric {k} missing: {m}");
+    }
+    assert_eq!(v["settings"]["gravity_preload"], true);
+    assert_eq!(v["settings"]["torso"], "sliding");
+    assert_eq!(v["settings"]["samples"], 601);
+    assert!(v["settings"]["steps"].as_u64().unwrap() > 10);
+    // At rest before the load (preload holds the posture): zero at t = 0.
+    assert_eq!(f(&v["angular_acceleration"][0]), 0.0);
+}
+
+#[tokio::test]
+async fn simulation_encodings() {
+    let app = app();
+    let r = post(&app, "/v1/simulations?format=csv", &lab()).await;
+    assert_eq!(r.status, 200);
+    let text = r.text();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "t,c7_deg,oc_deg,torso_x,angular_velocity,angular_acceleration,linear_acceleration_x,linear_acceleration_y,force_x,force_y"
+    );
+    assert_eq!(lines.count(), 601);
+    let r = post(&app, "/v1/simulations?format=svg", &lab()).await;
+    assert_eq!(r.content_type, "image/svg+xml");
+    let r = post(&app, "/v1/simulations?format=png", &lab()).await;
+    assert_eq!(&r.body[..4], b"\x89PNG");
+}
+
+#[tokio::test]
+async fn impulse_trace_fixed_torso_and_switches() {
+    let app = app();
+    let imp = post(&app, "/v1/simulations", &json!({"joints": {"k_c7": 1, "k_oc": 1, "b_c7": 1, "b_oc": 1},
+        "point": {"landmark": "chin"}, "force": {"type": "impulse", "impulse": 6, "duration": 0.02, "start": 0.005},
+        "direction": [-0.94, 0.34], "duration": 0.1})).await;
+    assert_eq!(imp.status, 200, "{}", imp.text());
+    let v = imp.json();
+    let peak_force = v["force"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| f(&p[0]).hypot(f(&p[1])))
+        .fold(0.0, f64::max);
+    assert!(
+        (peak_force - 6.0 * std::f64::consts::PI / 0.04).abs() < 1.0,
+        "{peak_force}"
+    );
+    let tr = post(&app, "/v1/simulations", &json!({"joints": {"subject": 1},
+        "force": {"type": "trace", "t": [0.0, 0.01, 0.02], "fx": [0, -100, 0], "fy": [0, 0, 0]}, "duration": 0.05})).await;
+    assert_eq!(tr.status, 200, "{}", tr.text());
+    let wp = post(&app, "/v1/simulations", &json!({"model": {"preset": "woodpecker"}, "joints": {"k_c7": 0.05, "k_oc": 0.02, "b_c7": 0.002, "b_oc": 0.001},
+        "initial": {"c7_deg": 30, "oc_deg": -41}, "point": {"landmark": "beak_tip"},
+        "force": {"type": "half_sine", "peak": 20, "duration": 0.001}, "duration": 0.01, "sample_rate": 20000})).await;
+    assert_eq!(wp.status, 200, "{}", wp.text());
+    let w = wp.json();
+    assert_eq!(w["settings"]["torso"], "fixed");
+    assert!(w["torso_x"].as_array().unwrap().iter().all(|x| f(x) == 0.0));
+    let off = post(&app, "/v1/simulations", &json!({"model": {"gravity": 0}, "joints": {"subject": 3, "activation": 0.5},
+        "initial": {"c7_deg": 20, "oc_deg": 10}, "force": {"type": "half_sine", "peak": 200, "duration": 0.06},
+        "gravity_preload": false, "duration": 0.1})).await.json();
+    assert_eq!(off["settings"]["gravity"], 0.0);
+    assert_eq!(off["settings"]["preload_torque"], json!([0.0, 0.0]));
+}
+
+#[tokio::test]
+async fn simulation_bad_inputs_name_the_field() {
+    let app = app_with(Limits {
+        max_samples: 100_000,
+        ..Limits::default()
+    });
+    let base = lab();
+    let with = |patch: Value| {
+        let mut b = base.clone();
+        for (k, v) in patch.as_object().unwrap() {
+            if v.is_null() {
+                b.as_object_mut().unwrap().remove(k);
+            } else {
+                b[k] = v.clone();
+            }
+        }
+        b
+    };
+    let cases = vec![
+        ("zero duration", with(json!({"duration": 0})), "/duration"),
+        (
+            "negative duration",
+            with(json!({"duration": -1})),
+            "/duration",
+        ),
+        (
+            "zero sample rate",
+            with(json!({"sample_rate": 0})),
+            "/sample_rate",
+        ),
+        (
+            "negative pulse duration",
+            with(json!({"force": {"type": "half_sine", "peak": 100, "duration": -0.01}})),
+            "/force/duration",
+        ),
+        (
+            "zero peak",
+            with(json!({"force": {"type": "half_sine", "peak": 0, "duration": 0.01}})),
+            "/force/peak",
+        ),
+        (
+            "missing peak",
+            with(json!({"force": {"type": "half_sine", "duration": 0.01}})),
+            "/force/peak",
+        ),
+        (
+            "unknown force type",
+            with(json!({"force": {"type": "sawtooth", "peak": 1, "duration": 0.01}})),
+            "/force/type",
+        ),
+        (
+            "non-increasing trace",
+            with(
+                json!({"force": {"type": "trace", "t": [0, 0.02, 0.01], "fx": [0, 1, 0], "fy": [0, 0, 0]}}),
+            ),
+            "/force/t",
+        ),
+        (
+            "mismatched trace",
+            with(
+                json!({"force": {"type": "trace", "t": [0, 0.01, 0.02], "fx": [0, 1], "fy": [0, 0, 0]}}),
+            ),
+            "/force/fx",
+        ),
+        (
+            "subject 0",
+            with(json!({"joints": {"subject": 0}})),
+            "/joints/subject",
+        ),
+        (
+            "subject 6",
+            with(json!({"joints": {"subject": 6}})),
+            "/joints/subject",
+        ),
+        (
+            "activation 1.5",
+            with(json!({"joints": {"subject": 1, "activation": 1.5}})),
+            "/joints/activation",
+        ),
+        (
+            "negative stiffness",
+            with(json!({"joints": {"k_c7": -1, "k_oc": 1, "b_c7": 1, "b_oc": 1}})),
+            "/joints/k_c7",
+        ),
+        (
+            "half explicit joints",
+            with(json!({"joints": {"k_c7": 1}})),
+            "/joints/k_oc",
+        ),
+        ("missing joints", with(json!({"joints": null})), "/joints"),
+        (
+            "over the sample limit",
+            with(json!({"duration": 20, "sample_rate": 10000})),
+            "/duration",
+        ),
+        (
+            "zero direction",
+            with(json!({"direction": [0, 0]})),
+            "/direction",
+        ),
+        (
+            "initial out of range",
+            with(json!({"initial": {"c7_deg": 181, "oc_deg": 0}})),
+            "/initial/c7_deg",
+        ),
+        (
+            "bad tolerance",
+            with(json!({"tolerances": {"rtol": 0.5}})),
+            "/tolerances/rtol",
+        ),
+    ];
+    for (name, body, field) in cases {
+        let r = post(&app, "/v1/simulations", &body).await;
+        eprintln!("{name}: {}", r.text());
+        r.assert_problem(422, Some(field));
+    }
+    // The integrator's step bound also answers 422, never a hang.
+    let app = app_with(Limits {
+        max_integrator_steps: 20,
+        ..Limits::default()
+    });
+    post(&app, "/v1/simulations", &lab())
+        .await
+        .assert_problem(422, Some("/duration"));
+}
+
+#[tokio::test]
+async fn kinematics_metrics_json_and_csv() {
+    let app = app();
+    let t: Vec<f64> = (0..=200).map(|i| i as f64 * 1e-4).collect();
+    let w: Vec<f64> = t.iter().map(|x| 20.0 * (x * 100.0).sin()).collect();
+    let a: Vec<f64> = t.iter().map(|x| 2000.0 * (x * 100.0).cos()).collect();
+    let lin: Vec<[f64; 2]> = t.iter().map(|x| [600.0 * (x * 150.0).sin(), 0.0]).collect();
+    let r = post(
+        &app,
+        "/v1/kinematics/metrics",
+        &json!({"t": t, "angular_velocity": w}),
+    )
+    .await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    let m = r.json();
+    assert!(m["bric"].is_number());
+    assert!(m.get("hic15").is_none() && m.get("damage").is_none(), "{m}");
+    let r = post(&app, "/v1/kinematics/metrics", &json!({"t": t, "angular_velocity": w, "angular_acceleration": a, "linear_acceleration": lin})).await;
+    let all = r.json();
+    for k in [
+        "bric",
+        "damage",
+        "hic15",
+        "hic36",
+        "concussion_probability",
+        "peak_linear_acceleration",
+    ] {
+        assert!(!all[k].is_null(), "{k}: {all}");
+    }
+    // The same data as CSV gives the same metrics.
+    let mut csv = String::from(
+        "t,angular_velocity,angular_acceleration,linear_acceleration_x,linear_acceleration_y\n",
+    );
+    for i in 0..t.len() {
+        csv.push_str(&format!(
+            "{},{},{},{},{}\n",
+            t[i], w[i], a[i], lin[i][0], lin[i][1]
+        ));
+    }
+    let req = axum::http::Request::post("/v1/kinematics/metrics")
+        .header("content-type", "text/csv")
+        .body(axum::body::Body::from(csv.clone()))
+        .unwrap();
+    let c = send(&app, req).await;
+    assert_eq!(c.status, 200, "{}", c.text());
+    assert_eq!(c.json(), all);
+    // A bad cell names its column and row.
+    let bad = csv.replacen("\n0.0001,", "\n0.0001x,", 1);
+    let req = axum::http::Request::post("/v1/kinematics/metrics")
+        .header("content-type", "text/csv")
+        .body(axum::body::Body::from(bad))
+        .unwrap();
+    send(&app, req).await.assert_problem(422, Some("/t/1"));
+    for (body, field) in [
+        (
+            json!({"t": [0.0, 0.001, 0.001], "angular_velocity": [1, 2, 3]}),
+            "/t/2",
+        ),
+        (
+            json!({"t": [0.0, 0.001, 0.002], "angular_velocity": [1, 2]}),
+            "/angular_velocity",
+        ),
+        (json!({"t": [0.0, 0.001, 0.002]}), "/"),
+        (json!({"t": [0.0]}), "/t"),
+        (
+            json!({"t": [0.0, 0.001], "linear_acceleration": [[1, 2], "x"]}),
+            "/linear_acceleration/1",
+        ),
+    ] {
+        post(&app, "/v1/kinematics/metrics", &body)
+            .await
+            .assert_problem(422, Some(field));
+    }
+}
+
+/// Paper Fig. 4b: for 10 ms, 150 N half-sines along the face, the
+/// simulated peak angular acceleration tracks FRA·150 N (paper: slope
+/// 1.15). Upright, horizontal force, subject 2 relaxed.
+#[test]
+fn fig4b_fra_predicts_the_simulated_peak() {
+    let anat = Anatomy::human();
+    let q = Configuration::default();
+    let points = BuiltinProfile::HumanFace.profile().resample(12);
+    let (mut xs, mut ys) = (Vec::new(), Vec::new());
+    for p in &points {
+        let fra = admittance(&anat, &q, p, &Direction::BACKWARD).unwrap().fra;
+        let tr = simulate(
+            &ImpactSpec {
+                anatomy: anat,
+                joints: Subject::get(2).unwrap().relaxed,
+                initial: q,
+                rest: (0.0, 0.0),
+                preload: Preload::Gravity,
+                point: *p,
+                force: ForceProfile::half_sine(150.0, 0.010, 0.0, Direction::BACKWARD).unwrap(),
+                duration: 0.02,
+                sample_rate: 20_000.0,
+                tolerances: Tolerances::default(),
+                time_limit: None,
+            },
+            &|| false,
+        )
+        .unwrap();
+        xs.push((fra * 150.0).abs());
+        ys.push(tr.metrics().peak_angular_acceleration.unwrap().value.abs());
+    }
+    let n = xs.len() as f64;
+    let (mx, my) = (xs.iter().sum::<f64>() / n, ys.iter().sum::<f64>() / n);
+    let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
+    let sxx: f64 = xs.iter().map(|x| (x - mx).powi(2)).sum();
+    let syy: f64 = ys.iter().map(|y| (y - my).powi(2)).sum();
+    let r = sxy / (sxx * syy).sqrt();
+    let slope = sxy / sxx;
+    eprintln!(
+        "Fig. 4b: r = {r:.4}, slope = {slope:.3} (paper 1.15), {} points",
+        xs.len()
+    );
+    assert!(r > 0.9, "r = {r}");
+}
