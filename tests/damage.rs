@@ -29,5 +29,6 @@ fn damage_of_the_uva_example_y_axis() {
     }
     assert_eq!(t.len(), 1051);
     let d = damage(&t, &ay).unwrap();
+    eprintln!("DAMAGE of the UVA example, Y axis: {d:.5} (reference 0.2166)");
     assert!((d - 0.2166).abs() <= 0.001, "DAMAGE {d}");
 }
