@@ -18,6 +18,7 @@
 //! Dependencies point inward: `http` uses `model`, never the reverse.
 
 pub mod config;
+pub mod fit;
 pub mod http;
 pub mod model;
 pub mod render;

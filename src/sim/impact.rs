@@ -163,8 +163,22 @@ pub fn sample_count(duration: f64, rate: f64) -> f64 {
     (duration * rate).round() + 1.0
 }
 
-/// Run an impact simulation.
+/// Run an impact simulation, sampled at `i / sample_rate`,
+/// `i = 0 … round(duration · sample_rate)`.
 pub fn simulate(spec: &ImpactSpec, cancel: &dyn Fn() -> bool) -> Result<ImpactTrace, SimError> {
+    let n = sample_count(spec.duration, spec.sample_rate) as usize;
+    let times: Vec<f64> = (0..n).map(|i| i as f64 / spec.sample_rate).collect();
+    simulate_at(spec, times, cancel)
+}
+
+/// Run an impact simulation sampled at given times (s, non-decreasing,
+/// ≥ 0; e.g. a measured trace's); `duration` and `sample_rate` are not
+/// used.
+pub fn simulate_at(
+    spec: &ImpactSpec,
+    times: Vec<f64>,
+    cancel: &dyn Fn() -> bool,
+) -> Result<ImpactTrace, SimError> {
     let anat = &spec.anatomy;
     let q0 = spec.initial;
     let slide = anat.torso() == Torso::Sliding;
@@ -177,8 +191,7 @@ pub fn simulate(spec: &ImpactSpec, cancel: &dyn Fn() -> bool) -> Result<ImpactTr
         preload,
         slide,
     };
-    let n = sample_count(spec.duration, spec.sample_rate) as usize;
-    let times: Vec<f64> = (0..n).map(|i| i as f64 / spec.sample_rate).collect();
+    let n = times.len();
     let mut tr = ImpactTrace {
         t: times.clone(),
         theta: vec![0.0; n],

@@ -7,6 +7,6 @@ pub mod integrate;
 pub mod metrics;
 
 pub use force::{ForceError, ForceProfile};
-pub use impact::{ImpactSpec, ImpactTrace, Preload, SimError, simulate};
+pub use impact::{ImpactSpec, ImpactTrace, Preload, SimError, simulate, simulate_at};
 pub use integrate::{Integrator, Tolerances};
 pub use metrics::{Metrics, Peak, damage, hic, kinematic_metrics};

@@ -1,0 +1,126 @@
+//! Fitting neck stiffness and damping to measured head angular velocity
+//! (MODEL.md §6, paper §II.C): the least-squares objective over all trials
+//! of one activation, a seeded global stage (differential evolution), a
+//! local Levenberg–Marquardt refinement, VAF per trial, and approximate
+//! 95 % intervals from the Gauss–Newton Hessian at the optimum.
+//!
+//! The optimiser is a value you can step (`next_generation`), observe
+//! (`progress`, `best`) and stop, so a job can report progress and honour
+//! cancellation. Results are identical for any rayon pool size: random
+//! draws happen sequentially, candidates are evaluated independently.
+
+mod optimize;
+
+pub use optimize::{DifferentialEvolution, FitOptions, FitResult, Parameter, fit};
+
+use crate::{
+    model::{Anatomy, Configuration, HeadPoint, JointParams},
+    sim::{ForceProfile, ImpactSpec, Preload, SimError, Tolerances, simulate_at},
+};
+
+/// One measured trial.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trial {
+    /// The applied load.
+    pub force: ForceProfile,
+    /// Sample times, s (strictly increasing, ≥ 0).
+    pub t: Vec<f64>,
+    /// Measured head angular velocity `θ̇ + φ̇`, rad/s.
+    pub omega: Vec<f64>,
+}
+
+/// A fitting problem: the model, the trials, the bounds.
+#[derive(Debug, Clone)]
+pub struct FitProblem {
+    /// Model.
+    pub anatomy: Anatomy,
+    /// Posture at the start of every trial (at rest).
+    pub initial: Configuration,
+    /// Point of application of the loads (head frame).
+    pub point: HeadPoint,
+    /// Pre-impact posture holding.
+    pub preload: Preload,
+    /// The trials (one activation level).
+    pub trials: Vec<Trial>,
+    /// Lower bounds `[k_c7, k_oc, b_c7, b_oc]` (default `[0, 0, 0, 0]`).
+    pub lower: [f64; 4],
+    /// Upper bounds (default `[1000, 1000, 30, 30]`, paper §II.C).
+    pub upper: [f64; 4],
+    /// Integrator settings of every simulation.
+    pub tolerances: Tolerances,
+}
+
+/// Default bounds of paper §II.C: springs in [0, 1000] N·m/rad, dampers in
+/// [0, 30] N·m·s/rad.
+pub const DEFAULT_BOUNDS: ([f64; 4], [f64; 4]) = ([0.0; 4], [1000.0, 1000.0, 30.0, 30.0]);
+
+/// Variance accounted for, %: `(1 − Σ(ω_exp − ω_sim)² / Σ ω_exp²)·100`.
+pub fn vaf(measured: &[f64], simulated: &[f64]) -> f64 {
+    let num: f64 = measured
+        .iter()
+        .zip(simulated)
+        .map(|(e, s)| (e - s) * (e - s))
+        .sum();
+    let den: f64 = measured.iter().map(|e| e * e).sum();
+    (1.0 - num / den) * 100.0
+}
+
+/// Joint parameters from `[k_c7, k_oc, b_c7, b_oc]`.
+pub fn joints_of(p: &[f64; 4]) -> JointParams {
+    JointParams {
+        k_c7: p[0],
+        k_oc: p[1],
+        b_c7: p[2],
+        b_oc: p[3],
+    }
+}
+
+impl FitProblem {
+    /// Simulated angular velocity of trial `i` at its sample times.
+    pub fn simulate_trial(&self, i: usize, p: &[f64; 4]) -> Result<Vec<f64>, SimError> {
+        let tr = &self.trials[i];
+        let spec = ImpactSpec {
+            anatomy: self.anatomy,
+            joints: joints_of(p),
+            initial: self.initial,
+            rest: (self.initial.theta, self.initial.phi),
+            preload: self.preload,
+            point: self.point,
+            force: tr.force.clone(),
+            duration: tr.t.last().copied().unwrap_or(0.0),
+            sample_rate: 1.0,
+            tolerances: self.tolerances,
+            time_limit: None,
+        };
+        Ok(simulate_at(&spec, tr.t.clone(), &|| false)?.angular_velocity)
+    }
+
+    /// Residuals `ω_sim − ω_exp` of all trials, concatenated; `None` if a
+    /// simulation fails.
+    pub fn residuals(&self, p: &[f64; 4]) -> Option<Vec<f64>> {
+        let mut out = Vec::with_capacity(self.trials.iter().map(|t| t.t.len()).sum());
+        for (i, tr) in self.trials.iter().enumerate() {
+            let sim = self.simulate_trial(i, p).ok()?;
+            out.extend(sim.iter().zip(&tr.omega).map(|(s, e)| s - e));
+        }
+        Some(out)
+    }
+
+    /// Least-squares cost `Σ (ω_sim − ω_exp)²` over all trials, (rad/s)²;
+    /// infinite if a simulation fails.
+    pub fn cost(&self, p: &[f64; 4]) -> f64 {
+        self.residuals(p)
+            .map_or(f64::INFINITY, |r| r.iter().map(|x| x * x).sum())
+    }
+
+    /// VAF of each trial at `p`, %.
+    pub fn vafs(&self, p: &[f64; 4]) -> Option<Vec<f64>> {
+        (0..self.trials.len())
+            .map(|i| {
+                self.simulate_trial(i, p)
+                    .ok()
+                    .map(|s| vaf(&self.trials[i].omega, &s))
+            })
+            .collect()
+    }
+}
