@@ -55,7 +55,7 @@ paths:
     get:
       tags:
       - system
-      summary: 'Readiness: the data directory is writable.'
+      summary: 'Readiness: the data directory is writable and the job store answers.'
       operationId: readyz
       responses:
         '200':
@@ -109,6 +109,161 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid values; `errors` names each field
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /v1/fits:
+    post:
+      tags:
+      - jobs
+      summary: Submit a fit; answers 202 with the job and its `Location`.
+      operationId: submit
+      requestBody:
+        description: JSON, or `multipart/form-data` with one part named `trial` per CSV file (columns `t,force_x,force_y,angular_velocity`; the force columns become a trace force) and an optional part `settings` holding the JSON fields other than `trials`.
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/FitRequest'
+          multipart/form-data:
+            schema:
+              type: string
+        required: true
+      responses:
+        '202':
+          description: Queued; poll `Location` (`GET /v1/jobs/{id}`)
+          headers:
+            Location:
+              schema:
+                type: string
+              description: The job's URL
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/JobOut'
+        '400':
+          description: Body not parseable
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body over the size limit
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Content-Type not JSON or multipart
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Invalid values; `errors` names each field
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: The job queue is full; retry after `Retry-After` seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /v1/jobs:
+    get:
+      tags:
+      - jobs
+      summary: List jobs, newest first.
+      operationId: list
+      parameters:
+      - name: status
+        in: query
+        description: Only jobs in this state.
+        required: false
+        schema:
+          type: string
+      - name: limit
+        in: query
+        description: Page size, 1–1000 (default 50).
+        required: false
+        schema:
+          type: integer
+          format: int64
+      - name: offset
+        in: query
+        description: Jobs to skip (default 0).
+        required: false
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '200':
+          description: A page of jobs
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/JobList'
+        '422':
+          description: Bad status, limit or offset
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /v1/jobs/{id}:
+    get:
+      tags:
+      - jobs
+      summary: One job, with its progress, and its result when done.
+      operationId: show
+      parameters:
+      - name: id
+        in: path
+        description: Job id
+        required: true
+        schema:
+          type: string
+      responses:
+        '200':
+          description: The job
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/JobOut'
+        '404':
+          description: No such job
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+    delete:
+      tags:
+      - jobs
+      summary: Cancel a queued job at once or a running one within a second.
+      operationId: cancel
+      parameters:
+      - name: id
+        in: path
+        description: Job id
+        required: true
+        schema:
+          type: string
+      responses:
+        '200':
+          description: The job, now cancelled
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/JobOut'
+        '404':
+          description: No such job
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: The job has already finished
           content:
             application/problem+json:
               schema:
@@ -530,6 +685,27 @@ components:
             `|fra| / fla`, rad/m; `null` when `fla` is 0 (the force meets a
             direction in which the chain cannot move, e.g. a vertical force on
             the upright column, where `fra` is 0 too).
+    BoundsSpec:
+      type: object
+      description: Search bounds.
+      properties:
+        b:
+          type:
+          - array
+          - 'null'
+          items:
+            type: number
+            format: double
+          description: Damping bounds `[lo, hi]`, N·m·s/rad (default `[0, 30]`).
+        k:
+          type:
+          - array
+          - 'null'
+          items:
+            type: number
+            format: double
+          description: Stiffness bounds `[lo, hi]`, N·m/rad (default `[0, 1000]`).
+      additionalProperties: false
     CellValue:
       type: object
       description: A cell of the grid and its value.
@@ -654,6 +830,96 @@ components:
         message:
           type: string
           description: What is wrong with it.
+    FitOptionsSpec:
+      type: object
+      description: Optimiser budget (optional).
+      properties:
+        generations:
+          type:
+          - integer
+          - 'null'
+          format: int64
+          description: Most generations, 1–1000 (default 60).
+        population:
+          type:
+          - integer
+          - 'null'
+          format: int64
+          description: Candidates per generation, 8–256 (default 32).
+      additionalProperties: false
+    FitRequest:
+      type: object
+      description: Request of `POST /v1/fits`.
+      required:
+      - trials
+      properties:
+        bounds:
+          oneOf:
+          - $ref: '#/components/schemas/BoundsSpec'
+            description: Search bounds.
+          - type: 'null'
+        gravity_preload:
+          type:
+          - boolean
+          - 'null'
+          description: Hold the initial posture against gravity (default true).
+        initial:
+          oneOf:
+          - $ref: '#/components/schemas/ConfigurationSpec'
+            description: Posture at the start of every trial (default upright).
+          - type: 'null'
+        model:
+          oneOf:
+          - $ref: '#/components/schemas/ModelSpec'
+            description: 'The model (default `{"preset": "human"}`).'
+          - type: 'null'
+        options:
+          oneOf:
+          - $ref: '#/components/schemas/FitOptionsSpec'
+            description: Optimiser budget.
+          - type: 'null'
+        point:
+          oneOf:
+          - $ref: '#/components/schemas/PointSpec'
+            description: Point of application of every load (default the head CoM).
+          - type: 'null'
+        seed:
+          type:
+          - integer
+          - 'null'
+          format: int64
+          description: |-
+            Seed of the global stage (default 1): the same request and seed give
+            the same result.
+          minimum: 0
+        trials:
+          type: array
+          items:
+            $ref: '#/components/schemas/FitTrialSpec'
+          description: Trials of one activation level, 1–20.
+      additionalProperties: false
+    FitTrialSpec:
+      type: object
+      description: 'One trial: the load and the measured response.'
+      required:
+      - force
+      - measured
+      properties:
+        direction:
+          type:
+          - array
+          - 'null'
+          items:
+            type: number
+            format: double
+          description: Force direction for half_sine/impulse (default `[-1, 0]`).
+        force:
+          $ref: '#/components/schemas/ForceSpec'
+          description: The load (as in `/v1/simulations`).
+        measured:
+          $ref: '#/components/schemas/MeasuredSpec'
+          description: The measurement.
+      additionalProperties: false
     ForceSpec:
       type: object
       description: |-
@@ -722,6 +988,84 @@ components:
       - half_sine
       - impulse
       - trace
+    JobList:
+      type: object
+      description: A page of jobs.
+      required:
+      - jobs
+      - total
+      - limit
+      - offset
+      properties:
+        jobs:
+          type: array
+          items:
+            $ref: '#/components/schemas/JobOut'
+          description: Jobs, newest first.
+        limit:
+          type: integer
+          description: Page size used.
+          minimum: 0
+        offset:
+          type: integer
+          description: Offset used.
+          minimum: 0
+        total:
+          type: integer
+          description: Jobs matching the filter.
+          minimum: 0
+    JobOut:
+      type: object
+      description: A background job.
+      required:
+      - id
+      - kind
+      - status
+      - progress
+      - created_at
+      - attempts
+      properties:
+        attempts:
+          type: integer
+          format: int32
+          description: Attempts started (a job left running by a crash is retried, at most 3 times).
+          minimum: 0
+        created_at:
+          type: string
+          description: RFC 3339, UTC.
+        error:
+          type:
+          - string
+          - 'null'
+          description: The error, when failed.
+        finished_at:
+          type:
+          - string
+          - 'null'
+          description: End.
+        id:
+          type: string
+          description: Random UUID.
+        kind:
+          type: string
+          description: 'Kind: `fit`.'
+        progress:
+          type: number
+          format: double
+          description: Progress, 0–1 (per optimiser generation for fits).
+        result:
+          type:
+          - object
+          - 'null'
+          description: 'The result, when succeeded (for fits: `FitResultOut`).'
+        started_at:
+          type:
+          - string
+          - 'null'
+          description: Start of the last attempt.
+        status:
+          $ref: '#/components/schemas/Status'
+          description: State.
     JointsOut:
       type: object
       description: Joint spring-damper values.
@@ -871,6 +1215,26 @@ components:
           type: integer
           description: Most cells in a synchronous sweep.
           minimum: 0
+    MeasuredSpec:
+      type: object
+      description: Measured response of one trial.
+      required:
+      - t
+      - angular_velocity
+      properties:
+        angular_velocity:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Head angular velocity, rad/s (positive = extension).
+        t:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Sample times, s, strictly increasing, ≥ 0.
+      additionalProperties: false
     MetricsOut:
       type: object
       description: Injury metrics (MODEL.md §7), each present when its inputs are.
@@ -1672,14 +2036,14 @@ components:
           type: string
           description: Torso mode.
     Status:
-      type: object
-      description: Health or readiness status.
-      required:
-      - status
-      properties:
-        status:
-          type: string
-          description: '`ok` when healthy or ready.'
+      type: string
+      description: Job states.
+      enum:
+      - queued
+      - running
+      - succeeded
+      - failed
+      - cancelled
     SubjectInfo:
       type: object
       description: A subject of paper Table II.
@@ -1907,5 +2271,7 @@ tags:
   description: Presets and admittances of the linkage model
 - name: simulation
   description: Impact simulation and injury metrics (paper Figs. 2, 4b, 5c–e)
+- name: jobs
+  description: 'Background jobs: subject-specific fits (paper §II.C)'
 - name: studies
   description: Posture sweeps and profile scans (paper Figs. 3, 4a, 6)

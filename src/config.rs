@@ -75,6 +75,15 @@ pub struct Limits {
     /// Wall-time budget of one simulation, s.
     #[arg(long, env = "HEADNECK_MAX_SIM_SECONDS", default_value_t = 20.0)]
     pub max_sim_seconds: f64,
+    /// Background-job worker threads (default: the number of cores).
+    #[arg(long, env = "HEADNECK_WORKERS", default_value_t = default_parallelism())]
+    pub workers: usize,
+    /// Most queued jobs; further submissions get 503 + `Retry-After`.
+    #[arg(long, env = "HEADNECK_MAX_QUEUED", default_value_t = 64)]
+    pub max_queued: usize,
+    /// Hours finished jobs are kept (default 168: a week).
+    #[arg(long, env = "HEADNECK_JOB_RETENTION_HOURS", default_value_t = 168.0)]
+    pub job_retention_hours: f64,
     /// Most heavy computations running at once (default: the number of
     /// cores); further requests wait for a slot.
     #[arg(long, env = "HEADNECK_MAX_CONCURRENT", default_value_t = default_parallelism())]
@@ -93,6 +102,9 @@ impl Default for Limits {
             max_samples: 1_000_000,
             max_integrator_steps: 1_000_000,
             max_sim_seconds: 20.0,
+            workers: default_parallelism(),
+            max_queued: 64,
+            job_retention_hours: 168.0,
             max_concurrent: default_parallelism(),
             request_timeout_s: 60,
         }

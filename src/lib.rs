@@ -20,6 +20,7 @@
 pub mod config;
 pub mod fit;
 pub mod http;
+pub mod jobs;
 pub mod model;
 pub mod render;
 pub mod sim;

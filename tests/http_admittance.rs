@@ -421,15 +421,22 @@ async fn health_readiness_and_metrics() {
 
 #[tokio::test]
 async fn readiness_fails_when_the_data_directory_is_unusable() {
-    // A data directory under a regular file cannot be created.
-    let file = std::env::temp_dir().join(format!("headneck-notadir-{}", std::process::id()));
+    // A data directory under a regular file cannot be created: the state
+    // (its job store) refuses to open.
+    let file = std::env::temp_dir().join(format!("headneck-notadir-{}", common::uuid_like()));
     std::fs::write(&file, b"x").unwrap();
-    let app = headneck::http::router(headneck::http::AppState::new(
-        Limits::default(),
-        file.join("data"),
-    ));
+    assert!(headneck::http::AppState::new(Limits::default(), file.join("data")).is_err());
+    std::fs::remove_file(&file).unwrap();
+    // Opened, then the directory is replaced by a file: not ready.
+    let dir = std::env::temp_dir().join(format!("headneck-gone-{}", common::uuid_like()));
+    let app = headneck::http::router(
+        headneck::http::AppState::new(Limits::default(), dir.clone()).unwrap(),
+    );
+    assert_eq!(get(&app, "/readyz").await.status, 200);
+    std::fs::remove_dir_all(&dir).unwrap();
+    std::fs::write(&dir, b"x").unwrap();
     let r = get(&app, "/readyz").await;
     r.assert_problem(503, None);
     assert!(r.headers.get("retry-after").is_some());
-    std::fs::remove_file(file).unwrap();
+    std::fs::remove_file(dir).unwrap();
 }

@@ -133,6 +133,11 @@ impl ApiError {
         Self::new(StatusCode::NOT_FOUND, "not-found", "Not found", detail)
     }
 
+    /// 409: the resource's state forbids the request.
+    pub fn conflict(detail: impl Into<String>) -> Self {
+        Self::new(StatusCode::CONFLICT, "conflict", "Conflict", detail)
+    }
+
     /// 405: the route exists, the method does not.
     pub fn method_not_allowed() -> Self {
         Self::new(

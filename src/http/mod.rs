@@ -43,17 +43,37 @@ pub struct AppState {
     heavy: Arc<Semaphore>,
     /// Renders Prometheus text.
     metrics: metrics_exporter_prometheus::PrometheusHandle,
+    /// Background jobs.
+    pub pool: Arc<crate::jobs::Pool>,
 }
 
 impl AppState {
-    /// State for the given limits and data directory.
-    pub fn new(limits: Limits, data_dir: PathBuf) -> AppState {
-        AppState {
+    /// State for the given limits and data directory: opens the job store
+    /// (`data_dir/jobs.sqlite3`), recovers jobs a crash left running and
+    /// starts the workers.
+    pub fn new(limits: Limits, data_dir: PathBuf) -> Result<AppState, String> {
+        let store = crate::jobs::SqliteStore::open(&data_dir).map_err(|e| e.to_string())?;
+        let pool = crate::jobs::Pool::start(
+            Arc::new(store),
+            Arc::new(routes::fits::FitExecutor {
+                max_samples: limits.max_samples,
+            }),
+            crate::jobs::PoolConfig {
+                workers: limits.workers,
+                max_queued: limits.max_queued,
+                retention: Duration::from_secs_f64(
+                    (limits.job_retention_hours * 3600.0).clamp(0.0, 1e10),
+                ),
+            },
+        )
+        .map_err(|e| e.to_string())?;
+        Ok(AppState {
             heavy: Arc::new(Semaphore::new(limits.max_concurrent.max(1))),
             limits,
             data_dir,
             metrics: metrics::handle(),
-        }
+            pool,
+        })
     }
 
     /// Run `f` on the blocking pool, at most `max_concurrent` at once.
@@ -89,6 +109,8 @@ pub fn router(state: AppState) -> Router {
         .merge(routes::sweeps::router())
         .merge(routes::profile_admittance::router())
         .merge(routes::simulations::router())
+        .merge(routes::fits::router())
+        .merge(routes::jobs::router())
         .fallback(|| async { ApiError::not_found("no such route; see /openapi.yaml") })
         .method_not_allowed_fallback(|| async { ApiError::method_not_allowed() })
         .layer(DefaultBodyLimit::max(state.limits.max_body_bytes))

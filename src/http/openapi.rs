@@ -32,12 +32,17 @@ OC → CoM, `x` anterior. Errors are RFC 9457 `application/problem+json`; valida
         routes::profile_admittance::profile_admittance,
         routes::simulations::simulations,
         routes::simulations::kinematics_metrics,
+        routes::fits::submit,
+        routes::jobs::list,
+        routes::jobs::show,
+        routes::jobs::cancel,
     ),
     components(schemas(error::Problem, error::FieldError, types::PointSpec, types::ModelSpec)),
     tags(
         (name = "system", description = "Health, readiness, metrics, this document"),
         (name = "model", description = "Presets and admittances of the linkage model"),
         (name = "simulation", description = "Impact simulation and injury metrics (paper Figs. 2, 4b, 5c–e)"),
+        (name = "jobs", description = "Background jobs: subject-specific fits (paper §II.C)"),
         (name = "studies", description = "Posture sweeps and profile scans (paper Figs. 3, 4a, 6)"),
     )
 )]

@@ -32,10 +32,15 @@ pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
         .map_err(|e| format!("cannot listen on {}: {e}", cfg.addr))?;
     let local = listener.local_addr()?;
     tracing::info!(data_dir = %cfg.data_dir.display(), "listening on http://{local}");
-    let app = router(AppState::new(cfg.limits, cfg.data_dir));
+    let state = AppState::new(cfg.limits, cfg.data_dir)?;
+    let pool = state.pool.clone();
+    let app = router(state);
     axum::serve(listener, app)
         .with_graceful_shutdown(shutdown_signal())
         .await?;
+    // Stop taking jobs; a job still running stays `running` in the store
+    // and is re-queued by the next start.
+    tokio::task::spawn_blocking(move || pool.shutdown()).await?;
     tracing::info!("headneck stopped");
     Ok(())
 }

@@ -123,28 +123,38 @@ impl From<Torso> for TorsoName {
 
 /// The linkage model: a preset, with any field overriding its value.
 /// Default `{"preset": "human"}`.
-#[derive(Debug, Clone, Default, Deserialize, ToSchema)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ModelSpec {
     /// Preset to start from (default `human`).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub preset: Option<PresetName>,
     /// Head mass `m_H`, kg (> 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub head_mass: Option<f64>,
     /// Torso mass `m_B`, kg (> 0; unused with a fixed torso).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub body_mass: Option<f64>,
     /// Neck mass `m_N`, kg (≥ 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub neck_mass: Option<f64>,
     /// Lower link length `L` (C7 → OC), m (> 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub lower_link_length: Option<f64>,
     /// Upper link length `h` (OC → head CoM), m (> 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub upper_link_length: Option<f64>,
     /// Head moment of inertia about its CoM `H_zz`, kg·m² (> 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub head_inertia: Option<f64>,
     /// Neck moment of inertia about its CoM `N_zz`, kg·m² (≥ 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub neck_inertia: Option<f64>,
     /// Torso mode (preset's default: human sliding, woodpecker fixed).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub torso: Option<TorsoName>,
     /// Gravitational acceleration, m/s² (≥ 0; 0 switches gravity off).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub gravity: Option<f64>,
 }
 

@@ -22,8 +22,23 @@ pub fn app() -> Router {
 
 /// The application with the given limits.
 pub fn app_with(limits: Limits) -> Router {
-    let dir = std::env::temp_dir().join(format!("headneck-test-{}", std::process::id()));
-    router(AppState::new(limits, dir))
+    let dir = std::env::temp_dir().join(format!("headneck-test-{}", uuid_like()));
+    router(AppState::new(limits, dir).expect("test state opens"))
+}
+
+/// A unique name per call (process id + counter + time).
+pub fn uuid_like() -> String {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static N: AtomicU64 = AtomicU64::new(0);
+    let t = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_nanos();
+    format!(
+        "{}-{}-{t}",
+        std::process::id(),
+        N.fetch_add(1, Ordering::Relaxed)
+    )
 }
 
 /// A response: status, content type, body bytes.

@@ -35,7 +35,7 @@ pub async fn healthz() -> Json<Status> {
     Json(Status { status: "ok" })
 }
 
-/// Readiness: the data directory is writable.
+/// Readiness: the data directory is writable and the job store answers.
 #[utoipa::path(get, path = "/readyz", tag = "system",
     responses(
         (status = 200, description = "Ready to serve", body = Status),
@@ -44,11 +44,17 @@ pub async fn healthz() -> Json<Status> {
     ))]
 pub async fn readyz(State(state): State<AppState>) -> Result<Json<Status>, ApiError> {
     let dir = state.data_dir.clone();
+    let pool = state.pool.clone();
     let probe = tokio::task::spawn_blocking(move || {
         std::fs::create_dir_all(&dir)?;
         let p = dir.join(".readyz");
         std::fs::write(&p, b"ok")?;
-        std::fs::remove_file(&p)
+        std::fs::remove_file(&p)?;
+        if pool.store().ping() {
+            Ok(())
+        } else {
+            Err(std::io::Error::other("the job store does not answer"))
+        }
     })
     .await;
     match probe {

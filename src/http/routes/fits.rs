@@ -1,0 +1,510 @@
+//! `POST /v1/fits`: fit neck stiffness and damping to measured trials, as
+//! a background job (JSON, or multipart with one CSV per trial).
+
+use std::sync::Arc;
+
+use axum::{
+    Json, Router,
+    body::Bytes,
+    extract::{FromRequest, Multipart, Request, State},
+    http::{StatusCode, header},
+    response::{IntoResponse, Response},
+    routing::post,
+};
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::{jobs::JobOut, simulations::ForceSpec};
+use crate::{
+    fit::{DEFAULT_BOUNDS, FitOptions, FitProblem, Trial, fit},
+    http::{
+        ApiError, ApiResult, AppState,
+        extract::{is_json, parse_json},
+        types::{
+            ConfigurationSpec, Issues, ModelSpec, PointSpec, resolve_direction, resolve_model,
+        },
+    },
+    jobs::{Executor, Job, SubmitError},
+    model::{Configuration, HeadPoint},
+    sim::{Preload, Tolerances},
+};
+
+/// Routes of this module.
+pub fn router() -> Router<AppState> {
+    Router::new().route("/v1/fits", post(submit))
+}
+
+/// Most trials in one fit.
+pub const MAX_TRIALS: usize = 20;
+
+/// Measured response of one trial.
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MeasuredSpec {
+    /// Sample times, s, strictly increasing, ≥ 0.
+    pub t: Vec<f64>,
+    /// Head angular velocity, rad/s (positive = extension).
+    pub angular_velocity: Vec<f64>,
+}
+
+/// One trial: the load and the measured response.
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FitTrialSpec {
+    /// The load (as in `/v1/simulations`).
+    pub force: ForceSpec,
+    /// Force direction for half_sine/impulse (default `[-1, 0]`).
+    pub direction: Option<[f64; 2]>,
+    /// The measurement.
+    pub measured: MeasuredSpec,
+}
+
+/// Search bounds.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct BoundsSpec {
+    /// Stiffness bounds `[lo, hi]`, N·m/rad (default `[0, 1000]`).
+    pub k: Option<[f64; 2]>,
+    /// Damping bounds `[lo, hi]`, N·m·s/rad (default `[0, 30]`).
+    pub b: Option<[f64; 2]>,
+}
+
+/// Optimiser budget (optional).
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FitOptionsSpec {
+    /// Candidates per generation, 8–256 (default 32).
+    pub population: Option<i64>,
+    /// Most generations, 1–1000 (default 60).
+    pub generations: Option<i64>,
+}
+
+/// Request of `POST /v1/fits`.
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FitRequest {
+    /// The model (default `{"preset": "human"}`).
+    pub model: Option<ModelSpec>,
+    /// Point of application of every load (default the head CoM).
+    pub point: Option<PointSpec>,
+    /// Posture at the start of every trial (default upright).
+    pub initial: Option<ConfigurationSpec>,
+    /// Trials of one activation level, 1–20.
+    pub trials: Vec<FitTrialSpec>,
+    /// Search bounds.
+    pub bounds: Option<BoundsSpec>,
+    /// Seed of the global stage (default 1): the same request and seed give
+    /// the same result.
+    pub seed: Option<u64>,
+    /// Hold the initial posture against gravity (default true).
+    pub gravity_preload: Option<bool>,
+    /// Optimiser budget.
+    pub options: Option<FitOptionsSpec>,
+}
+
+/// Validate a fit request into a problem and options.
+pub fn prepare(req: &FitRequest, max_samples: usize) -> ApiResult<(FitProblem, FitOptions)> {
+    let mut issues = Issues::default();
+    let model = resolve_model(&req.model, &mut issues);
+    let initial = match &req.initial {
+        Some(c) => c.resolve("/initial", &mut issues),
+        None => Some(Configuration::default()),
+    };
+    if req.trials.is_empty() {
+        issues.push("/trials", "needs at least one trial");
+    }
+    if req.trials.len() > MAX_TRIALS {
+        issues.push(
+            "/trials",
+            format!("{} trials; at most {MAX_TRIALS}", req.trials.len()),
+        );
+    }
+    let mut trials = Vec::new();
+    for (i, tr) in req.trials.iter().enumerate().take(MAX_TRIALS) {
+        let base = format!("/trials/{i}");
+        let dir = resolve_direction(tr.direction, &format!("{base}/direction"), &mut issues);
+        let force = tr.force.resolve(&format!("{base}/force"), dir, &mut issues);
+        let m = &tr.measured;
+        let n = m.t.len();
+        let mut ok = true;
+        if n < 2 {
+            issues.push(format!("{base}/measured/t"), "needs at least 2 samples");
+            ok = false;
+        } else if n > max_samples {
+            issues.push(
+                format!("{base}/measured/t"),
+                format!("{n} samples exceed the limit of {max_samples} (--max-samples)"),
+            );
+            ok = false;
+        } else if let Some(k) = m.t.iter().position(|x| !x.is_finite() || *x < 0.0) {
+            issues.push(
+                format!("{base}/measured/t/{k}"),
+                "must be a finite, non-negative time",
+            );
+            ok = false;
+        } else if let Some(k) = m.t.windows(2).position(|w| w[1] <= w[0]) {
+            issues.push(
+                format!("{base}/measured/t/{}", k + 1),
+                "times must be strictly increasing",
+            );
+            ok = false;
+        }
+        if m.angular_velocity.len() != n {
+            issues.push(
+                format!("{base}/measured/angular_velocity"),
+                format!("has {} samples but t has {n}", m.angular_velocity.len()),
+            );
+            ok = false;
+        } else if let Some(k) = m.angular_velocity.iter().position(|x| !x.is_finite()) {
+            issues.push(
+                format!("{base}/measured/angular_velocity/{k}"),
+                "must be a finite number",
+            );
+            ok = false;
+        } else if m.angular_velocity.iter().all(|x| *x == 0.0) {
+            issues.push(
+                format!("{base}/measured/angular_velocity"),
+                "is all zero: VAF is undefined",
+            );
+            ok = false;
+        }
+        if let (Some(force), true) = (force, ok) {
+            trials.push(Trial {
+                force,
+                t: m.t.clone(),
+                omega: m.angular_velocity.clone(),
+            });
+        }
+    }
+    let (mut lower, mut upper) = DEFAULT_BOUNDS;
+    if let Some(b) = &req.bounds {
+        for (name, v, idx) in [("k", b.k, [0usize, 1]), ("b", b.b, [2, 3])] {
+            if let Some([lo, hi]) = v {
+                if !lo.is_finite() || !hi.is_finite() || lo < 0.0 {
+                    issues.push(format!("/bounds/{name}"), "must be finite and non-negative");
+                } else if lo > hi {
+                    issues.push(
+                        format!("/bounds/{name}"),
+                        format!("lower bound {lo} exceeds upper bound {hi}"),
+                    );
+                } else {
+                    for i in idx {
+                        lower[i] = lo;
+                        upper[i] = hi;
+                    }
+                }
+            }
+        }
+    }
+    let mut options = FitOptions {
+        seed: req.seed.unwrap_or(1),
+        ..FitOptions::default()
+    };
+    if let Some(o) = &req.options {
+        if let Some(p) = o.population {
+            if (8..=256).contains(&p) {
+                options.population = p as usize;
+            } else {
+                issues.push("/options/population", "must be 8 to 256");
+            }
+        }
+        if let Some(g) = o.generations {
+            if (1..=1000).contains(&g) {
+                options.generations = g as usize;
+            } else {
+                issues.push("/options/generations", "must be 1 to 1000");
+            }
+        }
+    }
+    let Some(model) = model else {
+        return issues.finish(None);
+    };
+    let point = match &req.point {
+        Some(p) => p.resolve("/point", &model, &mut issues),
+        None => Some(HeadPoint::COM),
+    };
+    issues.finish(Some(()))?;
+    let (Some(initial), Some(point)) = (initial, point) else {
+        return Err(ApiError::internal("fit validation incomplete"));
+    };
+    Ok((
+        FitProblem {
+            anatomy: model.anatomy,
+            initial,
+            point,
+            preload: if req.gravity_preload.unwrap_or(true) {
+                Preload::Gravity
+            } else {
+                Preload::None
+            },
+            trials,
+            lower,
+            upper,
+            tolerances: Tolerances::default(),
+        },
+        options,
+    ))
+}
+
+/// One parameter of a fit result.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct ParameterOut {
+    /// `k_c7`, `k_oc`, `b_c7` or `b_oc`.
+    pub name: String,
+    /// Best value (N·m/rad or N·m·s/rad).
+    pub value: f64,
+    /// Approximate 95 % interval `[lo, hi]` (Gauss–Newton, inflated for
+    /// correlated residuals), clipped to the bounds.
+    pub interval: [f64; 2],
+    /// Whether the data determine it (interval half-width under half the
+    /// value).
+    pub determined: bool,
+}
+
+/// Result of a fit job.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct FitResultOut {
+    /// Best joint parameters.
+    pub joints: super::presets::JointsOut,
+    /// VAF of each trial, %.
+    pub vaf: Vec<f64>,
+    /// Mean VAF, %.
+    pub mean_vaf: f64,
+    /// `Σ (ω_sim − ω_exp)²` over all trials, (rad/s)².
+    pub cost: f64,
+    /// Objective evaluations (each simulates every trial).
+    pub evaluations: usize,
+    /// Generations of the global stage.
+    pub generations: usize,
+    /// Wall time of the fit, s.
+    pub elapsed_s: f64,
+    /// Parameters with intervals and determinacy.
+    pub parameters: Vec<ParameterOut>,
+    /// Seed used.
+    pub seed: u64,
+    /// Method.
+    pub method: String,
+}
+
+/// Runs `fit` jobs.
+pub struct FitExecutor {
+    /// Sample limit applied to stored requests.
+    pub max_samples: usize,
+}
+
+impl Executor for FitExecutor {
+    fn run(&self, job: &Job, progress: &mut dyn FnMut(f64) -> bool) -> Result<String, String> {
+        if job.kind != "fit" {
+            return Err(format!("unknown job kind {}", job.kind));
+        }
+        let req: FitRequest = serde_json::from_str(&job.request)
+            .map_err(|e| format!("stored request unreadable: {e}"))?;
+        let (problem, options) = prepare(&req, self.max_samples).map_err(|e| e.problem().detail)?;
+        let started = std::time::Instant::now();
+        let r = fit(&problem, options, progress).ok_or_else(|| "cancelled".to_string())?;
+        let names = ["k_c7", "k_oc", "b_c7", "b_oc"];
+        let out = FitResultOut {
+            joints: r.joints.into(),
+            vaf: r.vaf,
+            mean_vaf: r.mean_vaf,
+            cost: r.cost,
+            evaluations: r.evaluations,
+            generations: r.generations,
+            elapsed_s: started.elapsed().as_secs_f64(),
+            parameters: r
+                .parameters
+                .iter()
+                .zip(names)
+                .map(|(p, n)| ParameterOut {
+                    name: n.into(),
+                    value: p.value,
+                    interval: p.interval,
+                    determined: p.determined,
+                })
+                .collect(),
+            seed: options.seed,
+            method: "differential evolution (DE/rand/1/bin, seeded) then Levenberg–Marquardt"
+                .into(),
+        };
+        serde_json::to_string(&out).map_err(|e| e.to_string())
+    }
+}
+
+/// Parse one trial CSV (`t,force_x,force_y,angular_velocity`).
+fn trial_csv(i: usize, bytes: &[u8]) -> ApiResult<FitTrialSpec> {
+    let base = format!("/trials/{i}");
+    let mut rdr = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_reader(bytes);
+    let headers = rdr
+        .headers()
+        .map_err(|e| ApiError::malformed(format!("trial {i} CSV header: {e}")))?
+        .clone();
+    let need = ["t", "force_x", "force_y", "angular_velocity"];
+    let mut idx = [0usize; 4];
+    for (k, name) in need.iter().enumerate() {
+        idx[k] = headers.iter().position(|h| h == *name).ok_or_else(|| {
+            ApiError::invalid_field(
+                format!("{base}/{name}"),
+                format!(
+                    "trial {i} CSV lacks the `{name}` column (needs {})",
+                    need.join(",")
+                ),
+            )
+        })?;
+    }
+    let mut cols: [Vec<f64>; 4] = Default::default();
+    for (row, rec) in rdr.records().enumerate() {
+        let rec =
+            rec.map_err(|e| ApiError::malformed(format!("trial {i} CSV row {}: {e}", row + 2)))?;
+        for k in 0..4 {
+            let s = rec.get(idx[k]).unwrap_or("");
+            let v = s
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    ApiError::invalid_field(
+                        format!("{base}/{}/{row}", need[k]),
+                        format!(
+                            "trial {i} CSV row {}: `{s}` is not a finite number",
+                            row + 2
+                        ),
+                    )
+                })?;
+            cols[k].push(v);
+        }
+    }
+    let [t, fx, fy, w] = cols;
+    Ok(FitTrialSpec {
+        force: ForceSpec {
+            kind: super::simulations::ForceType::Trace,
+            peak: None,
+            impulse: None,
+            duration: None,
+            start: None,
+            t: Some(t.clone()),
+            fx: Some(fx),
+            fy: Some(fy),
+        },
+        direction: None,
+        measured: MeasuredSpec {
+            t,
+            angular_velocity: w,
+        },
+    })
+}
+
+async fn read_request(state: &AppState, req: Request) -> ApiResult<FitRequest> {
+    let ct = req.headers().get(header::CONTENT_TYPE).cloned();
+    let is_multipart = ct
+        .as_ref()
+        .and_then(|v| v.to_str().ok())
+        .is_some_and(|v| v.to_ascii_lowercase().starts_with("multipart/form-data"));
+    let limit = state.limits.max_body_bytes;
+    if is_multipart {
+        let mut mp = Multipart::from_request(req, state)
+            .await
+            .map_err(|e| ApiError::malformed(e.body_text()))?;
+        let mut trials = Vec::new();
+        let mut settings: Option<serde_json::Value> = None;
+        while let Some(field) = mp
+            .next_field()
+            .await
+            .map_err(|e| match e.status().as_u16() {
+                413 => ApiError::too_large(limit),
+                _ => ApiError::malformed(format!("multipart: {}", e.body_text())),
+            })?
+        {
+            let name = field.name().unwrap_or("").to_string();
+            let data = field.bytes().await.map_err(|e| match e.status().as_u16() {
+                413 => ApiError::too_large(limit),
+                _ => ApiError::malformed(format!("multipart: {}", e.body_text())),
+            })?;
+            match name.as_str() {
+                "trial" => trials.push(trial_csv(trials.len(), &data)?),
+                "settings" => settings = Some(parse_json(&data)?),
+                other => {
+                    return Err(ApiError::invalid_field(
+                        format!("/{other}"),
+                        "unknown part; expected `trial` (CSV) or `settings` (JSON)",
+                    ));
+                }
+            }
+        }
+        let mut v = settings.unwrap_or_else(|| serde_json::json!({}));
+        let Some(obj) = v.as_object_mut() else {
+            return Err(ApiError::invalid_field(
+                "/",
+                "the settings part must be a JSON object",
+            ));
+        };
+        if obj.contains_key("trials") {
+            return Err(ApiError::invalid_field(
+                "/trials",
+                "give trials as `trial` parts, not in settings",
+            ));
+        }
+        obj.insert(
+            "trials".into(),
+            serde_json::to_value(&trials).map_err(ApiError::internal)?,
+        );
+        serde_path_to_error::deserialize(v).map_err(|e| {
+            ApiError::invalid_field(format!("/{}", e.path()), e.into_inner().to_string())
+        })
+    } else if is_json(ct.as_ref()) {
+        let bytes =
+            Bytes::from_request(req, state)
+                .await
+                .map_err(|e| match e.status().as_u16() {
+                    413 => ApiError::too_large(limit),
+                    _ => ApiError::malformed(e.body_text()),
+                })?;
+        parse_json(&bytes)
+    } else {
+        Err(ApiError::unsupported_media_type(
+            "expected `application/json` or `multipart/form-data`",
+        ))
+    }
+}
+
+/// Submit a fit; answers 202 with the job and its `Location`.
+#[utoipa::path(post, path = "/v1/fits", tag = "jobs",
+    request_body(
+        description = "JSON, or `multipart/form-data` with one part named `trial` per CSV file (columns `t,force_x,force_y,angular_velocity`; the force columns become a trace force) and an optional part `settings` holding the JSON fields other than `trials`.",
+        content((FitRequest = "application/json"), (String = "multipart/form-data"))
+    ),
+    responses(
+        (status = 202, description = "Queued; poll `Location` (`GET /v1/jobs/{id}`)", body = JobOut,
+         headers(("Location" = String, description = "The job's URL"))),
+        (status = 400, description = "Body not parseable", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Body over the size limit", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Content-Type not JSON or multipart", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid values; `errors` names each field", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 503, description = "The job queue is full; retry after `Retry-After` seconds", body = crate::http::error::Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn submit(State(state): State<AppState>, req: Request) -> ApiResult<Response> {
+    let fit_req = read_request(&state, req).await?;
+    let max = state.limits.max_samples;
+    let pool: Arc<crate::jobs::Pool> = state.pool.clone();
+    let job = state
+        .blocking(move || {
+            prepare(&fit_req, max)?;
+            let text = serde_json::to_string(&fit_req).map_err(ApiError::internal)?;
+            pool.submit("fit", &text).map_err(|e| match e {
+                SubmitError::Full(n) => ApiError::busy(
+                    5,
+                    format!("the job queue is full ({n} queued; --max-queued)"),
+                ),
+                SubmitError::Store(e) => super::jobs::job_error(e),
+            })
+        })
+        .await?;
+    let location = format!("/v1/jobs/{}", job.id);
+    Ok((
+        StatusCode::ACCEPTED,
+        [(header::LOCATION, location)],
+        Json(JobOut::from(job)),
+    )
+        .into_response())
+}

@@ -1,0 +1,184 @@
+//! `GET /v1/jobs`, `GET /v1/jobs/{id}`, `DELETE /v1/jobs/{id}`.
+
+use axum::{
+    Json, Router,
+    extract::{Path, State},
+    routing::get,
+};
+use serde::{Deserialize, Serialize};
+use utoipa::{IntoParams, ToSchema};
+
+use crate::{
+    http::{ApiError, ApiResult, AppState, extract::ApiQuery},
+    jobs::{Job, JobError, Status, rfc3339},
+};
+
+/// Routes of this module.
+pub fn router() -> Router<AppState> {
+    Router::new()
+        .route("/v1/jobs", get(list))
+        .route("/v1/jobs/{id}", get(show).delete(cancel))
+}
+
+/// A background job.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct JobOut {
+    /// Random UUID.
+    pub id: String,
+    /// Kind: `fit`.
+    pub kind: String,
+    /// State.
+    pub status: Status,
+    /// Progress, 0–1 (per optimiser generation for fits).
+    pub progress: f64,
+    /// RFC 3339, UTC.
+    pub created_at: String,
+    /// Start of the last attempt.
+    pub started_at: Option<String>,
+    /// End.
+    pub finished_at: Option<String>,
+    /// Attempts started (a job left running by a crash is retried, at most 3 times).
+    pub attempts: u32,
+    /// The result, when succeeded (for fits: `FitResultOut`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Option<Object>)]
+    pub result: Option<serde_json::Value>,
+    /// The error, when failed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+}
+
+impl From<Job> for JobOut {
+    fn from(j: Job) -> Self {
+        JobOut {
+            id: j.id,
+            kind: j.kind,
+            status: j.status,
+            progress: j.progress,
+            created_at: rfc3339(j.created_at),
+            started_at: j.started_at.map(rfc3339),
+            finished_at: j.finished_at.map(rfc3339),
+            attempts: j.attempts,
+            result: j.result.and_then(|r| serde_json::from_str(&r).ok()),
+            error: j.error,
+        }
+    }
+}
+
+/// Map job-layer errors.
+pub fn job_error(e: JobError) -> ApiError {
+    match e {
+        JobError::NotFound(id) => ApiError::not_found(format!("no job with id {id}")),
+        JobError::Finished(s) => {
+            ApiError::conflict(format!("the job has already {s}; nothing to cancel"))
+        }
+        JobError::Store(m) => ApiError::internal(m),
+    }
+}
+
+/// Query of `GET /v1/jobs`.
+#[derive(Debug, Deserialize, IntoParams)]
+#[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
+pub struct ListQuery {
+    /// Only jobs in this state.
+    pub status: Option<String>,
+    /// Page size, 1–1000 (default 50).
+    pub limit: Option<i64>,
+    /// Jobs to skip (default 0).
+    pub offset: Option<i64>,
+}
+
+/// A page of jobs.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct JobList {
+    /// Jobs, newest first.
+    pub jobs: Vec<JobOut>,
+    /// Jobs matching the filter.
+    pub total: usize,
+    /// Page size used.
+    pub limit: usize,
+    /// Offset used.
+    pub offset: usize,
+}
+
+/// List jobs, newest first.
+#[utoipa::path(get, path = "/v1/jobs", tag = "jobs", params(ListQuery),
+    responses(
+        (status = 200, description = "A page of jobs", body = JobList),
+        (status = 422, description = "Bad status, limit or offset", body = crate::http::error::Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn list(
+    State(state): State<AppState>,
+    ApiQuery(q): ApiQuery<ListQuery>,
+) -> ApiResult<Json<JobList>> {
+    let status = match q.status.as_deref() {
+        None => None,
+        Some(s) => Some(Status::from_name(s).ok_or_else(|| {
+            ApiError::invalid_field(
+                "?status",
+                "must be queued, running, succeeded, failed or cancelled",
+            )
+        })?),
+    };
+    let limit = q.limit.unwrap_or(50);
+    if !(1..=1000).contains(&limit) {
+        return Err(ApiError::invalid_field("?limit", "must be 1 to 1000"));
+    }
+    let offset = q.offset.unwrap_or(0);
+    if offset < 0 {
+        return Err(ApiError::invalid_field("?offset", "must not be negative"));
+    }
+    let pool = state.pool.clone();
+    let (jobs, total) = tokio::task::spawn_blocking(move || {
+        pool.store().list(status, limit as usize, offset as usize)
+    })
+    .await
+    .map_err(ApiError::internal)?
+    .map_err(job_error)?;
+    Ok(Json(JobList {
+        jobs: jobs.into_iter().map(JobOut::from).collect(),
+        total,
+        limit: limit as usize,
+        offset: offset as usize,
+    }))
+}
+
+/// One job, with its progress, and its result when done.
+#[utoipa::path(get, path = "/v1/jobs/{id}", tag = "jobs",
+    params(("id" = String, Path, description = "Job id")),
+    responses(
+        (status = 200, description = "The job", body = JobOut),
+        (status = 404, description = "No such job", body = crate::http::error::Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn show(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> ApiResult<Json<JobOut>> {
+    let pool = state.pool.clone();
+    let job = tokio::task::spawn_blocking(move || pool.store().get(&id))
+        .await
+        .map_err(ApiError::internal)?
+        .map_err(job_error)?;
+    Ok(Json(job.into()))
+}
+
+/// Cancel a queued job at once or a running one within a second.
+#[utoipa::path(delete, path = "/v1/jobs/{id}", tag = "jobs",
+    params(("id" = String, Path, description = "Job id")),
+    responses(
+        (status = 200, description = "The job, now cancelled", body = JobOut),
+        (status = 404, description = "No such job", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The job has already finished", body = crate::http::error::Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn cancel(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> ApiResult<Json<JobOut>> {
+    let pool = state.pool.clone();
+    let job = tokio::task::spawn_blocking(move || pool.cancel(&id))
+        .await
+        .map_err(ApiError::internal)?
+        .map_err(job_error)?;
+    Ok(Json(job.into()))
+}

@@ -1,0 +1,149 @@
+//! Durable background jobs: a store behind a small trait (SQLite by
+//! default, in the data directory, WAL), a bounded worker pool on its own
+//! threads (off the async runtime), cancellation flags checked by the
+//! running computation, crash recovery on start and retention of finished
+//! jobs.
+
+mod sqlite;
+mod worker;
+
+pub use sqlite::SqliteStore;
+pub use worker::{Executor, Pool, PoolConfig, SubmitError};
+
+use serde::Serialize;
+
+/// Job states.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, utoipa::ToSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum Status {
+    /// Waiting for a worker.
+    Queued,
+    /// Being computed.
+    Running,
+    /// Finished with a result.
+    Succeeded,
+    /// Finished with an error.
+    Failed,
+    /// Cancelled by a client.
+    Cancelled,
+}
+
+impl Status {
+    /// API name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Queued => "queued",
+            Status::Running => "running",
+            Status::Succeeded => "succeeded",
+            Status::Failed => "failed",
+            Status::Cancelled => "cancelled",
+        }
+    }
+
+    /// Parse an API name.
+    pub fn from_name(s: &str) -> Option<Status> {
+        [
+            Status::Queued,
+            Status::Running,
+            Status::Succeeded,
+            Status::Failed,
+            Status::Cancelled,
+        ]
+        .into_iter()
+        .find(|x| x.name() == s)
+    }
+
+    /// Whether the job has ended.
+    pub fn is_final(self) -> bool {
+        matches!(self, Status::Succeeded | Status::Failed | Status::Cancelled)
+    }
+}
+
+/// A stored job.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Job {
+    /// Random UUID.
+    pub id: String,
+    /// Kind, e.g. `fit`.
+    pub kind: String,
+    /// State.
+    pub status: Status,
+    /// Progress, 0–1.
+    pub progress: f64,
+    /// The request, JSON.
+    pub request: String,
+    /// The result, JSON, when succeeded.
+    pub result: Option<String>,
+    /// The error message, when failed.
+    pub error: Option<String>,
+    /// Creation time, Unix ms.
+    pub created_at: i64,
+    /// Start of the last attempt, Unix ms.
+    pub started_at: Option<i64>,
+    /// End time, Unix ms.
+    pub finished_at: Option<i64>,
+    /// Attempts started (re-queued after a crash: +1 each).
+    pub attempts: u32,
+}
+
+/// Errors of the job layer.
+#[derive(Debug, thiserror::Error)]
+pub enum JobError {
+    /// No such job.
+    #[error("no job with id {0}")]
+    NotFound(String),
+    /// The job has already ended.
+    #[error("the job has already {0}")]
+    Finished(&'static str),
+    /// The store failed.
+    #[error("job store: {0}")]
+    Store(String),
+}
+
+/// Most attempts before a job left running by crashes is failed.
+pub const MAX_ATTEMPTS: u32 = 3;
+
+/// Persistence of jobs.
+pub trait JobStore: Send + Sync {
+    /// Store a new queued job.
+    fn create(&self, kind: &str, request: &str) -> Result<Job, JobError>;
+    /// One job.
+    fn get(&self, id: &str) -> Result<Job, JobError>;
+    /// Jobs, newest first, optionally of one status, with paging.
+    fn list(
+        &self,
+        status: Option<Status>,
+        limit: usize,
+        offset: usize,
+    ) -> Result<(Vec<Job>, usize), JobError>;
+    /// Number of queued jobs.
+    fn queued(&self) -> Result<usize, JobError>;
+    /// Take the oldest queued job: mark it running, count the attempt.
+    fn claim(&self) -> Result<Option<Job>, JobError>;
+    /// Record progress of a running job.
+    fn progress(&self, id: &str, progress: f64) -> Result<(), JobError>;
+    /// Finish a running job (no effect if it was cancelled meanwhile).
+    fn finish(&self, id: &str, outcome: Result<String, String>) -> Result<(), JobError>;
+    /// Cancel a queued or running job.
+    fn cancel(&self, id: &str) -> Result<Job, JobError>;
+    /// On start: jobs left running by a crash go back to the queue, or
+    /// fail after [`MAX_ATTEMPTS`]. Returns (requeued, failed).
+    fn recover(&self) -> Result<(usize, usize), JobError>;
+    /// Delete finished jobs that ended before `before_ms`.
+    fn purge(&self, before_ms: i64) -> Result<usize, JobError>;
+    /// Whether the store answers.
+    fn ping(&self) -> bool;
+}
+
+/// Now, Unix ms.
+pub fn now_ms() -> i64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_millis() as i64)
+}
+
+/// Unix ms as RFC 3339 (UTC, milliseconds).
+pub fn rfc3339(ms: i64) -> String {
+    let t = std::time::UNIX_EPOCH + std::time::Duration::from_millis(ms.max(0) as u64);
+    humantime::format_rfc3339_millis(t).to_string()
+}

@@ -1,0 +1,294 @@
+//! The SQLite job store (bundled library; nothing to install).
+
+use std::{path::Path, sync::Mutex};
+
+use rusqlite::{Connection, OptionalExtension, params};
+
+use super::{Job, JobError, JobStore, MAX_ATTEMPTS, Status, now_ms};
+
+/// Jobs in one SQLite file, WAL mode. One connection behind a mutex: every
+/// operation is a short statement.
+pub struct SqliteStore {
+    conn: Mutex<Connection>,
+}
+
+fn db(e: rusqlite::Error) -> JobError {
+    JobError::Store(e.to_string())
+}
+
+const COLUMNS: &str = "id, kind, status, progress, request, result, error, created_at, started_at, finished_at, attempts";
+
+fn row(r: &rusqlite::Row) -> rusqlite::Result<Job> {
+    let status: String = r.get(2)?;
+    Ok(Job {
+        id: r.get(0)?,
+        kind: r.get(1)?,
+        status: Status::from_name(&status).unwrap_or(Status::Failed),
+        progress: r.get(3)?,
+        request: r.get(4)?,
+        result: r.get(5)?,
+        error: r.get(6)?,
+        created_at: r.get(7)?,
+        started_at: r.get(8)?,
+        finished_at: r.get(9)?,
+        attempts: r.get(10)?,
+    })
+}
+
+impl SqliteStore {
+    /// Open (creating) `dir/jobs.sqlite3`.
+    pub fn open(dir: &Path) -> Result<SqliteStore, JobError> {
+        std::fs::create_dir_all(dir).map_err(|e| JobError::Store(e.to_string()))?;
+        let conn = Connection::open(dir.join("jobs.sqlite3")).map_err(db)?;
+        conn.busy_timeout(std::time::Duration::from_secs(5))
+            .map_err(db)?;
+        conn.pragma_update(None, "journal_mode", "WAL")
+            .map_err(db)?;
+        conn.pragma_update(None, "synchronous", "NORMAL")
+            .map_err(db)?;
+        conn.execute_batch(
+            "CREATE TABLE IF NOT EXISTS jobs (
+                id TEXT PRIMARY KEY,
+                kind TEXT NOT NULL,
+                status TEXT NOT NULL,
+                progress REAL NOT NULL DEFAULT 0,
+                request TEXT NOT NULL,
+                result TEXT,
+                error TEXT,
+                created_at INTEGER NOT NULL,
+                started_at INTEGER,
+                finished_at INTEGER,
+                attempts INTEGER NOT NULL DEFAULT 0,
+                seq INTEGER NOT NULL
+            );
+            CREATE INDEX IF NOT EXISTS jobs_status_seq ON jobs(status, seq);",
+        )
+        .map_err(db)?;
+        Ok(SqliteStore {
+            conn: Mutex::new(conn),
+        })
+    }
+
+    fn with<T>(
+        &self,
+        f: impl FnOnce(&mut Connection) -> Result<T, JobError>,
+    ) -> Result<T, JobError> {
+        let mut c = self
+            .conn
+            .lock()
+            .map_err(|_| JobError::Store("store lock poisoned".into()))?;
+        f(&mut c)
+    }
+}
+
+impl JobStore for SqliteStore {
+    fn create(&self, kind: &str, request: &str) -> Result<Job, JobError> {
+        let id = uuid::Uuid::new_v4().to_string();
+        let now = now_ms();
+        self.with(|c| {
+            c.execute(
+                "INSERT INTO jobs (id, kind, status, request, created_at, seq)
+                 VALUES (?1, ?2, 'queued', ?3, ?4, COALESCE((SELECT MAX(seq) FROM jobs), 0) + 1)",
+                params![id, kind, request, now],
+            )
+            .map_err(db)?;
+            Ok(())
+        })?;
+        self.get(&id)
+    }
+
+    fn get(&self, id: &str) -> Result<Job, JobError> {
+        self.with(|c| {
+            c.query_row(
+                &format!("SELECT {COLUMNS} FROM jobs WHERE id = ?1"),
+                [id],
+                row,
+            )
+            .optional()
+            .map_err(db)?
+            .ok_or_else(|| JobError::NotFound(id.to_string()))
+        })
+    }
+
+    fn list(
+        &self,
+        status: Option<Status>,
+        limit: usize,
+        offset: usize,
+    ) -> Result<(Vec<Job>, usize), JobError> {
+        self.with(|c| {
+            let filter = status.map(|s| s.name()).unwrap_or("%");
+            let total: usize = c
+                .query_row("SELECT COUNT(*) FROM jobs WHERE status LIKE ?1", [filter], |r| r.get::<_, i64>(0))
+                .map_err(db)? as usize;
+            let mut st = c
+                .prepare(&format!("SELECT {COLUMNS} FROM jobs WHERE status LIKE ?1 ORDER BY seq DESC LIMIT ?2 OFFSET ?3"))
+                .map_err(db)?;
+            let jobs = st
+                .query_map(params![filter, limit as i64, offset as i64], row)
+                .map_err(db)?
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(db)?;
+            Ok((jobs, total))
+        })
+    }
+
+    fn queued(&self) -> Result<usize, JobError> {
+        self.with(|c| {
+            c.query_row(
+                "SELECT COUNT(*) FROM jobs WHERE status = 'queued'",
+                [],
+                |r| r.get::<_, i64>(0),
+            )
+            .map(|n| n as usize)
+            .map_err(db)
+        })
+    }
+
+    fn claim(&self) -> Result<Option<Job>, JobError> {
+        let id: Option<String> = self.with(|c| {
+            let tx = c.transaction().map_err(db)?;
+            let id: Option<String> = tx
+                .query_row("SELECT id FROM jobs WHERE status = 'queued' ORDER BY seq LIMIT 1", [], |r| r.get(0))
+                .optional()
+                .map_err(db)?;
+            if let Some(id) = &id {
+                tx.execute(
+                    "UPDATE jobs SET status = 'running', started_at = ?2, attempts = attempts + 1, progress = 0 WHERE id = ?1",
+                    params![id, now_ms()],
+                )
+                .map_err(db)?;
+            }
+            tx.commit().map_err(db)?;
+            Ok(id)
+        })?;
+        id.map(|id| self.get(&id)).transpose()
+    }
+
+    fn progress(&self, id: &str, progress: f64) -> Result<(), JobError> {
+        self.with(|c| {
+            c.execute(
+                "UPDATE jobs SET progress = ?2 WHERE id = ?1 AND status = 'running'",
+                params![id, progress],
+            )
+            .map_err(db)?;
+            Ok(())
+        })
+    }
+
+    fn finish(&self, id: &str, outcome: Result<String, String>) -> Result<(), JobError> {
+        let now = now_ms();
+        self.with(|c| {
+            match outcome {
+                Ok(result) => c.execute(
+                    "UPDATE jobs SET status = 'succeeded', result = ?2, progress = 1, finished_at = ?3
+                     WHERE id = ?1 AND status = 'running'",
+                    params![id, result, now],
+                ),
+                Err(error) => c.execute(
+                    "UPDATE jobs SET status = 'failed', error = ?2, finished_at = ?3 WHERE id = ?1 AND status = 'running'",
+                    params![id, error, now],
+                ),
+            }
+            .map_err(db)?;
+            Ok(())
+        })
+    }
+
+    fn cancel(&self, id: &str) -> Result<Job, JobError> {
+        let job = self.get(id)?;
+        if job.status.is_final() {
+            return Err(JobError::Finished(job.status.name()));
+        }
+        self.with(|c| {
+            c.execute(
+                "UPDATE jobs SET status = 'cancelled', finished_at = ?2 WHERE id = ?1 AND status IN ('queued', 'running')",
+                params![id, now_ms()],
+            )
+            .map_err(db)?;
+            Ok(())
+        })?;
+        self.get(id)
+    }
+
+    fn recover(&self) -> Result<(usize, usize), JobError> {
+        self.with(|c| {
+            let failed = c
+                .execute(
+                    "UPDATE jobs SET status = 'failed', finished_at = ?2,
+                        error = 'abandoned: the service stopped while running it ' || attempts || ' times'
+                     WHERE status = 'running' AND attempts >= ?1",
+                    params![MAX_ATTEMPTS, now_ms()],
+                )
+                .map_err(db)?;
+            let requeued = c
+                .execute("UPDATE jobs SET status = 'queued', progress = 0 WHERE status = 'running'", [])
+                .map_err(db)?;
+            Ok((requeued, failed))
+        })
+    }
+
+    fn purge(&self, before_ms: i64) -> Result<usize, JobError> {
+        self.with(|c| {
+            c.execute(
+                "DELETE FROM jobs WHERE status IN ('succeeded', 'failed', 'cancelled') AND finished_at < ?1",
+                [before_ms],
+            )
+            .map_err(db)
+        })
+    }
+
+    fn ping(&self) -> bool {
+        self.with(|c| c.query_row("SELECT 1", [], |_| Ok(())).map_err(db))
+            .is_ok()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn store() -> (SqliteStore, std::path::PathBuf) {
+        let dir = std::env::temp_dir().join(format!("headneck-store-{}", uuid::Uuid::new_v4()));
+        (SqliteStore::open(&dir).unwrap(), dir)
+    }
+
+    #[test]
+    fn lifecycle_and_recovery() {
+        let (s, dir) = store();
+        let a = s.create("fit", "{}").unwrap();
+        let b = s.create("fit", "{\"x\":1}").unwrap();
+        assert_eq!(s.queued().unwrap(), 2);
+        let claimed = s.claim().unwrap().unwrap();
+        assert_eq!(claimed.id, a.id, "oldest first");
+        assert_eq!(claimed.status, Status::Running);
+        assert_eq!(claimed.attempts, 1);
+        s.progress(&a.id, 0.5).unwrap();
+        assert_eq!(s.get(&a.id).unwrap().progress, 0.5);
+        // A crash leaves `a` running: recovery re-queues it.
+        assert_eq!(s.recover().unwrap(), (1, 0));
+        assert_eq!(s.get(&a.id).unwrap().status, Status::Queued);
+        // Second crash.
+        assert_eq!(s.claim().unwrap().unwrap().attempts, 2);
+        assert_eq!(s.recover().unwrap(), (1, 0));
+        // Third crash: failed with a reason.
+        let c = s.claim().unwrap().unwrap();
+        assert_eq!(c.id, a.id);
+        assert_eq!(c.attempts, 3);
+        assert_eq!(s.recover().unwrap(), (0, 1));
+        let a2 = s.get(&a.id).unwrap();
+        assert_eq!(a2.status, Status::Failed);
+        assert!(a2.error.unwrap().contains("3 times"));
+        // Cancel queued b; cancelling again is a conflict.
+        assert_eq!(s.cancel(&b.id).unwrap().status, Status::Cancelled);
+        assert!(matches!(
+            s.cancel(&b.id),
+            Err(JobError::Finished("cancelled"))
+        ));
+        assert!(matches!(s.get("nope"), Err(JobError::NotFound(_))));
+        let (list, total) = s.list(Some(Status::Failed), 10, 0).unwrap();
+        assert_eq!((list.len(), total), (1, 1));
+        assert_eq!(s.purge(now_ms() + 1).unwrap(), 2);
+        let _ = std::fs::remove_dir_all(dir);
+    }
+}

@@ -1,0 +1,258 @@
+//! Background fits over HTTP: submission, progress and result, listing,
+//! cancellation, queue-full and retention behaviour, bad input.
+
+mod common;
+
+use std::time::{Duration, Instant};
+
+use common::{app_with, get, post, send};
+use headneck::{
+    config::Limits,
+    model::{Anatomy, Configuration, Direction, HeadPoint, Subject},
+    sim::{ForceProfile, ImpactSpec, Preload, Tolerances, simulate},
+};
+use serde_json::{Value, json};
+
+/// A synthetic trial of subject 2 tensed (0.3 s at 500 Hz).
+fn trial(peak: f64, dur: f64) -> Value {
+    let tr = simulate(
+        &ImpactSpec {
+            anatomy: Anatomy::human(),
+            joints: Subject::get(2).unwrap().tensed,
+            initial: Configuration::default(),
+            rest: (0.0, 0.0),
+            preload: Preload::Gravity,
+            point: HeadPoint::COM,
+            force: ForceProfile::half_sine(peak, dur, 0.0, Direction::BACKWARD).unwrap(),
+            duration: 0.3,
+            sample_rate: 500.0,
+            tolerances: Tolerances::default(),
+            time_limit: None,
+        },
+        &|| false,
+    )
+    .unwrap();
+    json!({"force": {"type": "half_sine", "peak": peak, "duration": dur},
+           "measured": {"t": tr.t, "angular_velocity": tr.angular_velocity}})
+}
+
+fn fit_body(generations: u32) -> Value {
+    json!({"trials": [trial(150.0, 0.06), trial(200.0, 0.08)], "seed": 3,
+           "options": {"population": 8, "generations": generations}})
+}
+
+async fn wait_for(app: &axum::Router, id: &str, done: impl Fn(&Value) -> bool) -> Value {
+    let deadline = Instant::now() + Duration::from_secs(120);
+    loop {
+        let j = get(app, &format!("/v1/jobs/{id}")).await.json();
+        if done(&j) {
+            return j;
+        }
+        assert!(Instant::now() < deadline, "job {id} did not get there: {j}");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+}
+
+fn limits(workers: usize, max_queued: usize) -> Limits {
+    Limits {
+        workers,
+        max_queued,
+        ..Limits::default()
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_fit_runs_to_a_result() {
+    let app = app_with(limits(1, 8));
+    let r = post(&app, "/v1/fits", &fit_body(3)).await;
+    assert_eq!(r.status, 202, "{}", r.text());
+    let job = r.json();
+    let id = job["id"].as_str().unwrap().to_string();
+    assert_eq!(r.headers["location"], format!("/v1/jobs/{id}").as_str());
+    assert_eq!(job["kind"], "fit");
+    let done = wait_for(&app, &id, |j| {
+        j["status"] == "succeeded" || j["status"] == "failed"
+    })
+    .await;
+    assert_eq!(done["status"], "succeeded", "{done}");
+    assert_eq!(done["progress"], 1.0);
+    let res = &done["result"];
+    assert_eq!(res["vaf"].as_array().unwrap().len(), 2);
+    assert!(res["mean_vaf"].as_f64().unwrap() > 50.0, "{res}");
+    assert_eq!(res["parameters"].as_array().unwrap().len(), 4);
+    assert!(res["joints"]["b_c7"].is_number());
+    assert!(res["evaluations"].as_u64().unwrap() >= 8 * 4);
+    // Listed, with a status filter.
+    let l = get(&app, "/v1/jobs?status=succeeded&limit=10").await.json();
+    assert_eq!(l["total"], 1);
+    assert_eq!(l["jobs"][0]["id"], id.as_str());
+    assert_eq!(get(&app, "/v1/jobs?status=queued").await.json()["total"], 0);
+    // Cancelling a finished job is a conflict.
+    let r = send(
+        &app,
+        axum::http::Request::delete(format!("/v1/jobs/{id}"))
+            .body(axum::body::Body::empty())
+            .unwrap(),
+    )
+    .await;
+    r.assert_problem(409, None);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn cancellation_queue_full_and_unknown_ids() {
+    let app = app_with(limits(1, 1));
+    let long = post(&app, "/v1/fits", &fit_body(1000)).await.json();
+    let long_id = long["id"].as_str().unwrap().to_string();
+    wait_for(&app, &long_id, |j| j["status"] == "running").await;
+    let queued = post(&app, "/v1/fits", &fit_body(1000)).await;
+    assert_eq!(queued.status, 202);
+    let queued_id = queued.json()["id"].as_str().unwrap().to_string();
+    // The queue holds one job: the next submission is refused.
+    let full = post(&app, "/v1/fits", &fit_body(3)).await;
+    full.assert_problem(503, None);
+    assert!(full.headers.get("retry-after").is_some());
+    // Cancel the queued job at once, and the running one.
+    let del = |id: String| {
+        axum::http::Request::delete(format!("/v1/jobs/{id}"))
+            .body(axum::body::Body::empty())
+            .unwrap()
+    };
+    let c = send(&app, del(queued_id.clone())).await;
+    assert_eq!(c.status, 200);
+    assert_eq!(c.json()["status"], "cancelled");
+    let c = send(&app, del(long_id.clone())).await;
+    assert_eq!(c.json()["status"], "cancelled");
+    // The worker lets go of it within a second: a new job starts running.
+    let t0 = Instant::now();
+    let next = post(&app, "/v1/fits", &fit_body(3)).await.json();
+    let next_id = next["id"].as_str().unwrap().to_string();
+    wait_for(&app, &next_id, |j| j["status"] != "queued").await;
+    assert!(
+        t0.elapsed() < Duration::from_secs(2),
+        "the cancelled job held the worker for {:?}",
+        t0.elapsed()
+    );
+    assert_eq!(
+        get(&app, &format!("/v1/jobs/{long_id}")).await.json()["status"],
+        "cancelled"
+    );
+    get(&app, "/v1/jobs/00000000-0000-0000-0000-000000000000")
+        .await
+        .assert_problem(404, None);
+    send(&app, del("nope".into()))
+        .await
+        .assert_problem(404, None);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn finished_jobs_are_deleted_after_the_retention() {
+    let app = app_with(Limits {
+        job_retention_hours: 1.0 / 3600.0,
+        ..limits(1, 8)
+    });
+    let id = post(&app, "/v1/fits", &fit_body(1)).await.json()["id"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    wait_for(&app, &id, |j| j["status"] == "succeeded").await;
+    let deadline = Instant::now() + Duration::from_secs(10);
+    loop {
+        if get(&app, &format!("/v1/jobs/{id}")).await.status == 404 {
+            break;
+        }
+        assert!(Instant::now() < deadline, "job kept past a 1 s retention");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn multipart_trials_as_csv() {
+    let app = app_with(limits(1, 8));
+    let t = trial(180.0, 0.07);
+    let ts = t["measured"]["t"].as_array().unwrap();
+    let w = t["measured"]["angular_velocity"].as_array().unwrap();
+    let mut csv = String::from("t,force_x,force_y,angular_velocity\n");
+    for (i, (a, b)) in ts.iter().zip(w).enumerate() {
+        let time = a.as_f64().unwrap();
+        let f = if time <= 0.07 {
+            -180.0 * (std::f64::consts::PI * time / 0.07).sin()
+        } else {
+            0.0
+        };
+        let _ = i;
+        csv.push_str(&format!("{time},{f},0,{}\n", b.as_f64().unwrap()));
+    }
+    let boundary = "XyZ";
+    let body = format!(
+        "--{boundary}\r\nContent-Disposition: form-data; name=\"trial\"; filename=\"a.csv\"\r\nContent-Type: text/csv\r\n\r\n{csv}\r\n\
+         --{boundary}\r\nContent-Disposition: form-data; name=\"settings\"\r\nContent-Type: application/json\r\n\r\n{{\"seed\": 5, \"options\": {{\"population\": 8, \"generations\": 2}}}}\r\n--{boundary}--\r\n"
+    );
+    let req = axum::http::Request::post("/v1/fits")
+        .header(
+            "content-type",
+            format!("multipart/form-data; boundary={boundary}"),
+        )
+        .body(axum::body::Body::from(body.clone()))
+        .unwrap();
+    let r = send(&app, req).await;
+    assert_eq!(r.status, 202, "{}", r.text());
+    let id = r.json()["id"].as_str().unwrap().to_string();
+    let done = wait_for(&app, &id, |j| {
+        j["status"] == "succeeded" || j["status"] == "failed"
+    })
+    .await;
+    assert_eq!(done["status"], "succeeded", "{done}");
+    // A CSV without the required columns, and one with a bad cell.
+    for (bad, field) in [
+        (
+            body.replace("t,force_x,force_y,angular_velocity", "t,fx,fy,w"),
+            "/trials/0/force_x",
+        ),
+        (body.replacen("\n0.002,", "\n0.002x,", 1), "/trials/0/t/1"),
+    ] {
+        let req = axum::http::Request::post("/v1/fits")
+            .header(
+                "content-type",
+                format!("multipart/form-data; boundary={boundary}"),
+            )
+            .body(axum::body::Body::from(bad))
+            .unwrap();
+        send(&app, req).await.assert_problem(422, Some(field));
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn fit_bad_inputs_name_the_field() {
+    let app = app_with(limits(1, 8));
+    let good = fit_body(3);
+    let mut mismatched = good.clone();
+    mismatched["trials"][0]["measured"]["angular_velocity"] = json!([0.1, 0.2]);
+    let mut backwards = good.clone();
+    backwards["trials"][0]["measured"]["t"][3] = json!(0.0);
+    let mut bounds = good.clone();
+    bounds["bounds"] = json!({"k": [10, 1]});
+    for (body, field) in [
+        (json!({"trials": []}), "/trials"),
+        (mismatched, "/trials/0/measured/angular_velocity"),
+        (backwards, "/trials/0/measured/t/3"),
+        (bounds, "/bounds/k"),
+        (
+            json!({"trials": [trial(150.0, 0.06)], "options": {"population": 2}}),
+            "/options/population",
+        ),
+        (
+            json!({"trials": [{"force": {"type": "half_sine", "peak": 1, "duration": 0.01}}]}),
+            "/trials/0/measured",
+        ),
+    ] {
+        post(&app, "/v1/fits", &body)
+            .await
+            .assert_problem(422, Some(field));
+    }
+    get(&app, "/v1/jobs?status=lost")
+        .await
+        .assert_problem(422, Some("?status"));
+    get(&app, "/v1/jobs?limit=0")
+        .await
+        .assert_problem(422, Some("?limit"));
+}
