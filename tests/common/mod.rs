@@ -1,6 +1,8 @@
 //! Helpers shared by the HTTP tests: the real router driven in process.
 #![allow(dead_code)]
 
+pub mod server;
+
 use axum::{
     Router,
     body::Body,
