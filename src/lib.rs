@@ -11,11 +11,20 @@
 //! - [`model`] — anatomy and presets, subject joint parameters (Table II),
 //!   kinematics, the corrected equations of motion, admittances. Pure
 //!   functions on fixed-size types; no HTTP, runtime or storage.
+//! - [`sim`] — force profiles, the impact simulation (DOPRI5 behind a small
+//!   trait, restarted at force breakpoints), kinematic injury metrics.
+//! - [`fit`] — the fitting objective, seeded differential evolution and
+//!   Levenberg–Marquardt, VAF and parameter intervals.
+//! - [`study`] — posture sweeps (rayon, bitwise deterministic) and profile
+//!   scans.
+//! - [`render`] — SVG/PNG plots and the NPY encoder.
+//! - [`jobs`] — the job store (SQLite) and the worker pool.
 //! - [`http`] — the thin axum shell: routes, request types and their
 //!   validation into domain types, RFC 9457 errors, metrics, OpenAPI.
 //! - [`config`] — command-line and environment configuration.
 //!
-//! Dependencies point inward: `http` uses `model`, never the reverse.
+//! Dependencies point inward: `http` and `jobs` use the domain modules
+//! (`model`, `sim`, `fit`, `study`), never the reverse.
 
 pub mod config;
 pub mod fit;

@@ -1,0 +1,58 @@
+//! Speed of one three-trial fit (paper §II.C): subject 2 tensed, synthetic
+//! half-sine trials (150/175/200 N, 60/70/80 ms) at the head CoM, 0.5 s
+//! records at 2 kHz, default optimiser budget (DE population 32 × up to 60
+//! generations, then Levenberg–Marquardt), all cores.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use headneck::{
+    fit::{DEFAULT_BOUNDS, FitOptions, FitProblem, Trial, fit},
+    model::{Anatomy, Configuration, Direction, HeadPoint, Subject},
+    sim::{ForceProfile, Preload, Tolerances},
+};
+use std::hint::black_box;
+
+fn problem() -> FitProblem {
+    let t: Vec<f64> = (0..=1000).map(|i| i as f64 / 2000.0).collect();
+    let mut p = FitProblem {
+        anatomy: Anatomy::human(),
+        initial: Configuration::default(),
+        point: HeadPoint::COM,
+        preload: Preload::Gravity,
+        trials: Vec::new(),
+        lower: DEFAULT_BOUNDS.0,
+        upper: DEFAULT_BOUNDS.1,
+        tolerances: Tolerances::default(),
+    };
+    let s = Subject::get(2).unwrap().tensed;
+    for (k, (peak, dur)) in [(150.0, 0.06), (175.0, 0.07), (200.0, 0.08)]
+        .into_iter()
+        .enumerate()
+    {
+        let force = ForceProfile::half_sine(peak, dur, 0.0, Direction::BACKWARD).unwrap();
+        p.trials.push(Trial {
+            force,
+            t: t.clone(),
+            omega: vec![0.0; t.len()],
+        });
+        p.trials[k].omega = p
+            .simulate_trial(k, &[s.k_c7, s.k_oc, s.b_c7, s.b_oc])
+            .unwrap();
+    }
+    p
+}
+
+fn bench(c: &mut Criterion) {
+    let p = problem();
+    let mut g = c.benchmark_group("fit");
+    g.sample_size(10);
+    g.bench_function("three_trials_2kHz", |b| {
+        b.iter(|| black_box(fit(&p, FitOptions::default(), &mut |_| true).unwrap().cost))
+    });
+    g.bench_function("one_objective_evaluation", |b| {
+        b.iter(|| black_box(p.cost(&[20.0, 30.0, 2.8, 3.0])))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
