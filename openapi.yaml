@@ -268,6 +268,50 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+  /v1/jobs/{id}/result/{file}:
+    get:
+      tags:
+      - jobs
+      summary: |-
+        A result file of a finished job (sweep jobs: `fra.npy`, `fla.npy`,
+        `ratio.npy`).
+      operationId: result_file
+      parameters:
+      - name: id
+        in: path
+        description: Job id
+        required: true
+        schema:
+          type: string
+      - name: file
+        in: path
+        description: '`fra.npy`, `fla.npy` or `ratio.npy`'
+        required: true
+        schema:
+          type: string
+      responses:
+        '200':
+          description: NumPy `.npy`, `<f8`, shape `[c7 steps, oc steps]`
+          content:
+            application/octet-stream:
+              schema:
+                type: array
+                items:
+                  type: integer
+                  format: int32
+                  minimum: 0
+        '404':
+          description: No such job or file
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: The job has not succeeded
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
   /v1/kinematics/metrics:
     post:
       tags:
@@ -520,6 +564,17 @@ paths:
                   type: integer
                   format: int32
                   minimum: 0
+        '202':
+          description: 'Over `--max-grid-cells` (and within `--max-job-grid-cells`): queued as a `sweep` job; its result lists the grids as `.npy` files'
+          headers:
+            Location:
+              schema:
+                type: string
+              description: The job's URL
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/JobOut'
         '400':
           description: Body is not valid JSON
           content:
@@ -545,7 +600,13 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: Invalid values (including grids over the synchronous limit); `errors` names each field
+          description: Invalid values (including grids over the job limit); `errors` names each field
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: Job queue full (large grids)
           content:
             application/problem+json:
               schema:

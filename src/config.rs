@@ -61,6 +61,14 @@ pub struct Limits {
     /// grids get 422 naming the limit.
     #[arg(long, env = "HEADNECK_MAX_GRID_CELLS", default_value_t = 2_000_000)]
     pub max_grid_cells: usize,
+    /// Most cells of a sweep run as a background job (larger than
+    /// `--max-grid-cells`); larger grids get 422. Memory: ~28 bytes a cell.
+    #[arg(
+        long,
+        env = "HEADNECK_MAX_JOB_GRID_CELLS",
+        default_value_t = 20_000_000
+    )]
+    pub max_job_grid_cells: usize,
     /// Most output samples of a simulation (`duration × sample_rate + 1`)
     /// and most input samples of a metrics request.
     #[arg(long, env = "HEADNECK_MAX_SAMPLES", default_value_t = 1_000_000)]
@@ -99,6 +107,7 @@ impl Default for Limits {
             max_body_bytes: 16 * 1024 * 1024,
             max_batch: 100_000,
             max_grid_cells: 2_000_000,
+            max_job_grid_cells: 20_000_000,
             max_samples: 1_000_000,
             max_integrator_steps: 1_000_000,
             max_sim_seconds: 20.0,

@@ -256,3 +256,51 @@ async fn fit_bad_inputs_name_the_field() {
         .await
         .assert_problem(422, Some("?limit"));
 }
+
+/// A sweep above the synchronous limit becomes a job whose NPY grids equal
+/// the synchronous answer bit for bit.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn large_sweeps_run_as_jobs() {
+    let small = app_with(Limits {
+        max_grid_cells: 100,
+        max_job_grid_cells: 100_000,
+        ..limits(1, 8)
+    });
+    let body = json!({"c7_deg": {"from": -10, "to": 10, "steps": 60}, "oc_deg": {"from": -10, "to": 10, "steps": 50},
+        "contact": {"plane": {"normal": [-1, 0]}}});
+    let r = post(&small, "/v1/sweeps", &body).await;
+    assert_eq!(r.status, 202, "{}", r.text());
+    let id = r.json()["id"].as_str().unwrap().to_string();
+    assert_eq!(r.headers["location"], format!("/v1/jobs/{id}").as_str());
+    let done = wait_for(&small, &id, |j| {
+        j["status"] == "succeeded" || j["status"] == "failed"
+    })
+    .await;
+    assert_eq!(done["status"], "succeeded", "{done}");
+    assert_eq!(done["result"]["shape"], json!([60, 50]));
+    let url = done["result"]["files"]["fra"].as_str().unwrap().to_string();
+    let job_npy = get(&small, &url).await;
+    assert_eq!(job_npy.status, 200);
+    let big = app_with(limits(1, 8));
+    let sync_npy = post(&big, "/v1/sweeps?format=npy&field=fra", &body).await;
+    assert_eq!(
+        job_npy.body, sync_npy.body,
+        "job and synchronous grids differ"
+    );
+    get(&small, &format!("/v1/jobs/{id}/result/other.npy"))
+        .await
+        .assert_problem(404, None);
+    // Beyond the job limit: 422 naming the limit.
+    let huge = json!({"c7_deg": {"from": -10, "to": 10, "steps": 1000}, "oc_deg": {"from": -10, "to": 10, "steps": 1000},
+        "contact": {"point": {"landmark": "com"}}});
+    let p = post(&small, "/v1/sweeps", &huge)
+        .await
+        .assert_problem(422, Some("/c7_deg/steps"));
+    assert!(
+        p["detail"]
+            .as_str()
+            .unwrap()
+            .contains("--max-job-grid-cells"),
+        "{p}"
+    );
+}

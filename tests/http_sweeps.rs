@@ -171,6 +171,7 @@ async fn encodings() {
 async fn sweep_bad_inputs_name_the_field() {
     let app = app_with(Limits {
         max_grid_cells: 10_000,
+        max_job_grid_cells: 10_000,
         ..Limits::default()
     });
     let ok_range = json!({"from": -10, "to": 10, "steps": 5});

@@ -55,8 +55,9 @@ impl AppState {
         let store = crate::jobs::SqliteStore::open(&data_dir).map_err(|e| e.to_string())?;
         let pool = crate::jobs::Pool::start(
             Arc::new(store),
-            Arc::new(routes::fits::FitExecutor {
-                max_samples: limits.max_samples,
+            Arc::new(routes::jobs::JobExecutor {
+                limits,
+                results_dir: data_dir.join("results"),
             }),
             crate::jobs::PoolConfig {
                 workers: limits.workers,
@@ -64,6 +65,7 @@ impl AppState {
                 retention: Duration::from_secs_f64(
                     (limits.job_retention_hours * 3600.0).clamp(0.0, 1e10),
                 ),
+                results_dir: Some(data_dir.join("results")),
             },
         )
         .map_err(|e| e.to_string())?;

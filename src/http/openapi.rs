@@ -36,6 +36,7 @@ OC → CoM, `x` anterior. Errors are RFC 9457 `application/problem+json`; valida
         routes::jobs::list,
         routes::jobs::show,
         routes::jobs::cancel,
+        routes::jobs::result_file,
     ),
     components(schemas(error::Problem, error::FieldError, types::PointSpec, types::ModelSpec)),
     tags(

@@ -129,8 +129,8 @@ pub trait JobStore: Send + Sync {
     /// On start: jobs left running by a crash go back to the queue, or
     /// fail after [`MAX_ATTEMPTS`]. Returns (requeued, failed).
     fn recover(&self) -> Result<(usize, usize), JobError>;
-    /// Delete finished jobs that ended before `before_ms`.
-    fn purge(&self, before_ms: i64) -> Result<usize, JobError>;
+    /// Delete finished jobs that ended before `before_ms`; their ids.
+    fn purge(&self, before_ms: i64) -> Result<Vec<String>, JobError>;
     /// Whether the store answers.
     fn ping(&self) -> bool;
 }

@@ -228,13 +228,18 @@ impl JobStore for SqliteStore {
         })
     }
 
-    fn purge(&self, before_ms: i64) -> Result<usize, JobError> {
+    fn purge(&self, before_ms: i64) -> Result<Vec<String>, JobError> {
         self.with(|c| {
-            c.execute(
-                "DELETE FROM jobs WHERE status IN ('succeeded', 'failed', 'cancelled') AND finished_at < ?1",
-                [before_ms],
-            )
-            .map_err(db)
+            let mut st = c
+                .prepare(
+                    "DELETE FROM jobs WHERE status IN ('succeeded', 'failed', 'cancelled') AND finished_at < ?1 \
+                     RETURNING id",
+                )
+                .map_err(db)?;
+            st.query_map([before_ms], |r| r.get::<_, String>(0))
+                .map_err(db)?
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(db)
         })
     }
 
@@ -288,7 +293,7 @@ mod tests {
         assert!(matches!(s.get("nope"), Err(JobError::NotFound(_))));
         let (list, total) = s.list(Some(Status::Failed), 10, 0).unwrap();
         assert_eq!((list.len(), total), (1, 1));
-        assert_eq!(s.purge(now_ms() + 1).unwrap(), 2);
+        assert_eq!(s.purge(now_ms() + 1).unwrap().len(), 2);
         let _ = std::fs::remove_dir_all(dir);
     }
 }

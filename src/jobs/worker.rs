@@ -21,7 +21,7 @@ pub trait Executor: Send + Sync + 'static {
 }
 
 /// Pool settings.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct PoolConfig {
     /// Worker threads (each runs one job at a time).
     pub workers: usize,
@@ -29,6 +29,8 @@ pub struct PoolConfig {
     pub max_queued: usize,
     /// Finished jobs older than this are deleted.
     pub retention: Duration,
+    /// Where jobs keep result files (`<dir>/<job id>/`), deleted with them.
+    pub results_dir: Option<std::path::PathBuf>,
 }
 
 /// Why a submission was refused.
@@ -70,14 +72,14 @@ impl Pool {
         }
         let pool = Arc::new(Pool {
             store,
-            config,
+            config: config.clone(),
             flags: Mutex::new(HashMap::new()),
             wake: (Mutex::new(0), Condvar::new()),
             stopping: AtomicBool::new(false),
             running: AtomicUsize::new(0),
             threads: Mutex::new(Vec::new()),
         });
-        for i in 0..config.workers.max(1) {
+        for i in 0..pool.config.workers.max(1) {
             let p = pool.clone();
             let ex = executor.clone();
             let h = std::thread::Builder::new()
@@ -157,10 +159,15 @@ impl Pool {
             if last_purge.elapsed() >= every {
                 last_purge = Instant::now();
                 let cutoff = now_ms() - self.config.retention.as_millis() as i64;
-                if let Ok(n) = self.store.purge(cutoff)
-                    && n > 0
+                if let Ok(ids) = self.store.purge(cutoff)
+                    && !ids.is_empty()
                 {
-                    tracing::info!(deleted = n, "purged finished jobs past retention");
+                    if let Some(dir) = &self.config.results_dir {
+                        for id in &ids {
+                            let _ = std::fs::remove_dir_all(dir.join(id));
+                        }
+                    }
+                    tracing::info!(deleted = ids.len(), "purged finished jobs past retention");
                 }
             }
             let job = match self.store.claim() {

@@ -137,8 +137,20 @@ pub fn sweep(
     spec: &SweepSpec,
     cancel: &(dyn Fn() -> bool + Sync),
 ) -> Result<SweepGrids, SweepError> {
-    let (nr, nc) = (spec.c7.steps, spec.oc.steps);
-    let c7_deg = spec.c7.values();
+    sweep_rows(spec, 0..spec.c7.steps, cancel)
+}
+
+/// The rows `rows` (C7 indices) of a sweep: the same cells, bit for bit,
+/// as the whole sweep has there. Lets a background job run a large grid in
+/// blocks, reporting progress between them.
+pub fn sweep_rows(
+    spec: &SweepSpec,
+    rows: std::ops::Range<usize>,
+    cancel: &(dyn Fn() -> bool + Sync),
+) -> Result<SweepGrids, SweepError> {
+    let rows = rows.start.min(spec.c7.steps)..rows.end.min(spec.c7.steps);
+    let (nr, nc) = (rows.len(), spec.oc.steps);
+    let c7_deg: Vec<f64> = rows.map(|i| spec.c7.at(i)).collect();
     let oc_deg = spec.oc.values();
     let row_trig: Vec<(f64, f64)> = c7_deg.iter().map(|d| d.to_radians().sin_cos()).collect();
     let col_trig: Vec<(f64, f64)> = oc_deg.iter().map(|d| d.to_radians().sin_cos()).collect();
@@ -438,6 +450,31 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn row_blocks_equal_the_whole_sweep() {
+        let s = spec(Contact::Plane {
+            normal: Direction::new(-1.0, 0.0).unwrap(),
+            profile: crate::model::BuiltinProfile::HumanFace.profile(),
+        });
+        let whole = sweep(&s, &|| false).unwrap();
+        let nc = s.oc.steps;
+        let mut fra = Vec::new();
+        for start in (0..s.c7.steps).step_by(4) {
+            let part = sweep_rows(&s, start..start + 4, &|| false).unwrap();
+            assert_eq!(
+                part.c7_deg,
+                whole.c7_deg[start..(start + 4).min(s.c7.steps)]
+            );
+            fra.extend(part.fra);
+        }
+        assert_eq!(fra.len(), s.c7.steps * nc);
+        assert!(
+            fra.iter()
+                .zip(&whole.fra)
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+        );
     }
 
     #[test]

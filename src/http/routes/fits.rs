@@ -24,7 +24,7 @@ use crate::{
             ConfigurationSpec, Issues, ModelSpec, PointSpec, resolve_direction, resolve_model,
         },
     },
-    jobs::{Executor, Job, SubmitError},
+    jobs::{Job, SubmitError},
     model::{Configuration, HeadPoint},
     sim::{Preload, Tolerances},
 };
@@ -286,20 +286,16 @@ pub struct FitResultOut {
     pub method: String,
 }
 
-/// Runs `fit` jobs.
-pub struct FitExecutor {
-    /// Sample limit applied to stored requests.
-    pub max_samples: usize,
-}
-
-impl Executor for FitExecutor {
-    fn run(&self, job: &Job, progress: &mut dyn FnMut(f64) -> bool) -> Result<String, String> {
-        if job.kind != "fit" {
-            return Err(format!("unknown job kind {}", job.kind));
-        }
+/// Run a stored `fit` job.
+pub fn run_job(
+    job: &Job,
+    max_samples: usize,
+    progress: &mut dyn FnMut(f64) -> bool,
+) -> Result<String, String> {
+    {
         let req: FitRequest = serde_json::from_str(&job.request)
             .map_err(|e| format!("stored request unreadable: {e}"))?;
-        let (problem, options) = prepare(&req, self.max_samples).map_err(|e| e.problem().detail)?;
+        let (problem, options) = prepare(&req, max_samples).map_err(|e| e.problem().detail)?;
         let started = std::time::Instant::now();
         let r = fit(&problem, options, progress).ok_or_else(|| "cancelled".to_string())?;
         let names = ["k_c7", "k_oc", "b_c7", "b_oc"];

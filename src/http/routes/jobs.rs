@@ -9,15 +9,37 @@ use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
 
 use crate::{
-    http::{ApiError, ApiResult, AppState, extract::ApiQuery},
-    jobs::{Job, JobError, Status, rfc3339},
+    config::Limits,
+    http::{ApiError, ApiResult, AppState, encoding, extract::ApiQuery},
+    jobs::{Executor, Job, JobError, Status, rfc3339},
 };
+
+/// Runs the service's job kinds: `fit` and `sweep`.
+pub struct JobExecutor {
+    /// Limits applied to stored requests.
+    pub limits: Limits,
+    /// Where result files go (`<dir>/<job id>/`).
+    pub results_dir: std::path::PathBuf,
+}
+
+impl Executor for JobExecutor {
+    fn run(&self, job: &Job, progress: &mut dyn FnMut(f64) -> bool) -> Result<String, String> {
+        match job.kind.as_str() {
+            "fit" => super::fits::run_job(job, self.limits.max_samples, progress),
+            "sweep" => {
+                super::sweeps::run_job(job, &self.limits, &self.results_dir.join(&job.id), progress)
+            }
+            other => Err(format!("unknown job kind {other}")),
+        }
+    }
+}
 
 /// Routes of this module.
 pub fn router() -> Router<AppState> {
     Router::new()
         .route("/v1/jobs", get(list))
         .route("/v1/jobs/{id}", get(show).delete(cancel))
+        .route("/v1/jobs/{id}/result/{file}", get(result_file))
 }
 
 /// A background job.
@@ -181,4 +203,39 @@ pub async fn cancel(
         .map_err(ApiError::internal)?
         .map_err(job_error)?;
     Ok(Json(job.into()))
+}
+
+/// A result file of a finished job (sweep jobs: `fra.npy`, `fla.npy`,
+/// `ratio.npy`).
+#[utoipa::path(get, path = "/v1/jobs/{id}/result/{file}", tag = "jobs",
+    params(("id" = String, Path, description = "Job id"), ("file" = String, Path, description = "`fra.npy`, `fla.npy` or `ratio.npy`")),
+    responses(
+        (status = 200, description = "NumPy `.npy`, `<f8`, shape `[c7 steps, oc steps]`", body = Vec<u8>, content_type = "application/octet-stream"),
+        (status = 404, description = "No such job or file", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The job has not succeeded", body = crate::http::error::Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn result_file(
+    State(state): State<AppState>,
+    Path((id, file)): Path<(String, String)>,
+) -> ApiResult<axum::response::Response> {
+    if !["fra.npy", "fla.npy", "ratio.npy"].contains(&file.as_str()) {
+        return Err(ApiError::not_found(format!(
+            "no result file {file}; sweep jobs have fra.npy, fla.npy, ratio.npy"
+        )));
+    }
+    let pool = state.pool.clone();
+    let path = state.data_dir.join("results").join(&id).join(&file);
+    let bytes = tokio::task::spawn_blocking(move || -> ApiResult<Vec<u8>> {
+        let job = pool.store().get(&id).map_err(job_error)?;
+        if job.status != Status::Succeeded {
+            return Err(ApiError::conflict(format!(
+                "the job is {}; results exist once it has succeeded",
+                job.status.name()
+            )));
+        }
+        std::fs::read(&path).map_err(|_| ApiError::not_found(format!("job {id} has no {file}")))
+    })
+    .await
+    .map_err(ApiError::internal)??;
+    Ok(encoding::body(encoding::Format::Npy, bytes))
 }

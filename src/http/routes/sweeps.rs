@@ -1,7 +1,13 @@
 //! `POST /v1/sweeps`: FRA, FLA and ratio over a C7 × OC grid (paper
 //! Figs. 3, 6), as JSON, CSV, NPY, SVG or PNG.
 
-use axum::{Router, extract::State, http::HeaderMap, response::Response, routing::post};
+use axum::{
+    Router,
+    extract::State,
+    http::HeaderMap,
+    response::{IntoResponse, Response},
+    routing::post,
+};
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
 
@@ -17,7 +23,7 @@ use crate::{
     },
     model::Direction,
     render::{self, Heatmap, Marker},
-    study::sweep::{AngleRange, Contact, SweepError, SweepGrids, SweepSpec, sweep},
+    study::sweep::{AngleRange, Contact, SweepError, SweepGrids, SweepSpec, sweep, sweep_rows},
 };
 
 /// Routes of this module.
@@ -67,7 +73,7 @@ pub struct ContactSpec {
 }
 
 /// Request of `POST /v1/sweeps`.
-#[derive(Debug, Deserialize, ToSchema)]
+#[derive(Debug, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SweepRequest {
     /// The model (default `{"preset": "human"}`).
@@ -218,7 +224,13 @@ struct Prepared {
     settings: SweepSettings,
 }
 
-fn range(r: &RangeSpec, base: &str, max_steps: usize, issues: &mut Issues) -> Option<AngleRange> {
+fn range(
+    r: &RangeSpec,
+    base: &str,
+    max_steps: usize,
+    flag: &str,
+    issues: &mut Issues,
+) -> Option<AngleRange> {
     let from = issues.angle_deg(&format!("{base}/from"), r.from);
     let to = issues.angle_deg(&format!("{base}/to"), r.to);
     if r.steps < 1 {
@@ -232,7 +244,7 @@ fn range(r: &RangeSpec, base: &str, max_steps: usize, issues: &mut Issues) -> Op
         issues.push(
             format!("{base}/steps"),
             format!(
-                "{} exceeds the grid limit of {max_steps} cells (--max-grid-cells)",
+                "{} exceeds the grid limit of {max_steps} cells ({flag})",
                 r.steps
             ),
         );
@@ -247,18 +259,18 @@ fn range(r: &RangeSpec, base: &str, max_steps: usize, issues: &mut Issues) -> Op
     })
 }
 
-fn prepare(req: &SweepRequest, max_cells: usize) -> ApiResult<Prepared> {
+fn prepare(req: &SweepRequest, max_cells: usize, flag: &str) -> ApiResult<Prepared> {
     let mut issues = Issues::default();
     let model = resolve_model(&req.model, &mut issues);
-    let c7 = range(&req.c7_deg, "/c7_deg", max_cells, &mut issues);
-    let oc = range(&req.oc_deg, "/oc_deg", max_cells, &mut issues);
+    let c7 = range(&req.c7_deg, "/c7_deg", max_cells, flag, &mut issues);
+    let oc = range(&req.oc_deg, "/oc_deg", max_cells, flag, &mut issues);
     if let (Some(c7), Some(oc)) = (c7, oc) {
         let cells = c7.steps as u128 * oc.steps as u128;
         if cells > max_cells as u128 {
             issues.push(
                 "/c7_deg/steps",
                 format!(
-                    "{} × {} = {cells} cells exceed the synchronous grid limit of {max_cells} (--max-grid-cells)",
+                    "{} × {} = {cells} cells exceed the grid limit of {max_cells} ({flag})",
                     c7.steps, oc.steps
                 ),
             );
@@ -370,11 +382,14 @@ fn cell(g: &SweepGrids, spec: &SweepSpec, row: usize, col: usize) -> CellValue {
             (String = "image/svg+xml"),
             (Vec<u8> = "image/png"),
          )),
+        (status = 202, description = "Over `--max-grid-cells` (and within `--max-job-grid-cells`): queued as a `sweep` job; its result lists the grids as `.npy` files", body = super::jobs::JobOut,
+         headers(("Location" = String, description = "The job's URL"))),
         (status = 400, description = "Body is not valid JSON", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 406, description = "No offered encoding is acceptable", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over the size limit", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 415, description = "Content-Type is not JSON", body = crate::http::error::Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid values (including grids over the synchronous limit); `errors` names each field", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid values (including grids over the job limit); `errors` names each field", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Job queue full (large grids)", body = crate::http::error::Problem, content_type = "application/problem+json"),
     ))]
 pub async fn sweeps(
     State(state): State<AppState>,
@@ -394,10 +409,34 @@ pub async fn sweeps(
         ],
     )?;
     let field = query.field.unwrap_or(Field::Fra);
-    let max_cells = state.limits.max_grid_cells;
+    let limits = state.limits;
+    let pool = state.pool.clone();
     state
         .blocking(move || {
-            let p = prepare(&req, max_cells)?;
+            let p = prepare(
+                &req,
+                limits.max_job_grid_cells.max(limits.max_grid_cells),
+                "--max-job-grid-cells",
+            )?;
+            let cells = p.spec.c7.steps * p.spec.oc.steps;
+            if cells > limits.max_grid_cells {
+                // Too large to answer synchronously: a background job.
+                let text = serde_json::to_string(&req).map_err(ApiError::internal)?;
+                let job = pool.submit("sweep", &text).map_err(|e| match e {
+                    crate::jobs::SubmitError::Full(n) => ApiError::busy(
+                        5,
+                        format!("the job queue is full ({n} queued; --max-queued)"),
+                    ),
+                    crate::jobs::SubmitError::Store(e) => super::jobs::job_error(e),
+                })?;
+                let location = format!("/v1/jobs/{}", job.id);
+                return Ok((
+                    axum::http::StatusCode::ACCEPTED,
+                    [(axum::http::header::LOCATION, location)],
+                    axum::Json(super::jobs::JobOut::from(job)),
+                )
+                    .into_response());
+            }
             let grids = sweep(&p.spec, &|| false).map_err(|e| match e {
                 SweepError::Singular { .. } => ApiError::invalid_field("/model", e.to_string()),
                 SweepError::Cancelled => ApiError::busy(1, "the sweep was cancelled"),
@@ -406,6 +445,96 @@ pub async fn sweeps(
             encode(&p, &grids, format, field)
         })
         .await
+}
+
+/// Result of a sweep job: the grids are files (`GET /v1/jobs/{id}/result/fra.npy`, …).
+#[derive(Debug, Serialize, ToSchema)]
+pub struct SweepJobResult {
+    /// `[c7 steps, oc steps]`.
+    pub shape: [usize; 2],
+    /// Row angles (C7), degrees.
+    pub c7_deg: Vec<f64>,
+    /// Column angles (OC), degrees.
+    pub oc_deg: Vec<f64>,
+    /// Extremes.
+    pub summary: SweepSummaryOut,
+    /// Resolved settings.
+    pub settings: SweepSettings,
+    /// URLs of the grids as NumPy `.npy` (`<f8`, C order).
+    pub files: std::collections::BTreeMap<String, String>,
+}
+
+/// Run a stored `sweep` job in blocks of rows, reporting progress between
+/// them, and write the grids as `.npy` files under `dir`.
+pub fn run_job(
+    job: &crate::jobs::Job,
+    limits: &crate::config::Limits,
+    dir: &std::path::Path,
+    progress: &mut dyn FnMut(f64) -> bool,
+) -> Result<String, String> {
+    let req: SweepRequest = serde_json::from_str(&job.request)
+        .map_err(|e| format!("stored request unreadable: {e}"))?;
+    let p = prepare(
+        &req,
+        limits.max_job_grid_cells.max(limits.max_grid_cells),
+        "--max-job-grid-cells",
+    )
+    .map_err(|e| e.problem().detail)?;
+    let (nr, nc) = (p.spec.c7.steps, p.spec.oc.steps);
+    let mut all = SweepGrids {
+        c7_deg: Vec::with_capacity(nr),
+        oc_deg: Vec::new(),
+        fra: Vec::with_capacity(nr * nc),
+        fla: Vec::with_capacity(nr * nc),
+        ratio: Vec::with_capacity(nr * nc),
+        contact: matches!(p.spec.contact, Contact::Plane { .. })
+            .then(|| Vec::with_capacity(nr * nc)),
+    };
+    let block = nr.div_ceil(50).max(1);
+    for start in (0..nr).step_by(block) {
+        if !progress(start as f64 / nr as f64) {
+            return Err("cancelled".into());
+        }
+        let part =
+            sweep_rows(&p.spec, start..start + block, &|| false).map_err(|e| e.to_string())?;
+        all.c7_deg.extend(part.c7_deg);
+        all.oc_deg = part.oc_deg;
+        all.fra.extend(part.fra);
+        all.fla.extend(part.fla);
+        all.ratio.extend(part.ratio);
+        if let (Some(a), Some(b)) = (all.contact.as_mut(), part.contact) {
+            a.extend(b);
+        }
+    }
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot write results: {e}"))?;
+    let mut files = std::collections::BTreeMap::new();
+    for (name, data) in [("fra", &all.fra), ("fla", &all.fla), ("ratio", &all.ratio)] {
+        let bytes = render::npy_f64(&[nr, nc], data).map_err(|e| e.to_string())?;
+        std::fs::write(dir.join(format!("{name}.npy")), bytes)
+            .map_err(|e| format!("cannot write results: {e}"))?;
+        files.insert(
+            name.to_string(),
+            format!("/v1/jobs/{}/result/{name}.npy", job.id),
+        );
+    }
+    metrics::counter!("headneck_sweep_cells_total").increment((nr * nc) as u64);
+    let s = all.summary();
+    let summary = SweepSummaryOut {
+        min_abs_fra: cell(&all, &p.spec, s.min_abs_fra.row, s.min_abs_fra.col),
+        max_abs_fra: cell(&all, &p.spec, s.max_abs_fra.row, s.max_abs_fra.col),
+        max_ratio: s.max_ratio.map(|e| cell(&all, &p.spec, e.row, e.col)),
+        fra_span: (s.min_abs_fra.value != 0.0)
+            .then(|| s.max_abs_fra.value.abs() / s.min_abs_fra.value.abs()),
+    };
+    serde_json::to_string(&SweepJobResult {
+        shape: [nr, nc],
+        c7_deg: all.c7_deg.clone(),
+        oc_deg: all.oc_deg.clone(),
+        summary,
+        settings: p.settings,
+        files,
+    })
+    .map_err(|e| e.to_string())
 }
 
 fn encode(p: &Prepared, g: &SweepGrids, format: Format, field: Field) -> ApiResult<Response> {
