@@ -509,6 +509,70 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+  /v1/studies/activation:
+    post:
+      tags:
+      - studies
+      summary: |-
+        Peak head kinematics over impact durations and activation levels,
+        averaged over subjects (paper Fig. 5a/b). Each impact is a half-sine of
+        the given impulse from t = 0, simulated to 150 ms after its end at
+        10 kHz, preload on.
+      operationId: activation
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/ActivationRequest'
+        required: true
+      responses:
+        '200':
+          description: The study
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ActivationResponse'
+        '202':
+          description: 'More than 200 simulations: queued as an `activation_study` job (result: the same object)'
+          headers:
+            Location:
+              schema:
+                type: string
+              description: The job's URL
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/JobOut'
+        '400':
+          description: Body is not valid JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body over the size limit
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Content-Type is not JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Invalid values; `errors` names each field
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: Job queue full
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
   /v1/sweeps:
     post:
       tags:
@@ -613,6 +677,129 @@ paths:
                 $ref: '#/components/schemas/Problem'
 components:
   schemas:
+    ActivationRequest:
+      type: object
+      description: Request of `POST /v1/studies/activation`.
+      required:
+      - impulse
+      - durations
+      properties:
+        direction:
+          type:
+          - array
+          - 'null'
+          items:
+            type: number
+            format: double
+          description: Force direction (default `[-1, 0]`).
+        durations:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Impact durations, s (1–100 of them, each in (0, 1]).
+        impulse:
+          type: number
+          format: double
+          description: Impulse of every impact, N·s (> 0).
+        initial:
+          oneOf:
+          - $ref: '#/components/schemas/ConfigurationSpec'
+            description: Posture before impact (default upright).
+          - type: 'null'
+        levels:
+          type:
+          - array
+          - 'null'
+          items:
+            type: number
+            format: double
+          description: Activation levels in [0, 1] (default `[0, 1]`; at most 21).
+        model:
+          oneOf:
+          - $ref: '#/components/schemas/ModelSpec'
+            description: 'The model (default `{"preset": "human"}`).'
+          - type: 'null'
+        point:
+          oneOf:
+          - $ref: '#/components/schemas/PointSpec'
+            description: Point of application (default the head CoM).
+          - type: 'null'
+        subjects:
+          type:
+          - array
+          - 'null'
+          items:
+            type: object
+          description: |-
+            Subjects: numbers 1–5 of Table II, or `{"relaxed": <joints>,
+            "tensed": <joints>}` pairs of explicit values (default: all five).
+      additionalProperties: false
+    ActivationResponse:
+      type: object
+      description: Response of `POST /v1/studies/activation` (and the job's result).
+      required:
+      - durations
+      - levels
+      - peak_angular_velocity
+      - peak_angular_acceleration
+      - reduction_velocity
+      - reduction_acceleration
+      - subjects
+      - simulations
+      properties:
+        durations:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Durations, s.
+        levels:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Activation levels.
+        peak_angular_acceleration:
+          type: array
+          items:
+            type: array
+            items:
+              type: number
+              format: double
+          description: '`[level][duration]`: the same for |α|, rad/s².'
+        peak_angular_velocity:
+          type: array
+          items:
+            type: array
+            items:
+              type: number
+              format: double
+          description: |-
+            `[level][duration]`: mean over subjects of the largest |ω| from the
+            impact's start to 150 ms after its end, rad/s.
+        reduction_acceleration:
+          type: array
+          items:
+            type: number
+            format: double
+          description: The same for |α|, %.
+        reduction_velocity:
+          type: array
+          items:
+            type: number
+            format: double
+          description: |-
+            Per duration: mean over subjects of each subject's relaxed → tensed
+            reduction of the |ω| peak, % (positive: activation lowered it).
+        simulations:
+          type: integer
+          description: Simulations run.
+          minimum: 0
+        subjects:
+          type: integer
+          description: Subjects used.
+          minimum: 0
     AdmittanceCase:
       type: object
       description: One admittance evaluation.

@@ -112,6 +112,7 @@ pub fn router(state: AppState) -> Router {
         .merge(routes::profile_admittance::router())
         .merge(routes::simulations::router())
         .merge(routes::fits::router())
+        .merge(routes::studies::router())
         .merge(routes::jobs::router())
         .fallback(|| async { ApiError::not_found("no such route; see /openapi.yaml") })
         .method_not_allowed_fallback(|| async { ApiError::method_not_allowed() })

@@ -33,6 +33,7 @@ OC → CoM, `x` anterior. Errors are RFC 9457 `application/problem+json`; valida
         routes::simulations::simulations,
         routes::simulations::kinematics_metrics,
         routes::fits::submit,
+        routes::studies::activation,
         routes::jobs::list,
         routes::jobs::show,
         routes::jobs::cancel,

@@ -29,6 +29,7 @@ impl Executor for JobExecutor {
             "sweep" => {
                 super::sweeps::run_job(job, &self.limits, &self.results_dir.join(&job.id), progress)
             }
+            "activation_study" => super::studies::run_job(job, progress),
             other => Err(format!("unknown job kind {other}")),
         }
     }

@@ -6,5 +6,6 @@ pub mod jobs;
 pub mod presets;
 pub mod profile_admittance;
 pub mod simulations;
+pub mod studies;
 pub mod sweeps;
 pub mod system;

@@ -1,0 +1,280 @@
+//! `POST /v1/studies/activation` (paper Fig. 5a/b); large studies become
+//! `activation_study` jobs.
+
+use axum::{
+    Json, Router,
+    extract::State,
+    http::StatusCode,
+    response::{IntoResponse, Response},
+    routing::post,
+};
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::jobs::{JobOut, job_error};
+use crate::{
+    http::{
+        ApiError, ApiResult, AppState,
+        extract::ApiJson,
+        types::{
+            ConfigurationSpec, Issues, JointsSpec, ModelSpec, PointSpec, resolve_direction,
+            resolve_model,
+        },
+    },
+    jobs::{Job, SubmitError},
+    model::{Configuration, HeadPoint, Subject},
+    study::activation::{ActivationStudy, SubjectPair, run},
+};
+
+/// Routes of this module.
+pub fn router() -> Router<AppState> {
+    Router::new().route("/v1/studies/activation", post(activation))
+}
+
+/// Studies with more simulations than this run as jobs.
+pub const MAX_SYNC_SIMULATIONS: usize = 200;
+/// Most simulations of one study.
+pub const MAX_SIMULATIONS: usize = 20_000;
+
+/// Request of `POST /v1/studies/activation`.
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ActivationRequest {
+    /// The model (default `{"preset": "human"}`).
+    pub model: Option<ModelSpec>,
+    /// Subjects: numbers 1–5 of Table II, or `{"relaxed": <joints>,
+    /// "tensed": <joints>}` pairs of explicit values (default: all five).
+    #[schema(value_type = Option<Vec<Object>>)]
+    pub subjects: Option<Vec<serde_json::Value>>,
+    /// Impulse of every impact, N·s (> 0).
+    pub impulse: f64,
+    /// Impact durations, s (1–100 of them, each in (0, 1]).
+    pub durations: Vec<f64>,
+    /// Activation levels in [0, 1] (default `[0, 1]`; at most 21).
+    pub levels: Option<Vec<f64>>,
+    /// Point of application (default the head CoM).
+    pub point: Option<PointSpec>,
+    /// Posture before impact (default upright).
+    pub initial: Option<ConfigurationSpec>,
+    /// Force direction (default `[-1, 0]`).
+    pub direction: Option<[f64; 2]>,
+}
+
+/// Response of `POST /v1/studies/activation` (and the job's result).
+#[derive(Debug, Serialize, ToSchema)]
+pub struct ActivationResponse {
+    /// Durations, s.
+    pub durations: Vec<f64>,
+    /// Activation levels.
+    pub levels: Vec<f64>,
+    /// `[level][duration]`: mean over subjects of the largest |ω| from the
+    /// impact's start to 150 ms after its end, rad/s.
+    pub peak_angular_velocity: Vec<Vec<f64>>,
+    /// `[level][duration]`: the same for |α|, rad/s².
+    pub peak_angular_acceleration: Vec<Vec<f64>>,
+    /// Per duration: mean over subjects of each subject's relaxed → tensed
+    /// reduction of the |ω| peak, % (positive: activation lowered it).
+    pub reduction_velocity: Vec<f64>,
+    /// The same for |α|, %.
+    pub reduction_acceleration: Vec<f64>,
+    /// Subjects used.
+    pub subjects: usize,
+    /// Simulations run.
+    pub simulations: usize,
+}
+
+fn prepare(req: &ActivationRequest) -> ApiResult<ActivationStudy> {
+    let mut issues = Issues::default();
+    let model = resolve_model(&req.model, &mut issues);
+    let subjects: Vec<SubjectPair> = match &req.subjects {
+        None => crate::model::SUBJECTS
+            .iter()
+            .map(|s| SubjectPair {
+                relaxed: s.relaxed,
+                tensed: s.tensed,
+            })
+            .collect(),
+        Some(list) => {
+            if list.is_empty() {
+                issues.push("/subjects", "needs at least one subject");
+            }
+            let mut out = Vec::new();
+            for (i, v) in list.iter().enumerate() {
+                let base = format!("/subjects/{i}");
+                if let Some(n) = v.as_i64() {
+                    match Subject::get(n) {
+                        Ok(s) => out.push(SubjectPair {
+                            relaxed: s.relaxed,
+                            tensed: s.tensed,
+                        }),
+                        Err(_) => issues.push(base, format!("subject must be 1 to 5 (got {n})")),
+                    }
+                    continue;
+                }
+                let pair = |key: &str, issues: &mut Issues| {
+                    let spec: Option<JointsSpec> = v
+                        .get(key)
+                        .and_then(|x| serde_json::from_value(x.clone()).ok());
+                    match spec {
+                        Some(j) if j.subject.is_none() => {
+                            j.resolve(&format!("{base}/{key}"), issues)
+                        }
+                        _ => {
+                            issues.push(
+                                format!("{base}/{key}"),
+                                "needs explicit {k_c7, k_oc, b_c7, b_oc}",
+                            );
+                            None
+                        }
+                    }
+                };
+                if !v.is_object() {
+                    issues.push(
+                        base,
+                        "must be a subject number 1–5 or {\"relaxed\", \"tensed\"}",
+                    );
+                    continue;
+                }
+                if let (Some(relaxed), Some(tensed)) =
+                    (pair("relaxed", &mut issues), pair("tensed", &mut issues))
+                {
+                    out.push(SubjectPair { relaxed, tensed });
+                }
+            }
+            out
+        }
+    };
+    if !req.impulse.is_finite() || req.impulse <= 0.0 {
+        issues.push("/impulse", "must be a positive finite impulse in N·s");
+    }
+    if req.durations.is_empty() || req.durations.len() > 100 {
+        issues.push("/durations", "needs 1 to 100 durations");
+    }
+    for (i, d) in req.durations.iter().enumerate() {
+        if !d.is_finite() || *d <= 0.0 || *d > 1.0 {
+            issues.push(format!("/durations/{i}"), "must be in (0, 1] s");
+        }
+    }
+    let levels = req.levels.clone().unwrap_or_else(|| vec![0.0, 1.0]);
+    if levels.is_empty() || levels.len() > 21 {
+        issues.push("/levels", "needs 1 to 21 levels");
+    }
+    for (i, l) in levels.iter().enumerate() {
+        if !(0.0..=1.0).contains(l) {
+            issues.push(format!("/levels/{i}"), "must be within [0, 1]");
+        }
+    }
+    let initial = match &req.initial {
+        Some(c) => c.resolve("/initial", &mut issues),
+        None => Some(Configuration::default()),
+    };
+    let direction = resolve_direction(req.direction, "/direction", &mut issues);
+    let Some(model) = model else {
+        return issues.finish(None);
+    };
+    let point = match &req.point {
+        Some(p) => p.resolve("/point", &model, &mut issues),
+        None => Some(HeadPoint::COM),
+    };
+    issues.finish(Some(()))?;
+    let (Some(initial), Some(direction), Some(point)) = (initial, direction, point) else {
+        return Err(ApiError::internal("study validation incomplete"));
+    };
+    let study = ActivationStudy {
+        anatomy: model.anatomy,
+        subjects,
+        impulse: req.impulse,
+        durations: req.durations.clone(),
+        levels,
+        point,
+        initial,
+        direction,
+    };
+    if study.simulations() > MAX_SIMULATIONS {
+        return Err(ApiError::invalid_field(
+            "/durations",
+            format!(
+                "{} simulations exceed the study limit of {MAX_SIMULATIONS}",
+                study.simulations()
+            ),
+        ));
+    }
+    Ok(study)
+}
+
+fn execute(
+    study: &ActivationStudy,
+    progress: &mut dyn FnMut(f64) -> bool,
+) -> Result<Option<ActivationResponse>, String> {
+    let r = run(study, progress).map_err(|e| e.to_string())?;
+    Ok(r.map(|r| ActivationResponse {
+        durations: study.durations.clone(),
+        levels: study.levels.clone(),
+        peak_angular_velocity: r.peak_angular_velocity,
+        peak_angular_acceleration: r.peak_angular_acceleration,
+        reduction_velocity: r.reduction_velocity,
+        reduction_acceleration: r.reduction_acceleration,
+        subjects: study.subjects.len(),
+        simulations: study.simulations(),
+    }))
+}
+
+/// Run a stored `activation_study` job.
+pub fn run_job(job: &Job, progress: &mut dyn FnMut(f64) -> bool) -> Result<String, String> {
+    let req: ActivationRequest = serde_json::from_str(&job.request)
+        .map_err(|e| format!("stored request unreadable: {e}"))?;
+    let study = prepare(&req).map_err(|e| e.problem().detail)?;
+    let r = execute(&study, progress)?.ok_or_else(|| "cancelled".to_string())?;
+    serde_json::to_string(&r).map_err(|e| e.to_string())
+}
+
+/// Peak head kinematics over impact durations and activation levels,
+/// averaged over subjects (paper Fig. 5a/b). Each impact is a half-sine of
+/// the given impulse from t = 0, simulated to 150 ms after its end at
+/// 10 kHz, preload on.
+#[utoipa::path(post, path = "/v1/studies/activation", tag = "studies",
+    request_body = ActivationRequest,
+    responses(
+        (status = 200, description = "The study", body = ActivationResponse),
+        (status = 202, description = "More than 200 simulations: queued as an `activation_study` job (result: the same object)", body = JobOut,
+         headers(("Location" = String, description = "The job's URL"))),
+        (status = 400, description = "Body is not valid JSON", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Body over the size limit", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Content-Type is not JSON", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid values; `errors` names each field", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Job queue full", body = crate::http::error::Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn activation(
+    State(state): State<AppState>,
+    ApiJson(req): ApiJson<ActivationRequest>,
+) -> ApiResult<Response> {
+    let pool = state.pool.clone();
+    state
+        .blocking(move || {
+            let study = prepare(&req)?;
+            if study.simulations() > MAX_SYNC_SIMULATIONS {
+                let text = serde_json::to_string(&req).map_err(ApiError::internal)?;
+                let job = pool
+                    .submit("activation_study", &text)
+                    .map_err(|e| match e {
+                        SubmitError::Full(n) => ApiError::busy(
+                            5,
+                            format!("the job queue is full ({n} queued; --max-queued)"),
+                        ),
+                        SubmitError::Store(e) => job_error(e),
+                    })?;
+                let location = format!("/v1/jobs/{}", job.id);
+                return Ok((
+                    StatusCode::ACCEPTED,
+                    [(axum::http::header::LOCATION, location)],
+                    Json(JobOut::from(job)),
+                )
+                    .into_response());
+            }
+            let r = execute(&study, &mut |_| true)
+                .map_err(|e| ApiError::invalid_field("/durations", e))?
+                .ok_or_else(|| ApiError::internal("study stopped"))?;
+            Ok(Json(r).into_response())
+        })
+        .await
+}

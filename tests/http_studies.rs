@@ -1,0 +1,97 @@
+//! `POST /v1/studies/activation` (paper Fig. 5a/b), synchronous and as a
+//! job, and the first of the paper's activation trends.
+
+mod common;
+
+use std::time::{Duration, Instant};
+
+use common::{app_with, get, post};
+use headneck::config::Limits;
+use serde_json::json;
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn activation_study_sync_and_as_a_job() {
+    let app = app_with(Limits {
+        workers: 1,
+        ..Limits::default()
+    });
+    let r = post(
+        &app,
+        "/v1/studies/activation",
+        &json!({"impulse": 6, "durations": [0.005, 0.16], "subjects": [1, 2, 3, 4, 5]}),
+    )
+    .await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    let v = r.json();
+    assert_eq!(v["levels"], json!([0.0, 1.0]));
+    assert_eq!(v["peak_angular_velocity"].as_array().unwrap().len(), 2);
+    assert_eq!(v["peak_angular_velocity"][0].as_array().unwrap().len(), 2);
+    let red_v = v["reduction_velocity"].as_array().unwrap();
+    let red_a = v["reduction_acceleration"].as_array().unwrap();
+    // MODEL.md §8: at 6 N·s activation lowers the long impact's peak
+    // velocity by > 25 %, and raises the 5 ms impact's peak acceleration.
+    assert!(red_v[1].as_f64().unwrap() > 25.0, "{v}");
+    assert!(red_a[0].as_f64().unwrap() < 0.0, "{v}");
+    assert!(red_v[1].as_f64().unwrap() > red_v[0].as_f64().unwrap());
+    // Explicit subject pairs and levels.
+    let r = post(&app, "/v1/studies/activation", &json!({"impulse": 50, "durations": [0.02],
+        "subjects": [{"relaxed": {"k_c7": 1, "k_oc": 1, "b_c7": 2, "b_oc": 1}, "tensed": {"k_c7": 20, "k_oc": 40, "b_c7": 3, "b_oc": 4}}],
+        "levels": [0, 0.5, 1]})).await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    assert_eq!(
+        r.json()["peak_angular_acceleration"]
+            .as_array()
+            .unwrap()
+            .len(),
+        3
+    );
+    // A large study becomes a job with the same result shape.
+    let durations: Vec<f64> = (1..=30).map(|i| i as f64 * 0.005).collect();
+    let r = post(
+        &app,
+        "/v1/studies/activation",
+        &json!({"impulse": 6, "durations": durations}),
+    )
+    .await;
+    assert_eq!(r.status, 202, "{}", r.text());
+    let id = r.json()["id"].as_str().unwrap().to_string();
+    let deadline = Instant::now() + Duration::from_secs(120);
+    let job = loop {
+        let j = get(&app, &format!("/v1/jobs/{id}")).await.json();
+        if j["status"] == "succeeded" || j["status"] == "failed" {
+            break j;
+        }
+        assert!(Instant::now() < deadline, "{j}");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    };
+    assert_eq!(job["status"], "succeeded", "{job}");
+    assert_eq!(
+        job["result"]["reduction_velocity"]
+            .as_array()
+            .unwrap()
+            .len(),
+        30
+    );
+    // Bad input names the field.
+    for (body, field) in [
+        (json!({"impulse": 0, "durations": [0.01]}), "/impulse"),
+        (json!({"impulse": 6, "durations": []}), "/durations"),
+        (json!({"impulse": 6, "durations": [-0.01]}), "/durations/0"),
+        (
+            json!({"impulse": 6, "durations": [0.01], "subjects": [7]}),
+            "/subjects/0",
+        ),
+        (
+            json!({"impulse": 6, "durations": [0.01], "levels": [1.5]}),
+            "/levels/0",
+        ),
+        (
+            json!({"impulse": 6, "durations": [0.01], "subjects": [{"relaxed": {"k_c7": 1}}]}),
+            "/subjects/0/relaxed/k_oc",
+        ),
+    ] {
+        post(&app, "/v1/studies/activation", &body)
+            .await
+            .assert_problem(422, Some(field));
+    }
+}
