@@ -4,11 +4,11 @@
 use std::sync::Arc;
 
 use axum::{
-    Json, Router,
+    Router,
     body::Bytes,
     extract::{FromRequest, Multipart, Request, State},
-    http::{StatusCode, header},
-    response::{IntoResponse, Response},
+    http::header,
+    response::Response,
     routing::post,
 };
 use serde::{Deserialize, Serialize};
@@ -24,7 +24,7 @@ use crate::{
             ConfigurationSpec, Issues, ModelSpec, PointSpec, resolve_direction, resolve_model,
         },
     },
-    jobs::{Job, SubmitError},
+    jobs::Job,
     model::{Configuration, HeadPoint},
     sim::{Preload, Tolerances},
 };
@@ -483,24 +483,11 @@ pub async fn submit(State(state): State<AppState>, req: Request) -> ApiResult<Re
     let fit_req = read_request(&state, req).await?;
     let max = state.limits.max_samples;
     let pool: Arc<crate::jobs::Pool> = state.pool.clone();
-    let job = state
+    state
         .blocking(move || {
             prepare(&fit_req, max)?;
             let text = serde_json::to_string(&fit_req).map_err(ApiError::internal)?;
-            pool.submit("fit", &text).map_err(|e| match e {
-                SubmitError::Full(n) => ApiError::busy(
-                    5,
-                    format!("the job queue is full ({n} queued; --max-queued)"),
-                ),
-                SubmitError::Store(e) => super::jobs::job_error(e),
-            })
+            super::jobs::accepted(&pool, "fit", &text)
         })
-        .await?;
-    let location = format!("/v1/jobs/{}", job.id);
-    Ok((
-        StatusCode::ACCEPTED,
-        [(header::LOCATION, location)],
-        Json(JobOut::from(job)),
-    )
-        .into_response())
+        .await
 }

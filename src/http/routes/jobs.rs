@@ -88,6 +88,31 @@ impl From<Job> for JobOut {
     }
 }
 
+/// Queue a job of `kind` with its request and answer `202 Accepted` with
+/// the job and its `Location` (503 + `Retry-After` when the queue is full).
+/// Blocking: call on the blocking pool.
+pub fn accepted(
+    pool: &crate::jobs::Pool,
+    kind: &str,
+    request: &str,
+) -> ApiResult<axum::response::Response> {
+    use axum::response::IntoResponse;
+    let job = pool.submit(kind, request).map_err(|e| match e {
+        crate::jobs::SubmitError::Full(n) => ApiError::busy(
+            5,
+            format!("the job queue is full ({n} queued; --max-queued)"),
+        ),
+        crate::jobs::SubmitError::Store(e) => job_error(e),
+    })?;
+    let location = format!("/v1/jobs/{}", job.id);
+    Ok((
+        axum::http::StatusCode::ACCEPTED,
+        [(axum::http::header::LOCATION, location)],
+        Json(JobOut::from(job)),
+    )
+        .into_response())
+}
+
 /// Map job-layer errors.
 pub fn job_error(e: JobError) -> ApiError {
     match e {

@@ -4,14 +4,13 @@
 use axum::{
     Json, Router,
     extract::State,
-    http::StatusCode,
     response::{IntoResponse, Response},
     routing::post,
 };
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::jobs::{JobOut, job_error};
+use super::jobs::JobOut;
 use crate::{
     http::{
         ApiError, ApiResult, AppState,
@@ -21,7 +20,7 @@ use crate::{
             resolve_model,
         },
     },
-    jobs::{Job, SubmitError},
+    jobs::Job,
     model::{Configuration, HeadPoint, Subject},
     study::activation::{ActivationStudy, SubjectPair, run},
 };
@@ -254,22 +253,7 @@ pub async fn activation(
             let study = prepare(&req)?;
             if study.simulations() > MAX_SYNC_SIMULATIONS {
                 let text = serde_json::to_string(&req).map_err(ApiError::internal)?;
-                let job = pool
-                    .submit("activation_study", &text)
-                    .map_err(|e| match e {
-                        SubmitError::Full(n) => ApiError::busy(
-                            5,
-                            format!("the job queue is full ({n} queued; --max-queued)"),
-                        ),
-                        SubmitError::Store(e) => job_error(e),
-                    })?;
-                let location = format!("/v1/jobs/{}", job.id);
-                return Ok((
-                    StatusCode::ACCEPTED,
-                    [(axum::http::header::LOCATION, location)],
-                    Json(JobOut::from(job)),
-                )
-                    .into_response());
+                return super::jobs::accepted(&pool, "activation_study", &text);
             }
             let r = execute(&study, &mut |_| true)
                 .map_err(|e| ApiError::invalid_field("/durations", e))?

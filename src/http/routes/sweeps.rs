@@ -1,13 +1,7 @@
 //! `POST /v1/sweeps`: FRA, FLA and ratio over a C7 × OC grid (paper
 //! Figs. 3, 6), as JSON, CSV, NPY, SVG or PNG.
 
-use axum::{
-    Router,
-    extract::State,
-    http::HeaderMap,
-    response::{IntoResponse, Response},
-    routing::post,
-};
+use axum::{Router, extract::State, http::HeaderMap, response::Response, routing::post};
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
 
@@ -422,20 +416,7 @@ pub async fn sweeps(
             if cells > limits.max_grid_cells {
                 // Too large to answer synchronously: a background job.
                 let text = serde_json::to_string(&req).map_err(ApiError::internal)?;
-                let job = pool.submit("sweep", &text).map_err(|e| match e {
-                    crate::jobs::SubmitError::Full(n) => ApiError::busy(
-                        5,
-                        format!("the job queue is full ({n} queued; --max-queued)"),
-                    ),
-                    crate::jobs::SubmitError::Store(e) => super::jobs::job_error(e),
-                })?;
-                let location = format!("/v1/jobs/{}", job.id);
-                return Ok((
-                    axum::http::StatusCode::ACCEPTED,
-                    [(axum::http::header::LOCATION, location)],
-                    axum::Json(super::jobs::JobOut::from(job)),
-                )
-                    .into_response());
+                return super::jobs::accepted(&pool, "sweep", &text);
             }
             let grids = sweep(&p.spec, &|| false).map_err(|e| match e {
                 SweepError::Singular { .. } => ApiError::invalid_field("/model", e.to_string()),
