@@ -211,20 +211,25 @@ fn jacobian(problem: &FitProblem, p: &[f64; 4], r0: &[f64]) -> Option<DMatrix<f6
     Some(j)
 }
 
-/// Levenberg–Marquardt within the bounds (projected steps).
+/// Levenberg–Marquardt within the bounds (projected steps); `None` when
+/// `go_on` says stop.
 fn refine(
     problem: &FitProblem,
     mut p: [f64; 4],
     iterations: usize,
     evaluations: &mut usize,
-) -> [f64; 4] {
+    go_on: &mut dyn FnMut() -> bool,
+) -> Option<[f64; 4]> {
     let Some(mut r) = problem.residuals(&p) else {
-        return p;
+        return Some(p);
     };
     *evaluations += 1;
     let mut cost: f64 = r.iter().map(|x| x * x).sum();
     let mut lambda = 1e-3;
     for _ in 0..iterations {
+        if !go_on() {
+            return None;
+        }
         let Some(j) = jacobian(problem, &p, &r) else {
             break;
         };
@@ -266,7 +271,7 @@ fn refine(
             break;
         }
     }
-    p
+    Some(p)
 }
 
 /// Approximate 95 % intervals: `cov = s² (JᵀJ)⁻¹` with `s²` the residual
@@ -334,7 +339,14 @@ pub fn fit(
     }
     let (start, _) = de.best(problem);
     let mut evaluations = de.evaluations();
-    let p = refine(problem, start, options.local_iterations, &mut evaluations);
+    // The local stage checks for cancellation at every iteration too.
+    let p = refine(
+        problem,
+        start,
+        options.local_iterations,
+        &mut evaluations,
+        &mut || progress(0.9),
+    )?;
     if !progress(0.97) {
         return None;
     }
