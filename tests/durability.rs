@@ -7,32 +7,11 @@ mod common;
 use std::time::{Duration, Instant};
 
 use common::server::Server;
-use headneck::{
-    model::{Anatomy, Configuration, Direction, HeadPoint, Subject},
-    sim::{ForceProfile, ImpactSpec, Preload, Tolerances, simulate},
-};
+use headneck::model::Subject;
 use serde_json::{Value, json};
 
 fn trial(peak: f64, dur: f64) -> Value {
-    let tr = simulate(
-        &ImpactSpec {
-            anatomy: Anatomy::human(),
-            joints: Subject::get(1).unwrap().tensed,
-            initial: Configuration::default(),
-            rest: (0.0, 0.0),
-            preload: Preload::Gravity,
-            point: HeadPoint::COM,
-            force: ForceProfile::half_sine(peak, dur, 0.0, Direction::BACKWARD).unwrap(),
-            duration: 0.5,
-            sample_rate: 1000.0,
-            tolerances: Tolerances::default(),
-            time_limit: None,
-        },
-        &|| false,
-    )
-    .unwrap();
-    json!({"force": {"type": "half_sine", "peak": peak, "duration": dur},
-           "measured": {"t": tr.t, "angular_velocity": tr.angular_velocity}})
+    common::synthetic_trial(Subject::get(1).unwrap().tensed, peak, dur, 0.5, 1000.0)
 }
 
 fn body(generations: u32, seed: u64) -> String {

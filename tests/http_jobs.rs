@@ -6,34 +6,12 @@ mod common;
 use std::time::{Duration, Instant};
 
 use common::{app_with, get, post, send};
-use headneck::{
-    config::Limits,
-    model::{Anatomy, Configuration, Direction, HeadPoint, Subject},
-    sim::{ForceProfile, ImpactSpec, Preload, Tolerances, simulate},
-};
+use headneck::{config::Limits, model::Subject};
 use serde_json::{Value, json};
 
 /// A synthetic trial of subject 2 tensed (0.3 s at 500 Hz).
 fn trial(peak: f64, dur: f64) -> Value {
-    let tr = simulate(
-        &ImpactSpec {
-            anatomy: Anatomy::human(),
-            joints: Subject::get(2).unwrap().tensed,
-            initial: Configuration::default(),
-            rest: (0.0, 0.0),
-            preload: Preload::Gravity,
-            point: HeadPoint::COM,
-            force: ForceProfile::half_sine(peak, dur, 0.0, Direction::BACKWARD).unwrap(),
-            duration: 0.3,
-            sample_rate: 500.0,
-            tolerances: Tolerances::default(),
-            time_limit: None,
-        },
-        &|| false,
-    )
-    .unwrap();
-    json!({"force": {"type": "half_sine", "peak": peak, "duration": dur},
-           "measured": {"t": tr.t, "angular_velocity": tr.angular_velocity}})
+    common::synthetic_trial(Subject::get(2).unwrap().tensed, peak, dur, 0.3, 500.0)
 }
 
 fn fit_body(generations: u32) -> Value {

@@ -223,6 +223,31 @@ impl ConfigurationSpec {
     }
 }
 
+/// An optional posture at `field` (absent: upright).
+pub fn resolve_initial(
+    spec: &Option<ConfigurationSpec>,
+    field: &str,
+    issues: &mut Issues,
+) -> Option<Configuration> {
+    match spec {
+        Some(c) => c.resolve(field, issues),
+        None => Some(Configuration::default()),
+    }
+}
+
+/// An optional head point at `field` (absent: the head CoM).
+pub fn resolve_point(
+    spec: &Option<PointSpec>,
+    field: &str,
+    model: &ResolvedModel,
+    issues: &mut Issues,
+) -> Option<HeadPoint> {
+    match spec {
+        Some(p) => p.resolve(field, model, issues),
+        None => Some(HeadPoint::COM),
+    }
+}
+
 /// A point fixed on the head, in exactly one of three forms: head-frame
 /// `{x, y}` (m, origin at the head CoM, `y` along OC → CoM, `x`
 /// anterior), the paper's polar `{rho, gamma_deg}` (eq. 9:

@@ -138,3 +138,38 @@ pub async fn post_raw(app: &Router, path: &str, body: impl Into<Body>) -> Reply 
 pub async fn post(app: &Router, path: &str, body: &Value) -> Reply {
     post_raw(app, path, serde_json::to_vec(body).unwrap()).await
 }
+
+/// A synthetic fit trial as API JSON: the model's own response (human,
+/// upright, force at the CoM pushing backward) to a half-sine of `peak` N
+/// over `pulse` s, recorded for `record` s at `rate` Hz.
+pub fn synthetic_trial(
+    joints: headneck::model::JointParams,
+    peak: f64,
+    pulse: f64,
+    record: f64,
+    rate: f64,
+) -> Value {
+    use headneck::{
+        model::{Anatomy, Configuration, Direction, HeadPoint},
+        sim::{ForceProfile, ImpactSpec, Preload, Tolerances, simulate},
+    };
+    let tr = simulate(
+        &ImpactSpec {
+            anatomy: Anatomy::human(),
+            joints,
+            initial: Configuration::default(),
+            rest: (0.0, 0.0),
+            preload: Preload::Gravity,
+            point: HeadPoint::COM,
+            force: ForceProfile::half_sine(peak, pulse, 0.0, Direction::BACKWARD).unwrap(),
+            duration: record,
+            sample_rate: rate,
+            tolerances: Tolerances::default(),
+            time_limit: None,
+        },
+        &|| false,
+    )
+    .unwrap();
+    serde_json::json!({"force": {"type": "half_sine", "peak": peak, "duration": pulse},
+           "measured": {"t": tr.t, "angular_velocity": tr.angular_velocity}})
+}

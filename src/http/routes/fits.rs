@@ -21,11 +21,11 @@ use crate::{
         ApiError, ApiResult, AppState,
         extract::{is_json, parse_json},
         types::{
-            ConfigurationSpec, Issues, ModelSpec, PointSpec, resolve_direction, resolve_model,
+            ConfigurationSpec, Issues, ModelSpec, PointSpec, resolve_direction, resolve_initial,
+            resolve_model, resolve_point,
         },
     },
     jobs::Job,
-    model::{Configuration, HeadPoint},
     sim::{Preload, Tolerances},
 };
 
@@ -106,10 +106,7 @@ pub struct FitRequest {
 pub fn prepare(req: &FitRequest, max_samples: usize) -> ApiResult<(FitProblem, FitOptions)> {
     let mut issues = Issues::default();
     let model = resolve_model(&req.model, &mut issues);
-    let initial = match &req.initial {
-        Some(c) => c.resolve("/initial", &mut issues),
-        None => Some(Configuration::default()),
-    };
+    let initial = resolve_initial(&req.initial, "/initial", &mut issues);
     if req.trials.is_empty() {
         issues.push("/trials", "needs at least one trial");
     }
@@ -219,10 +216,7 @@ pub fn prepare(req: &FitRequest, max_samples: usize) -> ApiResult<(FitProblem, F
     let Some(model) = model else {
         return issues.finish(None);
     };
-    let point = match &req.point {
-        Some(p) => p.resolve("/point", &model, &mut issues),
-        None => Some(HeadPoint::COM),
-    };
+    let point = resolve_point(&req.point, "/point", &model, &mut issues);
     issues.finish(Some(()))?;
     let (Some(initial), Some(point)) = (initial, point) else {
         return Err(ApiError::internal("fit validation incomplete"));

@@ -21,10 +21,10 @@ use crate::{
         extract::{ApiJson, ApiQuery, is_json, parse_json},
         types::{
             ConfigurationSpec, Issues, JointsSpec, ModelSpec, PointSpec, resolve_direction,
-            resolve_model,
+            resolve_initial, resolve_model, resolve_point,
         },
     },
-    model::{Configuration, Direction},
+    model::Direction,
     render::{self, Panel, Series, TimePlot},
     sim::{
         ForceError, ForceProfile, ImpactSpec, ImpactTrace, Metrics, Preload, SimError, Tolerances,
@@ -395,10 +395,7 @@ fn prepare(req: &SimulationRequest, limits: &crate::config::Limits) -> ApiResult
     let mut issues = Issues::default();
     let model = resolve_model(&req.model, &mut issues);
     let joints = req.joints.resolve("/joints", &mut issues);
-    let initial = match &req.initial {
-        Some(c) => c.resolve("/initial", &mut issues),
-        None => Some(Configuration::default()),
-    };
+    let initial = resolve_initial(&req.initial, "/initial", &mut issues);
     let rest = match &req.rest {
         Some(c) => c.resolve("/rest", &mut issues),
         None => initial,
@@ -453,10 +450,7 @@ fn prepare(req: &SimulationRequest, limits: &crate::config::Limits) -> ApiResult
     let Some(model) = model else {
         return issues.finish(None);
     };
-    let point = match &req.point {
-        Some(p) => p.resolve("/point", &model, &mut issues),
-        None => Some(crate::model::HeadPoint::COM),
-    };
+    let point = resolve_point(&req.point, "/point", &model, &mut issues);
     issues.finish(Some(()))?;
     let (Some(joints), Some(initial), Some(rest), Some(force), Some(point)) =
         (joints, initial, rest, force, point)

@@ -17,11 +17,11 @@ use crate::{
         extract::ApiJson,
         types::{
             ConfigurationSpec, Issues, JointsSpec, ModelSpec, PointSpec, resolve_direction,
-            resolve_model,
+            resolve_initial, resolve_model, resolve_point,
         },
     },
     jobs::Job,
-    model::{Configuration, HeadPoint, Subject},
+    model::Subject,
     study::activation::{ActivationStudy, SubjectPair, run},
 };
 
@@ -163,18 +163,12 @@ fn prepare(req: &ActivationRequest) -> ApiResult<ActivationStudy> {
             issues.push(format!("/levels/{i}"), "must be within [0, 1]");
         }
     }
-    let initial = match &req.initial {
-        Some(c) => c.resolve("/initial", &mut issues),
-        None => Some(Configuration::default()),
-    };
+    let initial = resolve_initial(&req.initial, "/initial", &mut issues);
     let direction = resolve_direction(req.direction, "/direction", &mut issues);
     let Some(model) = model else {
         return issues.finish(None);
     };
-    let point = match &req.point {
-        Some(p) => p.resolve("/point", &model, &mut issues),
-        None => Some(HeadPoint::COM),
-    };
+    let point = resolve_point(&req.point, "/point", &model, &mut issues);
     issues.finish(Some(()))?;
     let (Some(initial), Some(direction), Some(point)) = (initial, direction, point) else {
         return Err(ApiError::internal("study validation incomplete"));
