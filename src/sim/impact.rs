@@ -98,29 +98,34 @@ struct System<'a> {
 }
 
 impl System<'_> {
-    /// Generalized accelerations `q̈ = M⁻¹ (Q − C)`.
+    /// The trigonometry of the state's posture.
     #[inline]
-    fn qdd(&self, t: f64, y: &State) -> Vector3<f64> {
-        let s = self.spec;
-        let anat = &s.anatomy;
-        let q = Configuration {
+    fn pose(&self, y: &State) -> Pose {
+        Pose::new(&Configuration {
             theta: y[0],
             phi: y[1],
             x: if self.slide { y[2] } else { 0.0 },
-        };
+        })
+    }
+
+    /// Generalized accelerations `q̈ = M⁻¹ (Q − C)` at the state `y`
+    /// whose trigonometry is `pose`.
+    #[inline]
+    fn qdd(&self, t: f64, y: &State, pose: &Pose) -> Vector3<f64> {
+        let s = self.spec;
+        let anat = &s.anatomy;
         let qd = Vector3::new(y[3], y[4], if self.slide { y[5] } else { 0.0 });
-        let pose = Pose::new(&q);
         let j = &s.joints;
         let tau = Vector3::new(
-            -j.k_c7 * (q.theta - s.rest.0) - j.b_c7 * qd[0],
-            -j.k_oc * (q.phi - s.rest.1) - j.b_oc * qd[1],
+            -j.k_c7 * (y[0] - s.rest.0) - j.b_c7 * qd[0],
+            -j.k_oc * (y[1] - s.rest.1) - j.b_oc * qd[1],
             0.0,
         );
         let f = s.force.at(t);
         let jv = pose.point_jacobian(anat, &s.point);
         let qf = jv.transpose() * f;
-        let rhs = qf + tau + gravity_force(anat, &pose) + self.preload - coriolis(anat, &pose, &qd);
-        match Ldl3::new(&mass_matrix(anat, &pose)) {
+        let rhs = qf + tau + gravity_force(anat, pose) + self.preload - coriolis(anat, pose, &qd);
+        match Ldl3::new(&mass_matrix(anat, pose)) {
             Some(l) => l.solve(&rhs),
             None => Vector3::repeat(f64::NAN),
         }
@@ -130,20 +135,21 @@ impl System<'_> {
 impl Rhs for System<'_> {
     #[inline]
     fn rhs(&self, t: f64, y: &State) -> State {
-        let a = self.qdd(t, y);
+        let a = self.qdd(t, y, &self.pose(y));
         State::new(y[3], y[4], y[5], a[0], a[1], a[2])
     }
 }
 
 /// Kinematic acceleration of the head CoM from `q, q̇, q̈`, m/s²:
-/// `r̈ = J q̈ + J̇ q̇` in closed form.
-pub fn com_acceleration(anat: &Anatomy, y: &State, qdd: &Vector3<f64>) -> Vector2<f64> {
+/// `r̈ = J q̈ + J̇ q̇` in closed form; `pose` is the trigonometry of `y`'s
+/// posture.
+pub fn com_acceleration(
+    anat: &Anatomy,
+    y: &State,
+    pose: &Pose,
+    qdd: &Vector3<f64>,
+) -> Vector2<f64> {
     let (l, h) = (anat.l(), anat.h());
-    let pose = Pose::new(&Configuration {
-        theta: y[0],
-        phi: y[1],
-        x: 0.0,
-    });
     let (st, ct, sp, cp) = (pose.s_theta, pose.c_theta, pose.s_psi, pose.c_psi);
     let (td, pd) = (y[3], y[3] + y[4]);
     let (tdd, pdd) = (qdd[0], qdd[0] + qdd[1]);
@@ -226,9 +232,10 @@ pub fn simulate_at(
         &times,
         &mut |i, y| {
             let t = times[i];
-            let qdd = sys.qdd(t, y);
+            let pose = sys.pose(y);
+            let qdd = sys.qdd(t, y, &pose);
             singular |= !qdd.iter().all(|v| v.is_finite());
-            let a = com_acceleration(anat, y, &qdd);
+            let a = com_acceleration(anat, y, &pose, &qdd);
             let f = spec.force.at(t);
             tr.theta[i] = y[0];
             tr.phi[i] = y[1];
