@@ -28,6 +28,14 @@ pub enum Command {
     /// wildcard); exit 0 when healthy. For container health checks, where
     /// no curl is installed.
     Healthcheck,
+    /// Regenerate every figure and number of the paper the model can
+    /// produce (SVG figures, `reproduction.md`, `numbers.json`) into a
+    /// directory; `--out docs` refreshes the committed copy.
+    Reproduce {
+        /// Output directory (created if missing).
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 /// Settings of the HTTP service.

@@ -18,6 +18,8 @@
 //! - [`study`] — posture sweeps (rayon, bitwise deterministic) and profile
 //!   scans.
 //! - [`render`] — SVG/PNG plots and the NPY encoder.
+//! - [`reproduce`] — the paper's figures and numbers, regenerated
+//!   (`headneck reproduce --out DIR`).
 //! - [`jobs`] — the job store (SQLite) and the worker pool.
 //! - [`http`] — the thin axum shell: routes, request types and their
 //!   validation into domain types, RFC 9457 errors, metrics, OpenAPI.
@@ -32,5 +34,6 @@ pub mod http;
 pub mod jobs;
 pub mod model;
 pub mod render;
+pub mod reproduce;
 pub mod sim;
 pub mod study;

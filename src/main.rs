@@ -21,6 +21,23 @@ async fn main() -> std::process::ExitCode {
                 std::process::ExitCode::FAILURE
             }
         },
+        Command::Reproduce { out } => {
+            let started = std::time::Instant::now();
+            match headneck::reproduce::run().and_then(|r| headneck::reproduce::write(&r, &out)) {
+                Ok(()) => {
+                    eprintln!(
+                        "headneck reproduce: wrote {} in {:.1} s",
+                        out.display(),
+                        started.elapsed().as_secs_f64()
+                    );
+                    std::process::ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("headneck reproduce: {e}");
+                    std::process::ExitCode::FAILURE
+                }
+            }
+        }
         Command::Serve => match http::serve::run(cli.serve).await {
             Ok(()) => std::process::ExitCode::SUCCESS,
             Err(e) => {

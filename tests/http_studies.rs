@@ -75,6 +75,19 @@ async fn activation_study_sync_and_as_a_job() {
     // Bad input names the field.
     for (body, field) in [
         (json!({"impulse": 0, "durations": [0.01]}), "/impulse"),
+        (json!({"impulse": -6, "durations": [0.01]}), "/impulse"),
+        (
+            json!({"impulse": 6, "durations": [0.01, 0]}),
+            "/durations/1",
+        ),
+        (
+            json!({"impulse": 6, "durations": [0.01], "subjects": [0]}),
+            "/subjects/0",
+        ),
+        (
+            json!({"impulse": 6, "durations": [0.01], "levels": [0.5, -0.1]}),
+            "/levels/1",
+        ),
         (json!({"impulse": 6, "durations": []}), "/durations"),
         (json!({"impulse": 6, "durations": [-0.01]}), "/durations/0"),
         (
