@@ -83,12 +83,12 @@ MuJoCo/SciPy oracle). The woodpecker preset uses the paper's Table III.
 | Fig. 3: FRA over the 20° × 20° grid varies by | orders of magnitude | {span:.0}× ({cells} configurations) | Holds. |
 | Abstract: relaxed → tensed changes peak angular acceleration by | < 30 % | ≤ {acc_long_max:.1} % for 25–160 ms impacts; {acc5a:.1} % (6 N·s) and {acc5b:.1} % (50 N·s) at 5 ms | Holds for 25–160 ms. For shorter impacts activation *raises* peak acceleration, by more than 30 % at 5 ms: the stiffer neck's spring torque adds to the load's. The paper reports the rise for < 15 ms; here it persists {rises_a} at 6 N·s and {rises_b} at 50 N·s (MODEL.md §8). |
 | Fig. 5a: 6 N·s, 160 ms, peak angular velocity reduced by | up to ~40 % | {a_v160} | Holds (subject pairs of Table II; impulse at the head CoM). |
-| Fig. 5a: 6 N·s, 160 ms, peak angular acceleration reduced by | up to ~40 % | {a_a160} | The paper's point of application and posture for Fig. 5 are not given; the CoM, upright, is assumed. |
+| Fig. 5a: 6 N·s, 160 ms, peak angular acceleration reduced by | up to ~40 % | {a_a160} (largest: {a_amax}) | Lower than the paper's. Its point of application, posture and peak window for Fig. 5 are not given (here: the head CoM, upright, to 150 ms after the pulse); here the acceleration's reduction is largest near 120 ms and smaller at longer durations. |
 | Fig. 5b: 50 N·s, 10–40 ms, peak angular velocity reduced by | 10–20 % | {b_short} | Holds within a few points. |
-| Fig. 5b: 50 N·s, > 100 ms, peak angular velocity reduced by | nearly 30 % | {b_long} | Holds in trend. |
+| Fig. 5b: 50 N·s, > 100 ms, peak angular velocity reduced by | nearly 30 % | {b_long} | Lower than the paper's, with the same trend (larger for longer impacts). The paper gives neither the point of application nor the window over which Fig. 5's peaks are taken; here the impulse acts at the head CoM, upright, and peaks are taken to 150 ms after the pulse. |
 | Fig. 5c: subject 1, 150 N / 65 ms, kinematics reduced by | 15 % | α {c_a}, ω {c_v} | The paper does not say which kinematic peak it quotes. |
 | Fig. 5d: subject 1, 3000 N / 25 ms, angular acceleration reduced by | 3 % | {d_a} | Near 25 ms the activation effect on α changes sign here (see above), so the model's value is small and of either sign. |
-| Fig. 5e: subject 1, 500 N / 150 ms, first peak of α reduced by | > 30 % | {e_f} (largest α while the force rises) | The paper's \"first peak\" is read as the largest α before the force peak. |
+| Fig. 5e: subject 1, 500 N / 150 ms, first peak of α reduced by | > 30 % | {e_f} (largest α while the force rises) | Lower than the paper's. The paper does not define its \"first peak\"; here it is the largest α before the force peak (the trace has a single positive peak). Posture and point of application as in Fig. 5a/b. |
 | Fig. 4b: slope of simulated peak on FRA · 150 N | 1.15 | {slope:.2} (r = {r:.3}, {pts} points) | Correlated as the paper says. The slope depends on the face points, posture and subject, none given in the paper (here: 12 points along the face, upright, subject 2 relaxed), and on the skull geometry. |
 | Fig. 7: woodpecker FRA/FLA within ±20° of nominal | ≤ 1.84 rad/m | ≤ {wmax:.2} rad/m | The beak geometry and the nominal posture's split between the joints are assumed (README: the 79° is read as beak-to-trunk, C7 30°). |
 | Fig. 7: human FRA/FLA over the joint limits | up to 12.27 rad/m | up to {hmax:.2} rad/m | The skull surface is not published; the face here is built from landmark coordinates without nose and lips, and the joint limits are C7 ±50°, OC ±10°. |
@@ -107,6 +107,7 @@ MuJoCo/SciPy oracle). The woodpecker preset uses the paper's Table III.
         rises_b = rises(b),
         a_v160 = pct(a.reduction_velocity[last]),
         a_a160 = pct(a.reduction_acceleration[last]),
+        a_amax = pct(a.reduction_acceleration.iter().cloned().fold(f64::MIN, f64::max)),
         b_short = range_pct(b_short),
         b_long = range_pct(b_long),
         c_a = pct(c.reduction_acceleration),
