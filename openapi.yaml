@@ -95,6 +95,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '401':
+          description: 'No or a wrong `Authorization: Bearer <token>` (only when a token is configured)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '413':
           description: Body over the size limit
           content:
@@ -113,6 +119,9 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
   /v1/fits:
     post:
       tags:
@@ -147,6 +156,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '401':
+          description: 'No or a wrong `Authorization: Bearer <token>` (only when a token is configured)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '413':
           description: Body over the size limit
           content:
@@ -171,6 +186,9 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
   /v1/jobs:
     get:
       tags:
@@ -205,12 +223,21 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/JobList'
+        '401':
+          description: 'No or a wrong `Authorization: Bearer <token>` (only when a token is configured)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '422':
           description: Bad status, limit or offset
           content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
   /v1/jobs/{id}:
     get:
       tags:
@@ -231,12 +258,21 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/JobOut'
+        '401':
+          description: 'No or a wrong `Authorization: Bearer <token>` (only when a token is configured)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such job
           content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
     delete:
       tags:
       - jobs
@@ -256,6 +292,12 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/JobOut'
+        '401':
+          description: 'No or a wrong `Authorization: Bearer <token>` (only when a token is configured)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such job
           content:
@@ -268,6 +310,9 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
   /v1/jobs/{id}/result/{file}:
     get:
       tags:
@@ -300,6 +345,12 @@ paths:
                   type: integer
                   format: int32
                   minimum: 0
+        '401':
+          description: 'No or a wrong `Authorization: Bearer <token>` (only when a token is configured)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such job or file
           content:
@@ -312,6 +363,9 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
   /v1/kinematics/metrics:
     post:
       tags:
@@ -341,6 +395,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '401':
+          description: 'No or a wrong `Authorization: Bearer <token>` (only when a token is configured)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '413':
           description: Body over the size limit
           content:
@@ -359,6 +419,9 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
   /v1/presets:
     get:
       tags:
@@ -372,6 +435,15 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/PresetsResponse'
+        '401':
+          description: 'No or a wrong `Authorization: Bearer <token>` (only when a token is configured)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
   /v1/profile-admittance:
     post:
       tags:
@@ -413,6 +485,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '401':
+          description: 'No or a wrong `Authorization: Bearer <token>` (only when a token is configured)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '406':
           description: No offered encoding is acceptable
           content:
@@ -437,6 +515,9 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
   /v1/simulations:
     post:
       tags:
@@ -485,6 +566,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '401':
+          description: 'No or a wrong `Authorization: Bearer <token>` (only when a token is configured)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '406':
           description: No offered encoding is acceptable
           content:
@@ -509,6 +596,9 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
   /v1/studies/activation:
     post:
       tags:
@@ -549,6 +639,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '401':
+          description: 'No or a wrong `Authorization: Bearer <token>` (only when a token is configured)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '413':
           description: Body over the size limit
           content:
@@ -573,6 +669,9 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
   /v1/sweeps:
     post:
       tags:
@@ -645,6 +744,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '401':
+          description: 'No or a wrong `Authorization: Bearer <token>` (only when a token is configured)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '406':
           description: No offered encoding is acceptable
           content:
@@ -675,6 +780,9 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+      security:
+      - {}
+      - bearer: []
 components:
   schemas:
     ActivationRequest:
@@ -2512,6 +2620,11 @@ components:
       enum:
       - sliding
       - fixed
+  securitySchemes:
+    bearer:
+      type: http
+      scheme: bearer
+      description: Required on /v1/* only when the service runs with --api-token or --api-token-file (HEADNECK_API_TOKEN); /metrics too with --metrics-require-token.
 tags:
 - name: system
   description: Health, readiness, metrics, this document

@@ -50,9 +50,45 @@ pub struct ServeConfig {
     /// Log format: `text` or `json`.
     #[arg(long, env = "HEADNECK_LOG_FORMAT", default_value = "text", value_parser = ["text", "json"])]
     pub log_format: String,
+    /// Access control.
+    #[command(flatten)]
+    pub access: AccessConfig,
     /// Request limits.
     #[command(flatten)]
     pub limits: Limits,
+}
+
+/// Who may call the service.
+#[derive(Clone, clap::Args)]
+pub struct AccessConfig {
+    /// Bearer token every `/v1/*` request must carry (`Authorization:
+    /// Bearer <token>`); unset: no token needed. Health, readiness, the
+    /// OpenAPI document and (unless `--metrics-require-token`) metrics stay
+    /// open.
+    #[arg(long, env = "HEADNECK_API_TOKEN", hide_env_values = true)]
+    pub api_token: Option<String>,
+    /// File of accepted tokens, one per line (`#` comments); combines with
+    /// `--api-token`.
+    #[arg(long, env = "HEADNECK_API_TOKEN_FILE")]
+    pub api_token_file: Option<PathBuf>,
+    /// `/metrics` also needs a token.
+    #[arg(long, env = "HEADNECK_METRICS_REQUIRE_TOKEN", default_value_t = false)]
+    pub metrics_require_token: bool,
+    /// Origins allowed cross-origin (CORS), comma-separated, `*` for any;
+    /// default none.
+    #[arg(long, env = "HEADNECK_CORS_ORIGINS", value_delimiter = ',')]
+    pub cors_origins: Vec<String>,
+}
+
+impl std::fmt::Debug for AccessConfig {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("AccessConfig")
+            .field("api_token", &self.api_token.as_ref().map(|_| "<redacted>"))
+            .field("api_token_file", &self.api_token_file)
+            .field("metrics_require_token", &self.metrics_require_token)
+            .field("cors_origins", &self.cors_origins)
+            .finish()
+    }
 }
 
 /// Request limits; each beyond-limit request gets a 4xx naming the limit.

@@ -2,6 +2,7 @@
 //! the OpenAPI document. Handlers translate requests into domain calls and
 //! run anything heavier than microseconds on the blocking pool.
 
+pub mod access;
 pub mod encoding;
 pub mod error;
 pub mod extract;
@@ -45,6 +46,10 @@ pub struct AppState {
     metrics: metrics_exporter_prometheus::PrometheusHandle,
     /// Background jobs.
     pub pool: Arc<crate::jobs::Pool>,
+    /// Bearer tokens.
+    access: Arc<access::Access>,
+    /// CORS, when origins are configured.
+    cors: Option<tower_http::cors::CorsLayer>,
 }
 
 impl AppState {
@@ -75,7 +80,20 @@ impl AppState {
             data_dir,
             metrics: metrics::handle(),
             pool,
+            access: Arc::new(access::Access::open()),
+            cors: None,
         })
+    }
+
+    /// Require `access`'s tokens and allow `cors_origins` cross-origin.
+    pub fn with_access(
+        mut self,
+        access: access::Access,
+        cors_origins: &[String],
+    ) -> Result<AppState, access::AccessError> {
+        self.access = Arc::new(access);
+        self.cors = access::cors(cors_origins)?;
+        Ok(self)
     }
 
     /// Run `f` on the blocking pool, at most `max_concurrent` at once.
@@ -104,7 +122,9 @@ const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
 /// The full application router.
 pub fn router(state: AppState) -> Router {
     let timeout = Duration::from_secs(state.limits.request_timeout_s.max(1));
-    Router::new()
+    let access = state.access.clone();
+    let cors = state.cors.clone();
+    let app = Router::new()
         .merge(routes::system::router())
         .merge(routes::presets::router())
         .merge(routes::admittance::router())
@@ -117,9 +137,11 @@ pub fn router(state: AppState) -> Router {
         .fallback(|| async { ApiError::not_found("no such route; see /openapi.yaml") })
         .method_not_allowed_fallback(|| async { ApiError::method_not_allowed() })
         .layer(DefaultBodyLimit::max(state.limits.max_body_bytes))
+        .layer(middleware::from_fn_with_state(access, access::require_token))
         .layer(middleware::from_fn(metrics::track))
         .layer(TimeoutLayer::with_status_code(StatusCode::SERVICE_UNAVAILABLE, timeout))
         .layer(middleware::from_fn(problem_for_bare_errors))
+        .layer(compression())
         .layer(CatchPanicLayer::custom(|_| ApiError::internal("handler panicked").into_response()))
         .layer(
             TraceLayer::new_for_http()
@@ -135,7 +157,31 @@ pub fn router(state: AppState) -> Router {
         )
         .layer(PropagateRequestIdLayer::new(REQUEST_ID))
         .layer(SetRequestIdLayer::new(REQUEST_ID, MakeRequestUuid))
-        .with_state(state)
+        .with_state(state);
+    match cors {
+        Some(c) => app.layer(c),
+        None => app,
+    }
+}
+
+/// gzip for text bodies (JSON, CSV, SVG, YAML, problem+json) of 1 KiB or
+/// more when the client accepts it, at the fastest level (a 56 MB sweep JSON
+/// is CPU-bound already); NPY and PNG are left alone.
+fn compression()
+-> tower_http::compression::CompressionLayer<impl tower_http::compression::Predicate> {
+    use tower_http::compression::{
+        CompressionLayer, CompressionLevel, Predicate,
+        predicate::{NotForContentType, SizeAbove},
+    };
+    CompressionLayer::new()
+        .quality(CompressionLevel::Fastest)
+        .compress_when(
+            SizeAbove::new(1024)
+                .and(NotForContentType::new("application/octet-stream"))
+                .and(NotForContentType::new("image/png"))
+                .and(NotForContentType::GRPC)
+                .and(NotForContentType::new("text/event-stream")),
+        )
 }
 
 /// Responses produced by layers (the timeout's bare 503) become

@@ -40,6 +40,7 @@ OC → CoM, `x` anterior. Errors are RFC 9457 `application/problem+json`; valida
         routes::jobs::result_file,
     ),
     components(schemas(error::Problem, error::FieldError, types::PointSpec, types::ModelSpec)),
+    modifiers(&BearerOnV1),
     tags(
         (name = "system", description = "Health, readiness, metrics, this document"),
         (name = "model", description = "Presets and admittances of the linkage model"),
@@ -49,6 +50,67 @@ OC → CoM, `x` anterior. Errors are RFC 9457 `application/problem+json`; valida
     )
 )]
 pub struct ApiDoc;
+
+/// Every `/v1/*` operation accepts the optional bearer token
+/// (`--api-token`): a `bearer` security scheme and a documented 401.
+struct BearerOnV1;
+
+impl utoipa::Modify for BearerOnV1 {
+    fn modify(&self, api: &mut utoipa::openapi::OpenApi) {
+        use utoipa::openapi::{
+            Content, Ref, ResponseBuilder,
+            security::{HttpAuthScheme, HttpBuilder, SecurityRequirement, SecurityScheme},
+        };
+        let components = api.components.get_or_insert_with(Default::default);
+        components.add_security_scheme(
+            "bearer",
+            SecurityScheme::Http(
+                HttpBuilder::new()
+                    .scheme(HttpAuthScheme::Bearer)
+                    .description(Some(
+                        "Required on /v1/* only when the service runs with --api-token or \
+                         --api-token-file (HEADNECK_API_TOKEN); /metrics too with \
+                         --metrics-require-token.",
+                    ))
+                    .build(),
+            ),
+        );
+        let unauthorized = ResponseBuilder::new()
+            .description(
+                "No or a wrong `Authorization: Bearer <token>` (only when a token is configured)",
+            )
+            .content(
+                "application/problem+json",
+                Content::new(Some(Ref::from_schema_name("Problem"))),
+            )
+            .build();
+        for (path, item) in api.paths.paths.iter_mut() {
+            if !path.starts_with("/v1/") {
+                continue;
+            }
+            for op in [
+                &mut item.get,
+                &mut item.post,
+                &mut item.delete,
+                &mut item.put,
+                &mut item.patch,
+            ]
+            .into_iter()
+            .flatten()
+            {
+                // Open (no token configured) or the bearer token.
+                op.security = Some(vec![
+                    SecurityRequirement::default(),
+                    SecurityRequirement::new("bearer", Vec::<String>::new()),
+                ]);
+                op.responses
+                    .responses
+                    .entry("401".to_string())
+                    .or_insert_with(|| unauthorized.clone().into());
+            }
+        }
+    }
+}
 
 /// The document as YAML.
 pub fn yaml() -> String {

@@ -32,7 +32,16 @@ pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
         .map_err(|e| format!("cannot listen on {}: {e}", cfg.addr))?;
     let local = listener.local_addr()?;
     tracing::info!(data_dir = %cfg.data_dir.display(), "listening on http://{local}");
-    let state = AppState::new(cfg.limits, cfg.data_dir)?;
+    let access = super::access::Access::new(
+        cfg.access.api_token.as_deref(),
+        cfg.access.api_token_file.as_deref(),
+        cfg.access.metrics_require_token,
+    )?;
+    if access.enabled() {
+        tracing::info!("bearer token required on /v1/*");
+    }
+    let state =
+        AppState::new(cfg.limits, cfg.data_dir)?.with_access(access, &cfg.access.cors_origins)?;
     let pool = state.pool.clone();
     let app = router(state);
     axum::serve(listener, app)
