@@ -21,7 +21,7 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Status'
+                $ref: '#/components/schemas/Health'
   /metrics:
     get:
       tags:
@@ -63,7 +63,7 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Status'
+                $ref: '#/components/schemas/Health'
         '503':
           description: The data directory is not usable
           content:
@@ -889,17 +889,23 @@ components:
         reduction_acceleration:
           type: array
           items:
-            type: number
+            type:
+            - number
+            - 'null'
             format: double
           description: The same for |α|, %.
         reduction_velocity:
           type: array
           items:
-            type: number
+            type:
+            - number
+            - 'null'
             format: double
           description: |-
             Per duration: mean over subjects of each subject's relaxed → tensed
-            reduction of the |ω| peak, % (positive: activation lowered it).
+            reduction of the |ω| peak, % (positive: activation lowered it);
+            `null` where a relaxed peak is zero (an impulse too small to move
+            the head in floating point), so the ratio is undefined.
         simulations:
           type: integer
           description: Simulations run.
@@ -1171,6 +1177,13 @@ components:
         point:
           type: string
           description: Head point.
+    Field:
+      type: string
+      description: Grid whose values an NPY, SVG or PNG response carries.
+      enum:
+      - fra
+      - fla
+      - ratio
     FieldError:
       type: object
       description: One invalid field of a request.
@@ -1344,6 +1357,24 @@ components:
       - half_sine
       - impulse
       - trace
+    Format:
+      type: string
+      description: Response encodings.
+      enum:
+      - json
+      - csv
+      - npy
+      - svg
+      - png
+    Health:
+      type: object
+      description: Health or readiness status.
+      required:
+      - status
+      properties:
+        status:
+          type: string
+          description: '`ok` when healthy or ready.'
     JobList:
       type: object
       description: A page of jobs.

@@ -5,7 +5,7 @@ mod common;
 
 use std::time::{Duration, Instant};
 
-use common::{app_with, get, post};
+use common::{app, app_with, get, post};
 use headneck::config::Limits;
 use serde_json::json;
 
@@ -107,4 +107,22 @@ async fn activation_study_sync_and_as_a_job() {
             .await
             .assert_problem(422, Some(field));
     }
+}
+
+/// An impulse too small to move the head in floating point: the
+/// reductions are undefined and answered `null`, not a number (found by
+/// schemathesis).
+#[tokio::test]
+async fn vanishing_impulse_gives_null_reductions() {
+    let app = app();
+    let r = post(
+        &app,
+        "/v1/studies/activation",
+        &json!({"impulse": 5e-324, "durations": [1.0]}),
+    )
+    .await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    let v = r.json();
+    assert_eq!(v["reduction_velocity"], json!([null]));
+    assert_eq!(v["reduction_acceleration"], json!([null]));
 }

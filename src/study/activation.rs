@@ -52,7 +52,8 @@ pub struct ActivationResult {
     /// Mean over subjects of the largest |α|, rad/s².
     pub peak_angular_acceleration: Vec<Vec<f64>>,
     /// Mean over subjects of each subject's `(relaxed − tensed)/relaxed`,
-    /// %, for |ω| peaks (positive: activation lowered the peak).
+    /// %, for |ω| peaks (positive: activation lowered the peak); NaN where a
+    /// relaxed peak is zero.
     pub reduction_velocity: Vec<f64>,
     /// The same for |α| peaks.
     pub reduction_acceleration: Vec<f64>,

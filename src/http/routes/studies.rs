@@ -72,10 +72,12 @@ pub struct ActivationResponse {
     /// `[level][duration]`: the same for |α|, rad/s².
     pub peak_angular_acceleration: Vec<Vec<f64>>,
     /// Per duration: mean over subjects of each subject's relaxed → tensed
-    /// reduction of the |ω| peak, % (positive: activation lowered it).
-    pub reduction_velocity: Vec<f64>,
+    /// reduction of the |ω| peak, % (positive: activation lowered it);
+    /// `null` where a relaxed peak is zero (an impulse too small to move
+    /// the head in floating point), so the ratio is undefined.
+    pub reduction_velocity: Vec<Option<f64>>,
     /// The same for |α|, %.
-    pub reduction_acceleration: Vec<f64>,
+    pub reduction_acceleration: Vec<Option<f64>>,
     /// Subjects used.
     pub subjects: usize,
     /// Simulations run.
@@ -205,8 +207,8 @@ fn execute(
         levels: study.levels.clone(),
         peak_angular_velocity: r.peak_angular_velocity,
         peak_angular_acceleration: r.peak_angular_acceleration,
-        reduction_velocity: r.reduction_velocity,
-        reduction_acceleration: r.reduction_acceleration,
+        reduction_velocity: finite(r.reduction_velocity),
+        reduction_acceleration: finite(r.reduction_acceleration),
         subjects: study.subjects.len(),
         simulations: study.simulations(),
     }))
@@ -255,4 +257,9 @@ pub async fn activation(
             Ok(Json(r).into_response())
         })
         .await
+}
+
+/// Undefined ratios (NaN) become `null`.
+fn finite(v: Vec<f64>) -> Vec<Option<f64>> {
+    v.into_iter().map(|x| x.is_finite().then_some(x)).collect()
 }

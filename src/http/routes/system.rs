@@ -23,26 +23,26 @@ pub fn router() -> Router<AppState> {
 
 /// Health or readiness status.
 #[derive(Debug, Serialize, ToSchema)]
-pub struct Status {
+pub struct Health {
     /// `ok` when healthy or ready.
     pub status: &'static str,
 }
 
 /// Liveness: the process answers.
 #[utoipa::path(get, path = "/healthz", tag = "system",
-    responses((status = 200, description = "The process is alive", body = Status)))]
-pub async fn healthz() -> Json<Status> {
-    Json(Status { status: "ok" })
+    responses((status = 200, description = "The process is alive", body = Health)))]
+pub async fn healthz() -> Json<Health> {
+    Json(Health { status: "ok" })
 }
 
 /// Readiness: the data directory is writable and the job store answers.
 #[utoipa::path(get, path = "/readyz", tag = "system",
     responses(
-        (status = 200, description = "Ready to serve", body = Status),
+        (status = 200, description = "Ready to serve", body = Health),
         (status = 503, description = "The data directory is not usable", body = crate::http::error::Problem,
          content_type = "application/problem+json"),
     ))]
-pub async fn readyz(State(state): State<AppState>) -> Result<Json<Status>, ApiError> {
+pub async fn readyz(State(state): State<AppState>) -> Result<Json<Health>, ApiError> {
     let dir = state.data_dir.clone();
     let pool = state.pool.clone();
     let probe = tokio::task::spawn_blocking(move || {
@@ -58,7 +58,7 @@ pub async fn readyz(State(state): State<AppState>) -> Result<Json<Status>, ApiEr
     })
     .await;
     match probe {
-        Ok(Ok(())) => Ok(Json(Status { status: "ok" })),
+        Ok(Ok(())) => Ok(Json(Health { status: "ok" })),
         Ok(Err(e)) => {
             tracing::warn!(error = %e, "data directory not writable");
             Err(ApiError::busy(5, "the data directory is not writable"))
