@@ -133,6 +133,32 @@ impl ApiError {
         Self::new(StatusCode::NOT_FOUND, "not-found", "Not found", detail)
     }
 
+    /// A problem for an error response some layer or extractor produced
+    /// as bare text (e.g. axum's path or body-limit rejections): same
+    /// status, its text as the detail.
+    pub fn from_bare(status: StatusCode, text: &str) -> Self {
+        let (kind, title) = match status.as_u16() {
+            400 => ("bad-request", "Bad request"),
+            404 => ("not-found", "Not found"),
+            405 => ("method-not-allowed", "Method not allowed"),
+            408 => ("timeout", "Request timeout"),
+            413 => ("payload-too-large", "Payload too large"),
+            415 => ("unsupported-media-type", "Unsupported media type"),
+            422 => ("validation-error", "Invalid request values"),
+            s if s >= 500 => ("internal", "Internal error"),
+            _ => ("client-error", "Client error"),
+        };
+        let detail = if text.trim().is_empty() {
+            status
+                .canonical_reason()
+                .unwrap_or("request failed")
+                .to_string()
+        } else {
+            text.trim().chars().take(500).collect()
+        };
+        Self::new(status, kind, title, detail)
+    }
+
     /// 401: no or a wrong bearer token (`Authorization: Bearer …`).
     pub fn unauthorized(detail: impl Into<String>) -> Self {
         Self::new(

@@ -63,6 +63,15 @@ pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
         }
         let pointer = pointer_of(e.path());
         let inner = e.into_inner();
+        // serde_json calls an array longer than a fixed length "trailing
+        // characters", a syntax error, though the body parses: it is a
+        // shape error of that field.
+        if inner.classify() == serde_json::error::Category::Syntax
+            && inner.to_string().starts_with("trailing characters")
+            && !pointer.is_empty()
+        {
+            return ApiError::invalid_field(pointer, "too many elements for a fixed-length array");
+        }
         json_error(pointer, &inner)
     })?;
     de.end().map_err(|e| json_error(String::new(), &e))?;

@@ -102,6 +102,20 @@ impl AppState {
         T: Send + 'static,
         F: FnOnce() -> ApiResult<T> + Send + 'static,
     {
+        self.blocking_cancellable(move |_| f()).await
+    }
+
+    /// [`AppState::blocking`] for long computations: `f` gets a [`Cancel`]
+    /// that is set when the request is abandoned (the request timeout
+    /// fired or the client went away), so the computation stops instead of
+    /// holding a core and a concurrency slot for nobody.
+    pub async fn blocking_cancellable<T, F>(&self, f: F) -> ApiResult<T>
+    where
+        T: Send + 'static,
+        F: FnOnce(&Cancel) -> ApiResult<T> + Send + 'static,
+    {
+        let cancel = Cancel::default();
+        let _guard = CancelOnDrop(cancel.clone());
         let permit = self
             .heavy
             .clone()
@@ -110,10 +124,35 @@ impl AppState {
             .map_err(ApiError::internal)?;
         tokio::task::spawn_blocking(move || {
             let _permit = permit;
-            f()
+            if cancel.is_cancelled() {
+                return Err(ApiError::busy(1, "the request was abandoned"));
+            }
+            f(&cancel)
         })
         .await
         .map_err(ApiError::internal)?
+    }
+}
+
+/// Set when the request that started a computation is gone (timed out or
+/// the client disconnected): long computations poll it and stop.
+#[derive(Debug, Clone, Default)]
+pub struct Cancel(Arc<std::sync::atomic::AtomicBool>);
+
+impl Cancel {
+    /// Whether the computation should stop.
+    pub fn is_cancelled(&self) -> bool {
+        self.0.load(std::sync::atomic::Ordering::Relaxed)
+    }
+}
+
+/// Sets the flag when dropped: the handler's future is dropped when the
+/// timeout fires or the connection closes.
+struct CancelOnDrop(Cancel);
+
+impl Drop for CancelOnDrop {
+    fn drop(&mut self) {
+        (self.0).0.store(true, std::sync::atomic::Ordering::Relaxed);
     }
 }
 
@@ -184,20 +223,40 @@ fn compression()
         )
 }
 
-/// Responses produced by layers (the timeout's bare 503) become
+/// Error responses produced as bare text by layers or extractors (the
+/// timeout's 503, axum's path and body-limit rejections) become
 /// problem+json too.
 async fn problem_for_bare_errors(req: Request, next: middleware::Next) -> Response {
     let res = next.run(req).await;
+    let status = res.status();
+    if !(status.is_client_error() || status.is_server_error()) {
+        return res;
+    }
     let is_problem = res
         .headers()
         .get(axum::http::header::CONTENT_TYPE)
         .is_some_and(|v| v.as_bytes().starts_with(b"application/problem+json"));
-    if res.status() == StatusCode::SERVICE_UNAVAILABLE && !is_problem {
+    if is_problem {
+        return res;
+    }
+    if status == StatusCode::SERVICE_UNAVAILABLE {
         return ApiError::busy(
             1,
             "the request took longer than the configured timeout (--request-timeout-s)",
         )
         .into_response();
     }
-    res
+    // Bare error bodies are short texts; read at most 4 KiB of one.
+    let (parts, body) = res.into_parts();
+    let text = match axum::body::to_bytes(body, 4096).await {
+        Ok(b) => String::from_utf8_lossy(&b).into_owned(),
+        Err(_) => String::new(),
+    };
+    let mut out = ApiError::from_bare(status, &text).into_response();
+    for (name, value) in parts.headers.iter() {
+        if name != axum::http::header::CONTENT_TYPE && name != axum::http::header::CONTENT_LENGTH {
+            out.headers_mut().insert(name.clone(), value.clone());
+        }
+    }
+    out
 }

@@ -154,9 +154,12 @@ impl Integrator for Dopri5 {
                 continue;
             }
             stats.pieces += 1;
+            // The engine's own step bound (10 000 per piece by default)
+            // is lifted: `max_steps` above bounds the whole integration.
             let mut m = ExplicitRungeKutta::dopri5()
                 .rtol(self.tol.rtol)
-                .atol(self.tol.atol);
+                .atol(self.tol.atol)
+                .max_steps(usize::MAX);
             let raw: Raw = y.into();
             m.init(&ode, a, b, &raw).map_err(|e| fail(a, e))?;
             loop {
@@ -277,5 +280,20 @@ mod tests {
         let e = Dopri5::default()
             .integrate(&Osc, y0, &[], &times, &mut |_, _| {}, &|| Some("cancelled"));
         assert_eq!(e, Err(IntegrateError::Stopped("cancelled")));
+    }
+
+    /// More than the engine's default 10 000 steps in one piece: only our
+    /// own bound applies.
+    #[test]
+    fn long_pieces_are_not_cut_by_the_engine() {
+        let mut y0 = State::zeros();
+        y0[0] = 1.0;
+        let times = [0.0, 3000.0];
+        let mut last = State::zeros();
+        let stats = Dopri5::default()
+            .integrate(&Osc, y0, &[], &times, &mut |_, y| last = *y, &|| None)
+            .unwrap();
+        assert!(stats.steps > 10_000, "{}", stats.steps);
+        assert!((last[0] - 3000f64.cos()).abs() < 1e-4, "{}", last[0]);
     }
 }

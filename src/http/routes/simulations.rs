@@ -560,9 +560,10 @@ pub async fn simulations(
     )?;
     let limits = state.limits;
     state
-        .blocking(move || {
+        .blocking_cancellable(move |cancel| {
             let mut p = prepare(&req, &limits)?;
-            let tr = crate::sim::simulate(&p.spec, &|| false).map_err(|e| sim_error(e, &limits))?;
+            let tr = crate::sim::simulate(&p.spec, &|| cancel.is_cancelled())
+                .map_err(|e| sim_error(e, &limits))?;
             metrics::counter!("headneck_integrator_steps_total").increment(tr.stats.steps as u64);
             p.settings.steps = tr.stats.steps;
             p.settings.evaluations = tr.stats.evaluations;

@@ -245,15 +245,15 @@ pub async fn activation(
 ) -> ApiResult<Response> {
     let pool = state.pool.clone();
     state
-        .blocking(move || {
+        .blocking_cancellable(move |cancel| {
             let study = prepare(&req)?;
             if study.simulations() > MAX_SYNC_SIMULATIONS {
                 let text = serde_json::to_string(&req).map_err(ApiError::internal)?;
                 return super::jobs::accepted(&pool, "activation_study", &text);
             }
-            let r = execute(&study, &mut |_| true)
+            let r = execute(&study, &mut |_| !cancel.is_cancelled())
                 .map_err(|e| ApiError::invalid_field("/durations", e))?
-                .ok_or_else(|| ApiError::internal("study stopped"))?;
+                .ok_or_else(|| ApiError::busy(1, "the request was abandoned"))?;
             Ok(Json(r).into_response())
         })
         .await

@@ -406,7 +406,7 @@ pub async fn sweeps(
     let limits = state.limits;
     let pool = state.pool.clone();
     state
-        .blocking(move || {
+        .blocking_cancellable(move |cancel| {
             let p = prepare(
                 &req,
                 limits.max_job_grid_cells.max(limits.max_grid_cells),
@@ -418,7 +418,7 @@ pub async fn sweeps(
                 let text = serde_json::to_string(&req).map_err(ApiError::internal)?;
                 return super::jobs::accepted(&pool, "sweep", &text);
             }
-            let grids = sweep(&p.spec, &|| false).map_err(|e| match e {
+            let grids = sweep(&p.spec, &|| cancel.is_cancelled()).map_err(|e| match e {
                 SweepError::Singular { .. } => ApiError::invalid_field("/model", e.to_string()),
                 SweepError::Cancelled => ApiError::busy(1, "the sweep was cancelled"),
             })?;
