@@ -417,6 +417,10 @@ async fn health_readiness_and_metrics() {
         text.contains("headneck_http_request_duration_seconds_bucket"),
         "{text}"
     );
+    assert!(
+        text.lines().any(|l| l.starts_with("headneck_jobs_queued ")),
+        "{text}"
+    );
 }
 
 #[tokio::test]

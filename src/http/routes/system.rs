@@ -69,10 +69,19 @@ pub async fn readyz(State(state): State<AppState>) -> Result<Json<Health>, ApiEr
 
 /// Prometheus text exposition: `headneck_http_requests_total` and
 /// `headneck_http_request_duration_seconds` (histogram) by method, route
-/// and status; `headneck_http_requests_in_flight`.
+/// and status; `headneck_http_requests_in_flight`; `headneck_jobs_queued`,
+/// `headneck_jobs_running`, `headneck_jobs_submitted_total` and
+/// `headneck_job_duration_seconds` by kind and outcome;
+/// `headneck_integrator_steps_total`; `headneck_sweep_cells_total`.
 #[utoipa::path(get, path = "/metrics", tag = "system",
     responses((status = 200, description = "Prometheus text format", body = String, content_type = "text/plain")))]
 pub async fn metrics(State(state): State<AppState>) -> Response {
+    // Queue depth is read from the store at scrape time (any process may
+    // have queued jobs there).
+    let pool = state.pool.clone();
+    if let Ok(Ok(n)) = tokio::task::spawn_blocking(move || pool.store().queued()).await {
+        metrics::gauge!("headneck_jobs_queued").set(n as f64);
+    }
     (
         [(
             header::CONTENT_TYPE,
