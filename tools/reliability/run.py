@@ -155,7 +155,8 @@ def part_schemathesis(args, report):
             "--request-timeout", "30", "--no-color", "--max-time", str(args.schemathesis_seconds),
         ]
         t0 = time.time()
-        p = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
+        # In the scratch directory: schemathesis keeps a cache in its cwd.
+        p = subprocess.run(cmd, capture_output=True, text=True, timeout=900, cwd=d)
         elapsed = time.time() - t0
         out = p.stdout + p.stderr
         alive = s.request("GET", "/healthz")[0] == 200
