@@ -182,3 +182,51 @@ fn same_seed_same_result_for_any_thread_count() {
     assert_eq!(one, run(2));
     assert_eq!(one, run(4));
 }
+
+/// Survey, not a check: the damper deviations over ten noise realisations
+/// (seeds 1–10) for subject 2 tensed and relaxed, to show how the issue's
+/// 10 % criterion fares beyond the one realisation the tests above use.
+/// `cargo test --release --test fit_recovery -- --ignored --nocapture`.
+#[test]
+#[ignore = "a survey of noise realisations (about 30 s in release)"]
+fn damper_deviation_over_noise_realisations() {
+    for (name, truth) in [
+        ("tensed", Subject::get(2).unwrap().tensed),
+        ("relaxed", Subject::get(2).unwrap().relaxed),
+    ] {
+        let mut worst = Vec::new();
+        for seed in 1..=10u64 {
+            let p = problem(&truth, seed * 100);
+            let r = fit(
+                &p,
+                FitOptions {
+                    seed: 42,
+                    ..FitOptions::default()
+                },
+                &mut |_| true,
+            )
+            .unwrap();
+            let tv = [truth.k_c7, truth.k_oc, truth.b_c7, truth.b_oc];
+            let tvaf = p.vafs(&tv).unwrap().iter().sum::<f64>() / 3.0;
+            let d = [
+                100.0 * (r.joints.b_c7 - truth.b_c7) / truth.b_c7,
+                100.0 * (r.joints.b_oc - truth.b_oc) / truth.b_oc,
+            ];
+            let inside = r
+                .parameters
+                .iter()
+                .zip(tv)
+                .all(|(prm, t)| prm.interval[0] <= t && t <= prm.interval[1]);
+            eprintln!(
+                "{name} noise seed {}: b_c7 {:+.1}%, b_oc {:+.1}%, VAF fit − truth {:+.4}, intervals contain truth: {inside}",
+                seed * 100,
+                d[0],
+                d[1],
+                r.mean_vaf - tvaf
+            );
+            worst.push(d[0].abs().max(d[1].abs()));
+        }
+        let within = worst.iter().filter(|w| **w <= 10.0).count();
+        eprintln!("{name}: {within} of 10 realisations have both dampers within 10 %");
+    }
+}
