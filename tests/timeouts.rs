@@ -1,6 +1,8 @@
 //! A request that outlives `--request-timeout-s` is answered 503 and its
 //! computation stops: with one concurrency slot, the next request does not
-//! wait for the abandoned one.
+//! wait for the abandoned one. (The bounds below are not timings: the
+//! abandoned simulation would need hours, so any wait under a minute shows
+//! it stopped.)
 
 mod common;
 
@@ -16,21 +18,22 @@ async fn timed_out_simulation_stops_and_frees_its_slot() {
         request_timeout_s: 1,
         max_concurrent: 1,
         max_integrator_steps: usize::MAX,
-        max_sim_seconds: 600.0,
+        // Without cancellation the wall-time limit would still end it.
+        max_sim_seconds: 120.0,
         ..Limits::default()
     });
-    // An undamped neck rings forever: ~10⁵ s of it takes minutes of steps.
+    // An undamped neck rings forever: 10⁷ s of it is ~3·10⁹ steps, hours.
     let endless = json!({
         "joints": {"k_c7": 20, "k_oc": 30, "b_c7": 0, "b_oc": 0},
         "force": {"type": "half_sine", "peak": 150, "duration": 0.05},
-        "duration": 100000, "sample_rate": 0.01
+        "duration": 10000000, "sample_rate": 0.0001
     });
     let started = Instant::now();
     let r = post(&app, "/v1/simulations", &endless).await;
     let waited = started.elapsed();
     r.assert_problem(503, None);
     assert!(r.headers.contains_key("retry-after"));
-    assert!(waited < Duration::from_secs(10), "timeout took {waited:?}");
+    assert!(waited < Duration::from_secs(60), "timeout took {waited:?}");
     // The slot is free again within a poll interval of the integrator.
     let quick = json!({
         "joints": {"subject": 2, "activation": 1},
@@ -42,7 +45,7 @@ async fn timed_out_simulation_stops_and_frees_its_slot() {
     assert_eq!(r.status, 200, "{}", r.text());
     let waited = started.elapsed();
     assert!(
-        waited < Duration::from_millis(900),
+        waited < Duration::from_secs(60),
         "the next request waited {waited:?}: the abandoned simulation kept its slot"
     );
 }
