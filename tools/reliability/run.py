@@ -17,6 +17,8 @@ Parts (each starts its own server on an ephemeral port and data directory):
 - faults: kill -9 during jobs and a burst of requests, restart on the same
   data directory, every job succeeds; SIGTERM during an in-flight request,
   which completes, exit status 0.
+- fuzz: tools/fuzz.sh (cargo-fuzz target fuzz/fuzz_targets/bodies.rs) for
+  --fuzz-seconds.
 
 Exit status 0 only when every part passed. Python standard library only
 (schemathesis and wrk are external commands).
@@ -425,11 +427,47 @@ def part_faults(args, report):
     return ok
 
 
+def part_fuzz(args, report):
+    if not shutil.which("cargo-fuzz"):
+        raise RuntimeError("cargo-fuzz is not installed (cargo install cargo-fuzz --locked)")
+    t0 = time.time()
+    p = subprocess.run(
+        [os.path.join(ROOT, "tools", "fuzz.sh"), str(args.fuzz_seconds)],
+        capture_output=True, text=True, timeout=args.fuzz_seconds + 1200,
+    )
+    elapsed = time.time() - t0
+    out = p.stdout + p.stderr
+    m = re.search(r"Done (\d+) runs in (\d+) second", out)
+    runs = int(m.group(1)) if m else None
+    ok = p.returncode == 0 and runs is not None
+    if not ok:
+        print(out[-6000:])
+    report.append(
+        {
+            "part": "fuzz",
+            "ok": ok,
+            "lines": [
+                f"`tools/fuzz.sh {args.fuzz_seconds}`: libFuzzer (cargo-fuzz, no sanitizer) on "
+                f"`fuzz/fuzz_targets/bodies.rs` — every JSON, CSV and multipart body parser and "
+                f"its validation through the router, from {len(os.listdir(os.path.join(ROOT, 'fuzz', 'seeds', 'bodies')))} seeds: "
+                f"{runs} inputs in {args.fuzz_seconds} s, "
+                + ("no crash (no panic, no 5xx, every 4xx a problem+json)" if ok else "CRASH — see fuzz/artifacts/bodies/")
+                + f"; {elapsed:.0f} s with the build.",
+                "Crashes found while writing it: none in the service (the harness's own missing "
+                "timer runtime was the only one). `tests/fuzz_inputs.rs` adds a deterministic "
+                "15 000-body mutation loop to every `cargo test`.",
+            ],
+        }
+    )
+    return ok
+
+
 PARTS = {
     "schemathesis": part_schemathesis,
     "bad_input": part_bad_input,
     "load": part_load,
     "faults": part_faults,
+    "fuzz": part_fuzz,
 }
 
 
@@ -439,6 +477,7 @@ def write_report(path, report, args):
         "bad_input": "Bad-input corpus",
         "load": "Load while fits run",
         "faults": "Faults",
+        "fuzz": "Fuzzing (cargo fuzz)",
     }
     out = [
         "# Reliability",
@@ -464,6 +503,7 @@ def main():
     ap.add_argument("--examples", type=int, default=25)
     ap.add_argument("--schemathesis-seconds", type=int, default=240)
     ap.add_argument("--load-seconds", type=int, default=10)
+    ap.add_argument("--fuzz-seconds", type=int, default=60)
     args = ap.parse_args()
     report, ok = [], True
     for name in args.only.split(","):
