@@ -2,11 +2,9 @@
 //! the built-in profiles, through the library the service uses.
 
 use headneck::{
-    model::{
-        Anatomy, BuiltinProfile, Configuration, Direction, HeadPoint, Preset,
-        WOODPECKER_NOMINAL_DEG, admittance, landmarks,
-    },
-    study::sweep::{AngleRange, Contact, SweepGrids, SweepSpec, sweep},
+    model::{Anatomy, Configuration, Direction, HeadPoint, Preset, admittance, landmarks},
+    reproduce,
+    study::sweep::{Contact, SweepGrids, SweepSpec, sweep},
 };
 
 fn landmark(preset: Preset, name: &str) -> HeadPoint {
@@ -18,29 +16,11 @@ fn landmark(preset: Preset, name: &str) -> HeadPoint {
         .point
 }
 
-/// Fig. 3's setting: a vertical plane in front of the face, horizontal
-/// force (the plane normal, pushing backward), 20° × 20° of C7 × OC about
-/// upright, 32 × 32 ≈ 1000 configurations.
+/// Fig. 3's setting (the reproduction's): a vertical plane in front of the
+/// face, horizontal force (the plane normal, pushing backward), 20° × 20°
+/// of C7 × OC about upright, 32 × 32 ≈ 1000 configurations.
 fn fig3() -> (SweepSpec, SweepGrids) {
-    let normal = Direction::new(-1.0, 0.0).unwrap();
-    let spec = SweepSpec {
-        anatomy: Anatomy::human(),
-        c7: AngleRange {
-            from: -10.0,
-            to: 10.0,
-            steps: 32,
-        },
-        oc: AngleRange {
-            from: -10.0,
-            to: 10.0,
-            steps: 32,
-        },
-        contact: Contact::Plane {
-            normal,
-            profile: BuiltinProfile::HumanFace.profile(),
-        },
-        direction: normal,
-    };
+    let spec = reproduce::fig3_spec();
     let g = sweep(&spec, &|| false).unwrap();
     (spec, g)
 }
@@ -124,26 +104,7 @@ fn fig4a_chin_rotates_the_head_more_than_the_forehead() {
 }
 
 fn woodpecker_grid() -> SweepGrids {
-    let (c7, oc) = WOODPECKER_NOMINAL_DEG;
-    sweep(
-        &SweepSpec {
-            anatomy: Anatomy::woodpecker(),
-            c7: AngleRange {
-                from: c7 - 20.0,
-                to: c7 + 20.0,
-                steps: 41,
-            },
-            oc: AngleRange {
-                from: oc - 20.0,
-                to: oc + 20.0,
-                steps: 41,
-            },
-            contact: Contact::Point(landmark(Preset::Woodpecker, "beak_tip")),
-            direction: Direction::BACKWARD,
-        },
-        &|| false,
-    )
-    .unwrap()
+    sweep(&reproduce::fig6_spec(), &|| false).unwrap()
 }
 
 #[test]
@@ -170,29 +131,10 @@ fn fig7_woodpecker_ratio_stays_near_paper_value() {
 /// [30]); horizontal force at every vertex of the face.
 #[test]
 fn fig7_human_max_ratio_over_the_joint_limits() {
-    let mut max: f64 = 0.0;
-    for v in BuiltinProfile::HumanFace.profile().vertices() {
-        let g = sweep(
-            &SweepSpec {
-                anatomy: Anatomy::human(),
-                c7: AngleRange {
-                    from: -50.0,
-                    to: 50.0,
-                    steps: 51,
-                },
-                oc: AngleRange {
-                    from: -10.0,
-                    to: 10.0,
-                    steps: 11,
-                },
-                contact: Contact::Point(*v),
-                direction: Direction::BACKWARD,
-            },
-            &|| false,
-        )
-        .unwrap();
-        max = max.max(g.summary().max_ratio.unwrap().value);
-    }
+    let max = reproduce::fig7_human_ratios()
+        .unwrap()
+        .into_iter()
+        .fold(0.0f64, f64::max);
     // Paper: up to 12.27 rad/m.
     assert!((5.0..=25.0).contains(&max), "max FRA/FLA {max} rad/m");
 }
