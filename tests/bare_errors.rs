@@ -32,7 +32,11 @@ async fn path_and_body_limit_rejections_are_problems() {
             .unwrap(),
     )
     .await;
-    r.assert_problem(413, None);
+    let p = r.assert_problem(413, None);
+    assert!(
+        p["detail"].as_str().unwrap().contains("--max-body-bytes"),
+        "{p}"
+    );
 }
 
 #[tokio::test]

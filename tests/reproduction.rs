@@ -116,6 +116,7 @@ fn short_impacts_raise_peak_acceleration_with_activation() {
 #[test]
 fn posture_matters_more_than_activation() {
     let n = numbers();
+    assert_eq!(n.fig3.cells, 1024, "Fig. 3's ≈ 1000 configurations");
     assert!(n.fig3.span > 10.0, "FRA span {}", n.fig3.span);
     assert!(n.fig3.max_change_within_5deg > 100.0);
     for f in [&n.fig5a, &n.fig5b] {

@@ -25,16 +25,19 @@ impl<T: DeserializeOwned> FromRequest<AppState> for ApiJson<T> {
                 "expected `Content-Type: application/json`",
             ));
         }
-        let limit = state.limits.max_body_bytes;
-        let bytes =
-            Bytes::from_request(req, state)
-                .await
-                .map_err(|e| match e.status().as_u16() {
-                    413 => ApiError::too_large(limit),
-                    _ => ApiError::malformed(e.body_text()),
-                })?;
-        parse_json(&bytes).map(ApiJson)
+        parse_json(&body_bytes(req, state).await?).map(ApiJson)
     }
+}
+
+/// The whole body, bounded by `--max-body-bytes` (413 naming the limit).
+pub async fn body_bytes(req: Request, state: &AppState) -> Result<Bytes, ApiError> {
+    let limit = state.limits.max_body_bytes;
+    Bytes::from_request(req, state)
+        .await
+        .map_err(|e| match e.status().as_u16() {
+            413 => ApiError::too_large(limit),
+            _ => ApiError::malformed(e.body_text()),
+        })
 }
 
 /// Whether a `Content-Type` names JSON.

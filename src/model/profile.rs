@@ -215,6 +215,18 @@ impl Profile {
         &self.vertices
     }
 
+    /// Vertices in the world frame in posture `pose`, m, as `[x, y]`
+    /// (for drawing the outline).
+    pub fn world_outline(&self, anat: &Anatomy, pose: &Pose) -> Vec<[f64; 2]> {
+        self.vertices
+            .iter()
+            .map(|v| {
+                let w = pose.point_world(anat, v);
+                [w.x, w.y]
+            })
+            .collect()
+    }
+
     /// Total arc length, m.
     pub fn length(&self) -> f64 {
         self.vertices

@@ -376,6 +376,21 @@ fn fig2() -> Result<(Fig2, Figure), ReproduceError> {
     ))
 }
 
+/// A sweep's FRA as a heatmap (rows C7, columns OC, diverging about 0).
+fn fra_map(title: &str, g: &SweepGrids, markers: &[Marker]) -> Result<String, RenderError> {
+    render::heatmap_svg(&Heatmap {
+        title,
+        x: &g.oc_deg,
+        y: &g.c7_deg,
+        x_label: "OC angle φ (deg)",
+        y_label: "C7 angle θ (deg)",
+        values: &g.fra,
+        colorbar_label: "FRA (rad/s² per N)",
+        diverging: true,
+        markers,
+    })
+}
+
 /// Fig. 3's grid: a vertical plane in front of the face, horizontal force
 /// along its normal, C7 and OC over ±10° (20° ranges), 32 × 32 ≈ 1000
 /// configurations, as in the paper.
@@ -440,24 +455,26 @@ fn fig3() -> Result<(Fig3, Figure), ReproduceError> {
         }
     }
     let ((i4, j4), (i5, j5)) = pair;
-    let (c4, c5) = if g.fra[i4 * n + j4].abs() <= g.fra[i5 * n + j5].abs() {
-        (cell(i4, j4), cell(i5, j5))
+    // 4 is the smaller |FRA| of the pair.
+    let (p4, p5) = if g.fra[i4 * n + j4].abs() <= g.fra[i5 * n + j5].abs() {
+        ((i4, j4), (i5, j5))
     } else {
-        (cell(i5, j5), cell(i4, j4))
+        ((i5, j5), (i4, j4))
     };
     let s = g.summary();
     // 1–3 on one diagonal of constant skull angle ψ = θ + φ = 8 grid
     // steps (5.2°), inside the chin-contact region: the grid is symmetric
     // (oc[j] = −c7[n−1−j]), so cells (i, n−1+8−i) share ψ.
-    let diag = [12, 20, 28];
-    let marked = [
-        cell(diag[0], n + 7 - diag[0]),
-        cell(diag[1], n + 7 - diag[1]),
-        cell(diag[2], n + 7 - diag[2]),
-        c4,
-        c5,
-        cell(s.max_abs_fra.row, s.max_abs_fra.col),
+    let diag = [12, 20, 28].map(|i| (i, n + 7 - i));
+    let marked_ij = [
+        diag[0],
+        diag[1],
+        diag[2],
+        p4,
+        p5,
+        (s.max_abs_fra.row, s.max_abs_fra.col),
     ];
+    let marked = marked_ij.map(|(i, j)| cell(i, j));
     let iso: Vec<f64> = marked[..3].iter().map(|c| c.fra.abs()).collect();
     let iso_mean = iso.iter().sum::<f64>() / 3.0;
     let iso_spread = 100.0
@@ -479,12 +496,7 @@ fn fig3() -> Result<(Fig3, Figure), ReproduceError> {
             "mid-face"
         }
     };
-    let index = |c: &Cell| {
-        let i = g.c7_deg.iter().position(|&v| v == c.c7_deg).unwrap_or(0);
-        let j = g.oc_deg.iter().position(|&v| v == c.oc_deg).unwrap_or(0);
-        i * n + j
-    };
-    let marked_contact = marked.map(|c| region(index(&c)));
+    let marked_contact = marked_ij.map(|(i, j)| region(i * n + j));
     let chin_forehead_jump = (0..n).any(|i| {
         (0..n - 1).any(|j| {
             let (a, b) = (region(i * n + j), region(i * n + j + 1));
@@ -500,17 +512,11 @@ fn fig3() -> Result<(Fig3, Figure), ReproduceError> {
             label: format!("{} ({:.2})", k + 1, c.fra),
         })
         .collect();
-    let svg = render::heatmap_svg(&Heatmap {
-        title: "Fig. 3: FRA at the face point nearest a vertical plane, horizontal force",
-        x: &g.oc_deg,
-        y: &g.c7_deg,
-        x_label: "OC angle φ (deg)",
-        y_label: "C7 angle θ (deg)",
-        values: &g.fra,
-        colorbar_label: "FRA (rad/s² per N)",
-        diverging: true,
-        markers: &markers,
-    })?;
+    let svg = fra_map(
+        "Fig. 3: FRA at the face point nearest a vertical plane, horizontal force",
+        &g,
+        &markers,
+    )?;
     Ok((
         Fig3 {
             cells: g.fra.len(),
@@ -542,14 +548,7 @@ fn fig4a() -> Result<(Fig4a, Figure), ReproduceError> {
         Ok(admittance(&anat, &q, &landmark(Preset::Human, name), &u)?.fra)
     };
     let pose = Pose::new(&q);
-    let outline: Vec<[f64; 2]> = profile
-        .vertices()
-        .iter()
-        .map(|v| {
-            let w = pose.point_world(&anat, v);
-            [w.x, w.y]
-        })
-        .collect();
+    let outline = profile.world_outline(&anat, &pose);
     let samples: Vec<ProfileSample> = scan
         .points
         .iter()
@@ -823,17 +822,11 @@ fn fig6(g: &SweepGrids) -> Result<(Fig6, Figure), ReproduceError> {
             label: format!("min |FRA| ({:.3})", s.min_abs_fra.value),
         },
     ];
-    let svg = render::heatmap_svg(&Heatmap {
-        title: "Fig. 6: woodpecker FRA, horizontal force at the beak tip, ±20° about nominal",
-        x: &g.oc_deg,
-        y: &g.c7_deg,
-        x_label: "OC angle φ (deg)",
-        y_label: "C7 angle θ (deg)",
-        values: &g.fra,
-        colorbar_label: "FRA (rad/s² per N)",
-        diverging: true,
-        markers: &markers,
-    })?;
+    let svg = fra_map(
+        "Fig. 6: woodpecker FRA, horizontal force at the beak tip, ±20° about nominal",
+        g,
+        &markers,
+    )?;
     Ok((
         Fig6 {
             nominal_deg: WOODPECKER_NOMINAL_DEG,

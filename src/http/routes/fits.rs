@@ -5,7 +5,6 @@ use std::sync::Arc;
 
 use axum::{
     Router,
-    body::Bytes,
     extract::{FromRequest, Multipart, Request, State},
     http::header,
     response::Response,
@@ -443,14 +442,7 @@ async fn read_request(state: &AppState, req: Request) -> ApiResult<FitRequest> {
             ApiError::invalid_field(format!("/{}", e.path()), e.into_inner().to_string())
         })
     } else if is_json(ct.as_ref()) {
-        let bytes =
-            Bytes::from_request(req, state)
-                .await
-                .map_err(|e| match e.status().as_u16() {
-                    413 => ApiError::too_large(limit),
-                    _ => ApiError::malformed(e.body_text()),
-                })?;
-        parse_json(&bytes)
+        parse_json(&crate::http::extract::body_bytes(req, state).await?)
     } else {
         Err(ApiError::unsupported_media_type(
             "expected `application/json` or `multipart/form-data`",

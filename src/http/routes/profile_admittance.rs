@@ -168,15 +168,7 @@ fn run(req: &ProfileRequest, format: Format) -> ApiResult<Response> {
         }
         Format::Svg => {
             let pose = Pose::new(&q);
-            let outline: Vec<[f64; 2]> = profile
-                .profile
-                .vertices()
-                .iter()
-                .map(|v| {
-                    let w = pose.point_world(&model.anatomy, v);
-                    [w.x, w.y]
-                })
-                .collect();
+            let outline = profile.profile.world_outline(&model.anatomy, &pose);
             let samples: Vec<ProfileSample> = result
                 .points
                 .iter()

@@ -5,7 +5,6 @@ use std::time::Duration;
 
 use axum::{
     Router,
-    body::Bytes,
     extract::State,
     http::{HeaderMap, header},
     response::Response,
@@ -863,10 +862,10 @@ fn parse_csv(bytes: &[u8]) -> ApiResult<KinematicsRequest> {
     ))]
 pub async fn kinematics_metrics(
     State(state): State<AppState>,
-    headers: HeaderMap,
-    body: Bytes,
+    req: axum::extract::Request,
 ) -> ApiResult<Response> {
-    let ct = headers.get(header::CONTENT_TYPE);
+    let ct = req.headers().get(header::CONTENT_TYPE).cloned();
+    let ct = ct.as_ref();
     let is_csv = ct.and_then(|v| v.to_str().ok()).is_some_and(|v| {
         v.split(';')
             .next()
@@ -879,6 +878,7 @@ pub async fn kinematics_metrics(
             "expected `Content-Type: application/json` or `text/csv`",
         ));
     }
+    let body = crate::http::extract::body_bytes(req, &state).await?;
     let max = state.limits.max_samples;
     state
         .blocking(move || {
