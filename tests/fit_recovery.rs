@@ -79,6 +79,19 @@ fn problem(truth: &JointParams, seed: u64) -> FitProblem {
     p
 }
 
+/// The fit every recovery runs: default budget, optimiser seed 42.
+fn fit_seed_42(p: &FitProblem) -> headneck::fit::FitResult {
+    fit(
+        p,
+        FitOptions {
+            seed: 42,
+            ..FitOptions::default()
+        },
+        &mut |_| true,
+    )
+    .unwrap()
+}
+
 /// `damper_tol`: the relative tolerance the dampers are held to, or `None`
 /// to report their deviation only (see the tensed case).
 fn recover(name: &str, truth: JointParams, damper_tol: Option<f64>) -> headneck::fit::FitResult {
@@ -86,15 +99,7 @@ fn recover(name: &str, truth: JointParams, damper_tol: Option<f64>) -> headneck:
     let tv = [truth.k_c7, truth.k_oc, truth.b_c7, truth.b_oc];
     let true_vaf: Vec<f64> = p.vafs(&tv).unwrap();
     let true_mean = true_vaf.iter().sum::<f64>() / 3.0;
-    let r = fit(
-        &p,
-        FitOptions {
-            seed: 42,
-            ..FitOptions::default()
-        },
-        &mut |_| true,
-    )
-    .unwrap();
+    let r = fit_seed_42(&p);
     eprintln!(
         "{name}: truth {tv:?} (VAF {true_mean:.4}) → fit [{:.3}, {:.3}, {:.4}, {:.4}] VAF {:.4}, cost {:.4e}, {} evaluations, {} generations",
         r.joints.k_c7,
@@ -197,15 +202,7 @@ fn damper_deviation_over_noise_realisations() {
         let mut worst = Vec::new();
         for seed in 1..=10u64 {
             let p = problem(&truth, seed * 100);
-            let r = fit(
-                &p,
-                FitOptions {
-                    seed: 42,
-                    ..FitOptions::default()
-                },
-                &mut |_| true,
-            )
-            .unwrap();
+            let r = fit_seed_42(&p);
             let tv = [truth.k_c7, truth.k_oc, truth.b_c7, truth.b_oc];
             let tvaf = p.vafs(&tv).unwrap().iter().sum::<f64>() / 3.0;
             let d = [

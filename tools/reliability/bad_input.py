@@ -227,6 +227,13 @@ def deep(obj_field):
     return json.loads(json.dumps(obj_field))
 
 
+def variant(base, **over):
+    """The body `base` with top-level fields replaced, encoded."""
+    b = deep(base)
+    b.update(over)
+    return j(b)
+
+
 def fit_json_ok():
     t = [round(i * 0.001, 6) for i in range(51)]
     w = [0.01 * i for i in range(51)]
@@ -324,9 +331,7 @@ def build_corpus(job_id):
     op, p = "POST /v1/sweeps", "/v1/sweeps"
 
     def sweep(**over):
-        b = deep(SWEEP_OK)
-        b.update(over)
-        return j(b)
+        return variant(SWEEP_OK, **over)
 
     add(op, "random bytes", "POST", p, JSON, garbage, {400})
     add(op, "10000 nested arrays in contact", "POST", p, JSON,
@@ -360,7 +365,7 @@ def build_corpus(job_id):
         sweep(c7_deg={"from": 0, "to": 1, "steps": 2, "step": 0.5}), {422})
     add(op, "plane normal: 8M zeros", "POST", p, JSON,
         [b'{"c7_deg":{"from":0,"to":1,"steps":1},"oc_deg":{"from":0,"to":1,"steps":1},'
-         b'"contact":{"plane":{"normal":', zeros_8m, b"}}}"], {400, 422})
+         b'"contact":{"plane":{"normal":', zeros_8m, b"}}}"], {422})
     add(op, "?format=bogus", "POST", p + "?format=bogus", JSON, j(SWEEP_OK), {422})
     add(op, "?format=npy&field=bogus", "POST", p + "?format=npy&field=bogus", JSON, j(SWEEP_OK), {422})
     add(op, "unknown query parameter", "POST", p + "?colour=red", JSON, j(SWEEP_OK), {422})
@@ -372,9 +377,7 @@ def build_corpus(job_id):
     op, p = "POST /v1/profile-admittance", "/v1/profile-admittance"
 
     def prof(**over):
-        b = deep(PROF_OK)
-        b.update(over)
-        return j(b)
+        return variant(PROF_OK, **over)
 
     add(op, "NUL bytes", "POST", p, JSON, nuls, {400})
     add(op, "invalid UTF-8", "POST", p, JSON, b'{"configuration":{"c7_deg":0,"oc_deg":0},"profile":"\xc3\x28"}', {400})
@@ -383,7 +386,7 @@ def build_corpus(job_id):
     add(op, "profile with one vertex", "POST", p, JSON, prof(profile=[[0, 0]]), {422})
     add(op, "profile all coincident", "POST", p, JSON, prof(profile=[[0.1, 0.1]] * 5), {422})
     add(op, "profile unknown name", "POST", p, JSON, prof(profile="no_such_profile"), {422})
-    add(op, "profile vertex with 3 coordinates", "POST", p, JSON, prof(profile=[[0, 0, 0], [1, 1, 1]]), {400, 422})
+    add(op, "profile vertex with 3 coordinates", "POST", p, JSON, prof(profile=[[0, 0, 0], [1, 1, 1]]), {422})
     add(op, "profile 10001 vertices", "POST", p, JSON,
         prof(samples=None, profile=[[0.001 * i, 0.0] for i in range(10001)]), {422})
     add(op, "samples 2**70", "POST", p, JSON, with_value('{"configuration":{"c7_deg":0,"oc_deg":0},"samples":@}', big), {422})
@@ -397,9 +400,7 @@ def build_corpus(job_id):
     op, p = "POST /v1/simulations", "/v1/simulations"
 
     def sim(**over):
-        b = deep(SIM_OK)
-        b.update(over)
-        return j(b)
+        return variant(SIM_OK, **over)
 
     add(op, "sample_rate 2**70", "POST", p, JSON, sim(sample_rate=2 ** 70), {422})
     add(op, "duration 1e308", "POST", p, JSON, sim(duration=1e308), {422})
@@ -431,9 +432,7 @@ def build_corpus(job_id):
     op, p = "POST /v1/studies/activation", "/v1/studies/activation"
 
     def act(**over):
-        b = deep(ACT_OK)
-        b.update(over)
-        return j(b)
+        return variant(ACT_OK, **over)
 
     add(op, "random bytes", "POST", p, JSON, garbage[::-1], {400})
     add(op, "durations []", "POST", p, JSON, act(durations=[]), {422})
