@@ -39,7 +39,8 @@ fn app() -> &'static (tokio::runtime::Runtime, Router) {
             .build()
             .expect("runtime");
         let dir = std::env::temp_dir().join(format!("headneck-fuzz-{}", std::process::id()));
-        // Small limits keep accepted inputs cheap; jobs are never run.
+        // Small limits keep accepted inputs cheap. Queued fits do run, on the
+        // one job worker, so their executors see fuzzed input too.
         let limits = Limits {
             max_grid_cells: 10_000,
             max_job_grid_cells: 10_000,

@@ -53,6 +53,10 @@ pub struct Pool {
     stopping: AtomicBool,
     running: AtomicUsize,
     threads: Mutex<Vec<std::thread::JoinHandle<()>>>,
+    /// The jobs' own rayon threads: a fit's parallel generations never
+    /// queue synchronous requests (sweeps, studies) behind them in the
+    /// global rayon pool, where a request would wait for a generation to end.
+    compute: rayon::ThreadPool,
 }
 
 impl Pool {
@@ -70,7 +74,12 @@ impl Pool {
                 "recovered jobs left running by a previous process"
             );
         }
+        let compute = rayon::ThreadPoolBuilder::new()
+            .thread_name(|i| format!("headneck-job-compute-{i}"))
+            .build()
+            .map_err(|e| JobError::Store(format!("cannot start the job threads: {e}")))?;
         let pool = Arc::new(Pool {
+            compute,
             store,
             config: config.clone(),
             flags: Mutex::new(HashMap::new()),
@@ -210,7 +219,7 @@ impl Pool {
             }
             !flag.load(Ordering::Relaxed) && !self.stopping.load(Ordering::Relaxed)
         };
-        let outcome = executor.run(&job, &mut progress);
+        let outcome = self.compute.install(|| executor.run(&job, &mut progress));
         let stopped = self.stopping.load(Ordering::Relaxed) && !flag.load(Ordering::Relaxed);
         if !stopped {
             let label = if outcome.is_ok() {
@@ -228,6 +237,64 @@ impl Pool {
         metrics::gauge!("headneck_jobs_running").decrement(1.0);
         if let Ok(mut f) = self.flags.lock() {
             f.remove(&job.id);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rayon::prelude::*;
+
+    /// Reports the names of the threads its parallel loop ran on.
+    struct ThreadNames;
+
+    impl Executor for ThreadNames {
+        fn run(&self, _: &Job, _: &mut dyn FnMut(f64) -> bool) -> Result<String, String> {
+            let names: std::collections::BTreeSet<String> = (0..64)
+                .into_par_iter()
+                .map(|_| std::thread::current().name().unwrap_or("").to_string())
+                .collect();
+            serde_json::to_string(&names).map_err(|e| e.to_string())
+        }
+    }
+
+    /// A job's parallel work runs on the jobs' own rayon threads, never in
+    /// the global pool that synchronous requests use (the fuzzer found a
+    /// 20-cell sweep waiting over 10 s behind fit generations there).
+    #[test]
+    fn job_parallelism_stays_off_the_global_rayon_pool() {
+        let dir = std::env::temp_dir().join(format!("headneck-worker-test-{}", std::process::id()));
+        let store: Arc<dyn JobStore> = Arc::new(super::super::SqliteStore::open(&dir).unwrap());
+        let pool = Pool::start(
+            store,
+            Arc::new(ThreadNames),
+            PoolConfig {
+                workers: 1,
+                max_queued: 10,
+                retention: Duration::from_secs(3600),
+                results_dir: None,
+            },
+        )
+        .unwrap();
+        let id = pool.submit("test", "{}").unwrap().id;
+        let deadline = Instant::now() + Duration::from_secs(30);
+        let job = loop {
+            let job = pool.store().get(&id).unwrap();
+            if job.status.is_final() || Instant::now() > deadline {
+                break job;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        };
+        pool.shutdown();
+        let _ = std::fs::remove_dir_all(&dir);
+        let names: Vec<String> = serde_json::from_str(job.result.as_deref().unwrap()).unwrap();
+        assert!(!names.is_empty());
+        for n in &names {
+            assert!(
+                n.starts_with("headneck-job-compute-"),
+                "job work ran on thread {n:?}"
+            );
         }
     }
 }

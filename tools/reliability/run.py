@@ -439,7 +439,12 @@ def part_fuzz(args, report):
     out = p.stdout + p.stderr
     m = re.search(r"Done (\d+) runs in (\d+) second", out)
     runs = int(m.group(1)) if m else None
-    ok = p.returncode == 0 and runs is not None
+    if runs is None:
+        # Stopped early: the last status line holds the count so far.
+        counts = re.findall(r"^#(\d+)\s", out, re.M)
+        runs = int(counts[-1]) if counts else 0
+    ok = p.returncode == 0 and m is not None
+    kind = "timeout" if "libFuzzer: timeout" in out else "crash"
     if not ok:
         print(out[-6000:])
     report.append(
@@ -450,12 +455,16 @@ def part_fuzz(args, report):
                 f"`tools/fuzz.sh {args.fuzz_seconds}`: libFuzzer (cargo-fuzz, no sanitizer) on "
                 f"`fuzz/fuzz_targets/bodies.rs` — every JSON, CSV and multipart body parser and "
                 f"its validation through the router, from {len(os.listdir(os.path.join(ROOT, 'fuzz', 'seeds', 'bodies')))} seeds: "
-                f"{runs} inputs in {args.fuzz_seconds} s, "
-                + ("no crash (no panic, no 5xx, every 4xx a problem+json)" if ok else "CRASH — see fuzz/artifacts/bodies/")
+                (f"{runs} inputs in {args.fuzz_seconds} s, " if ok else f"stopped after {runs} inputs, ")
+                + ("no crash (no panic, no 5xx, every 4xx a problem+json, no input over 10 s)" if ok
+                   else f"{kind.upper()} — see fuzz/artifacts/bodies/")
                 + f"; {elapsed:.0f} s with the build.",
-                "Crashes found while writing it: none in the service (the harness's own missing "
-                "timer runtime was the only one). `tests/fuzz_inputs.rs` adds a deterministic "
-                "15 000-body mutation loop to every `cargo test`.",
+                "Found so far: the harness's own missing timer runtime; and, in CI, a 10 s "
+                "timeout on a 20-cell sweep that waited behind the generations of fits the fuzzer "
+                "had queued, in the shared rayon pool (jobs now have their own rayon threads; "
+                "regression test `jobs::worker::tests::job_parallelism_stays_off_the_global_rayon_pool`, "
+                "input kept as seed `fuzz/seeds/bodies/sweep-behind-fits`). `tests/fuzz_inputs.rs` adds "
+                "a deterministic 15 000-body mutation loop to every `cargo test`.",
             ],
         }
     )
