@@ -68,7 +68,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Health'
         '503':
-          description: The data directory is not usable
+          description: The data directory is not usable or the job store (SQLite or PostgreSQL) does not answer
           content:
             application/problem+json:
               schema:
@@ -238,6 +238,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '503':
+          description: The job store (SQLite or PostgreSQL) is unavailable; retry after `Retry-After` seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
       security:
       - {}
       - bearer: []
@@ -269,6 +275,12 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such job
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: The job store (SQLite or PostgreSQL) is unavailable; retry after `Retry-After` seconds
           content:
             application/problem+json:
               schema:
@@ -309,6 +321,12 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: The job has already finished
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: The job store (SQLite or PostgreSQL) is unavailable; retry after `Retry-After` seconds
           content:
             application/problem+json:
               schema:
@@ -362,6 +380,12 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: The job has not succeeded
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: The job store (SQLite or PostgreSQL) is unavailable; retry after `Retry-After` seconds
           content:
             application/problem+json:
               schema:

@@ -47,6 +47,11 @@ pub struct ServeConfig {
     /// Directory for the service's data (created if missing).
     #[arg(long, env = "HEADNECK_DATA_DIR", default_value = "./headneck-data")]
     pub data_dir: PathBuf,
+    /// PostgreSQL job store shared by replicas
+    /// (`postgres://user:password@host:port/database`; no TLS); unset: the
+    /// embedded SQLite store in the data directory.
+    #[arg(long, env = "HEADNECK_DATABASE_URL", hide_env_values = true)]
+    pub database_url: Option<DatabaseUrl>,
     /// Log format: `text` or `json`.
     #[arg(long, env = "HEADNECK_LOG_FORMAT", default_value = "text", value_parser = ["text", "json"])]
     pub log_format: String,
@@ -56,6 +61,36 @@ pub struct ServeConfig {
     /// Request limits.
     #[command(flatten)]
     pub limits: Limits,
+}
+
+/// A PostgreSQL URL; its password never appears in `Debug` output.
+#[derive(Clone)]
+pub struct DatabaseUrl(pub String);
+
+impl std::str::FromStr for DatabaseUrl {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        if s.starts_with("postgres://") || s.starts_with("postgresql://") {
+            Ok(DatabaseUrl(s.to_string()))
+        } else {
+            Err("expected postgres://user:password@host:port/database".into())
+        }
+    }
+}
+
+impl std::fmt::Debug for DatabaseUrl {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        // Keep the host and database, drop credentials.
+        let rest = self.0.split_once('@').map_or(self.0.as_str(), |(_, r)| r);
+        write!(f, "DatabaseUrl(postgres://<redacted>@{rest})")
+    }
+}
+
+fn positive_seconds(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && (0.1..=1e6).contains(&v) => Ok(v),
+        _ => Err("must be a number of seconds from 0.1 to 1000000".into()),
+    }
 }
 
 /// Who may call the service.
@@ -136,6 +171,12 @@ pub struct Limits {
     /// Hours finished jobs are kept (default 168: a week).
     #[arg(long, env = "HEADNECK_JOB_RETENTION_HOURS", default_value_t = 168.0)]
     pub job_retention_hours: f64,
+    /// Seconds a running job stays this replica's without a heartbeat
+    /// (renewed every 250 ms); with a shared PostgreSQL store, a job whose
+    /// replica died is taken over by another after this long.
+    #[arg(long, env = "HEADNECK_JOB_LEASE_SECONDS", default_value_t = 30.0,
+          value_parser = positive_seconds)]
+    pub job_lease_seconds: f64,
     /// Most heavy computations running at once (default: the number of
     /// cores); further requests wait for a slot.
     #[arg(long, env = "HEADNECK_MAX_CONCURRENT", default_value_t = default_parallelism())]
@@ -158,6 +199,7 @@ impl Default for Limits {
             workers: default_parallelism(),
             max_queued: 64,
             job_retention_hours: 168.0,
+            job_lease_seconds: 30.0,
             max_concurrent: default_parallelism(),
             request_timeout_s: 60,
         }

@@ -57,20 +57,31 @@ impl AppState {
     /// (`data_dir/jobs.sqlite3`), recovers jobs a crash left running and
     /// starts the workers.
     pub fn new(limits: Limits, data_dir: PathBuf) -> Result<AppState, String> {
-        let store = crate::jobs::SqliteStore::open(&data_dir).map_err(|e| e.to_string())?;
+        Self::open(limits, data_dir, None)
+    }
+
+    /// State whose jobs live in the PostgreSQL database at `database_url`
+    /// when given (shared with every replica using it), else in SQLite in
+    /// the data directory.
+    pub fn open(
+        limits: Limits,
+        data_dir: PathBuf,
+        database_url: Option<&str>,
+    ) -> Result<AppState, String> {
+        let store: Arc<dyn crate::jobs::JobStore> = match database_url {
+            Some(url) => Arc::new(crate::jobs::PgStore::connect(url).map_err(|e| e.to_string())?),
+            None => Arc::new(crate::jobs::SqliteStore::open(&data_dir).map_err(|e| e.to_string())?),
+        };
         let pool = crate::jobs::Pool::start(
-            Arc::new(store),
-            Arc::new(routes::jobs::JobExecutor {
-                limits,
-                results_dir: data_dir.join("results"),
-            }),
+            store.clone(),
+            Arc::new(routes::jobs::JobExecutor { limits, store }),
             crate::jobs::PoolConfig {
                 workers: limits.workers,
                 max_queued: limits.max_queued,
                 retention: Duration::from_secs_f64(
                     (limits.job_retention_hours * 3600.0).clamp(0.0, 1e10),
                 ),
-                results_dir: Some(data_dir.join("results")),
+                lease: Duration::from_secs_f64(limits.job_lease_seconds.clamp(0.1, 1e6)),
             },
         )
         .map_err(|e| e.to_string())?;

@@ -31,7 +31,6 @@ pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
         .await
         .map_err(|e| format!("cannot listen on {}: {e}", cfg.addr))?;
     let local = listener.local_addr()?;
-    tracing::info!(data_dir = %cfg.data_dir.display(), "listening on http://{local}");
     let access = super::access::Access::new(
         cfg.access.api_token.as_deref(),
         cfg.access.api_token_file.as_deref(),
@@ -40,8 +39,21 @@ pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
     if access.enabled() {
         tracing::info!("bearer token required on /v1/*");
     }
-    let state =
-        AppState::new(cfg.limits, cfg.data_dir)?.with_access(access, &cfg.access.cors_origins)?;
+    let shared = cfg.database_url.is_some();
+    // Opening the store blocks (PostgreSQL: connect, migrate).
+    let (limits, dir, url) = (
+        cfg.limits,
+        cfg.data_dir.clone(),
+        cfg.database_url.as_ref().map(|u| u.0.clone()),
+    );
+    let state = tokio::task::spawn_blocking(move || AppState::open(limits, dir, url.as_deref()))
+        .await??
+        .with_access(access, &cfg.access.cors_origins)?;
+    tracing::info!(
+        data_dir = %cfg.data_dir.display(),
+        job_store = if shared { "postgresql" } else { "sqlite" },
+        "listening on http://{local}"
+    );
     let pool = state.pool.clone();
     let app = router(state);
     axum::serve(listener, app)

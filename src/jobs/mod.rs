@@ -1,12 +1,17 @@
 //! Durable background jobs: a store behind a small trait (SQLite by
-//! default, in the data directory, WAL), a bounded worker pool on its own
+//! default, in the data directory, WAL; PostgreSQL when replicas share
+//! the queue), a bounded worker pool on its own
 //! threads (off the async runtime), cancellation flags checked by the
 //! running computation, crash recovery on start and retention of finished
 //! jobs.
 
+use std::time::Duration;
+
+mod postgres;
 mod sqlite;
 mod worker;
 
+pub use postgres::PgStore;
 pub use sqlite::SqliteStore;
 pub use worker::{Executor, Pool, PoolConfig, SubmitError};
 
@@ -103,7 +108,13 @@ pub enum JobError {
 /// Most attempts before a job left running by crashes is failed.
 pub const MAX_ATTEMPTS: u32 = 3;
 
-/// Persistence of jobs.
+/// Persistence of jobs, shared by every process that uses the same store.
+///
+/// A process claims a job under its `owner` name with a lease; it keeps the
+/// lease alive with [`JobStore::heartbeat`] while it computes. A store
+/// shared by several processes (PostgreSQL) gives a job whose lease ran out
+/// to the next claimant; the embedded SQLite store belongs to one process
+/// and re-queues its running jobs at start ([`JobStore::recover`]).
 pub trait JobStore: Send + Sync {
     /// Store a new queued job.
     fn create(&self, kind: &str, request: &str) -> Result<Job, JobError>;
@@ -118,21 +129,51 @@ pub trait JobStore: Send + Sync {
     ) -> Result<(Vec<Job>, usize), JobError>;
     /// Number of queued jobs.
     fn queued(&self) -> Result<usize, JobError>;
-    /// Take the oldest queued job: mark it running, count the attempt.
-    fn claim(&self) -> Result<Option<Job>, JobError>;
+    /// Take the oldest queued job for `owner`: mark it running, count the
+    /// attempt, lease it for `lease`. Exactly one claimant gets each job.
+    fn claim(&self, owner: &str, lease: Duration) -> Result<Option<Job>, JobError>;
+    /// Renew `owner`'s leases on `ids`; returns those of `ids` that are no
+    /// longer running under `owner` (cancelled, or lost with their lease):
+    /// their computations should stop.
+    fn heartbeat(
+        &self,
+        owner: &str,
+        ids: &[String],
+        lease: Duration,
+    ) -> Result<Vec<String>, JobError>;
     /// Record progress of a running job.
     fn progress(&self, id: &str, progress: f64) -> Result<(), JobError>;
-    /// Finish a running job (no effect if it was cancelled meanwhile).
-    fn finish(&self, id: &str, outcome: Result<String, String>) -> Result<(), JobError>;
+    /// Finish a job `owner` runs (no effect if it was cancelled meanwhile
+    /// or another process holds it now).
+    fn finish(
+        &self,
+        id: &str,
+        owner: &str,
+        outcome: Result<String, String>,
+    ) -> Result<(), JobError>;
     /// Cancel a queued or running job.
     fn cancel(&self, id: &str) -> Result<Job, JobError>;
-    /// On start: jobs left running by a crash go back to the queue, or
-    /// fail after [`MAX_ATTEMPTS`]. Returns (requeued, failed).
+    /// Jobs left running by a crash go back to the queue, or fail after
+    /// [`MAX_ATTEMPTS`]; returns (requeued, failed). SQLite: every running
+    /// job, at start. A shared store: those whose lease has run out.
     fn recover(&self) -> Result<(usize, usize), JobError>;
-    /// Delete finished jobs that ended before `before_ms`; their ids.
+    /// A stopping process hands the jobs it was running back (default:
+    /// nothing; [`JobStore::recover`] re-queues them at the next start).
+    fn release(&self, _owner: &str, _ids: &[String]) -> Result<(), JobError> {
+        Ok(())
+    }
+    /// Delete finished jobs that ended before `before_ms`, with their
+    /// files; their ids.
     fn purge(&self, before_ms: i64) -> Result<Vec<String>, JobError>;
+    /// Keep a result file of job `id` (replacing one of the same name).
+    fn put_file(&self, id: &str, name: &str, bytes: &[u8]) -> Result<(), JobError>;
+    /// A result file of job `id`, if it has one of that name.
+    fn file(&self, id: &str, name: &str) -> Result<Option<Vec<u8>>, JobError>;
     /// Whether the store answers.
     fn ping(&self) -> bool;
+    /// Call `wake` whenever another process queues a job (default: never;
+    /// idle workers poll the store).
+    fn watch(&self, _wake: std::sync::Arc<dyn Fn() + Send + Sync>) {}
 }
 
 /// Now, Unix ms.

@@ -1,15 +1,21 @@
 //! The SQLite job store (bundled library; nothing to install).
 
-use std::{path::Path, sync::Mutex};
+use std::{
+    path::{Path, PathBuf},
+    sync::Mutex,
+    time::Duration,
+};
 
 use rusqlite::{Connection, OptionalExtension, params};
 
 use super::{Job, JobError, JobStore, MAX_ATTEMPTS, Status, now_ms};
 
-/// Jobs in one SQLite file, WAL mode. One connection behind a mutex: every
-/// operation is a short statement.
+/// Jobs in one SQLite file, WAL mode, for one process. One connection
+/// behind a mutex: every operation is a short statement. Result files live
+/// beside it in `results/<job id>/`.
 pub struct SqliteStore {
     conn: Mutex<Connection>,
+    files: PathBuf,
 }
 
 fn db(e: rusqlite::Error) -> JobError {
@@ -66,6 +72,7 @@ impl SqliteStore {
         .map_err(db)?;
         Ok(SqliteStore {
             conn: Mutex::new(conn),
+            files: dir.join("results"),
         })
     }
 
@@ -145,7 +152,7 @@ impl JobStore for SqliteStore {
         })
     }
 
-    fn claim(&self) -> Result<Option<Job>, JobError> {
+    fn claim(&self, _owner: &str, _lease: Duration) -> Result<Option<Job>, JobError> {
         let id: Option<String> = self.with(|c| {
             let tx = c.transaction().map_err(db)?;
             let id: Option<String> = tx
@@ -176,7 +183,12 @@ impl JobStore for SqliteStore {
         })
     }
 
-    fn finish(&self, id: &str, outcome: Result<String, String>) -> Result<(), JobError> {
+    fn finish(
+        &self,
+        id: &str,
+        _owner: &str,
+        outcome: Result<String, String>,
+    ) -> Result<(), JobError> {
         let now = now_ms();
         self.with(|c| {
             match outcome {
@@ -228,8 +240,43 @@ impl JobStore for SqliteStore {
         })
     }
 
+    fn heartbeat(
+        &self,
+        _owner: &str,
+        ids: &[String],
+        _lease: Duration,
+    ) -> Result<Vec<String>, JobError> {
+        // One process: no leases to renew; report jobs cancelled meanwhile.
+        let mut gone = Vec::new();
+        for id in ids {
+            match self.get(id) {
+                Ok(j) if j.status == Status::Running => {}
+                Ok(_) | Err(JobError::NotFound(_)) => gone.push(id.clone()),
+                Err(e) => return Err(e),
+            }
+        }
+        Ok(gone)
+    }
+
+    fn put_file(&self, id: &str, name: &str, bytes: &[u8]) -> Result<(), JobError> {
+        let dir = self.files.join(id);
+        std::fs::create_dir_all(&dir)
+            .and_then(|()| std::fs::write(dir.join(name), bytes))
+            .map_err(|e| JobError::Store(format!("cannot write result file {name}: {e}")))
+    }
+
+    fn file(&self, id: &str, name: &str) -> Result<Option<Vec<u8>>, JobError> {
+        match std::fs::read(self.files.join(id).join(name)) {
+            Ok(b) => Ok(Some(b)),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+            Err(e) => Err(JobError::Store(format!(
+                "cannot read result file {name}: {e}"
+            ))),
+        }
+    }
+
     fn purge(&self, before_ms: i64) -> Result<Vec<String>, JobError> {
-        self.with(|c| {
+        let ids = self.with(|c| {
             let mut st = c
                 .prepare(
                     "DELETE FROM jobs WHERE status IN ('succeeded', 'failed', 'cancelled') AND finished_at < ?1 \
@@ -240,7 +287,11 @@ impl JobStore for SqliteStore {
                 .map_err(db)?
                 .collect::<Result<Vec<_>, _>>()
                 .map_err(db)
-        })
+        })?;
+        for id in &ids {
+            let _ = std::fs::remove_dir_all(self.files.join(id));
+        }
+        Ok(ids)
     }
 
     fn ping(&self) -> bool {
@@ -253,6 +304,8 @@ impl JobStore for SqliteStore {
 mod tests {
     use super::*;
 
+    const LEASE: Duration = Duration::from_secs(30);
+
     fn store() -> (SqliteStore, std::path::PathBuf) {
         let dir = std::env::temp_dir().join(format!("headneck-store-{}", uuid::Uuid::new_v4()));
         (SqliteStore::open(&dir).unwrap(), dir)
@@ -264,7 +317,7 @@ mod tests {
         let a = s.create("fit", "{}").unwrap();
         let b = s.create("fit", "{\"x\":1}").unwrap();
         assert_eq!(s.queued().unwrap(), 2);
-        let claimed = s.claim().unwrap().unwrap();
+        let claimed = s.claim("me", LEASE).unwrap().unwrap();
         assert_eq!(claimed.id, a.id, "oldest first");
         assert_eq!(claimed.status, Status::Running);
         assert_eq!(claimed.attempts, 1);
@@ -274,10 +327,10 @@ mod tests {
         assert_eq!(s.recover().unwrap(), (1, 0));
         assert_eq!(s.get(&a.id).unwrap().status, Status::Queued);
         // Second crash.
-        assert_eq!(s.claim().unwrap().unwrap().attempts, 2);
+        assert_eq!(s.claim("me", LEASE).unwrap().unwrap().attempts, 2);
         assert_eq!(s.recover().unwrap(), (1, 0));
         // Third crash: failed with a reason.
-        let c = s.claim().unwrap().unwrap();
+        let c = s.claim("me", LEASE).unwrap().unwrap();
         assert_eq!(c.id, a.id);
         assert_eq!(c.attempts, 3);
         assert_eq!(s.recover().unwrap(), (0, 1));

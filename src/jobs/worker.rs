@@ -29,8 +29,18 @@ pub struct PoolConfig {
     pub max_queued: usize,
     /// Finished jobs older than this are deleted.
     pub retention: Duration,
-    /// Where jobs keep result files (`<dir>/<job id>/`), deleted with them.
-    pub results_dir: Option<std::path::PathBuf>,
+    /// How long a claimed job stays this process's without a heartbeat
+    /// (a shared store gives it to another process after that).
+    pub lease: Duration,
+}
+
+impl PoolConfig {
+    /// How often running jobs' leases are renewed and checked for a cancel
+    /// made through another process: every 250 ms (a cancel lands within a
+    /// second), or a third of a shorter lease.
+    fn heartbeat_every(&self) -> Duration {
+        (self.lease / 3).clamp(Duration::from_millis(50), Duration::from_millis(250))
+    }
 }
 
 /// Why a submission was refused.
@@ -47,6 +57,8 @@ pub enum SubmitError {
 /// A running pool.
 pub struct Pool {
     store: Arc<dyn JobStore>,
+    /// This process's name in the store's leases: host, pid, random suffix.
+    owner: String,
     config: PoolConfig,
     flags: Mutex<HashMap<String, Arc<AtomicBool>>>,
     wake: (Mutex<u64>, Condvar),
@@ -78,8 +90,15 @@ impl Pool {
             .thread_name(|i| format!("headneck-job-compute-{i}"))
             .build()
             .map_err(|e| JobError::Store(format!("cannot start the job threads: {e}")))?;
+        let owner = format!(
+            "{}:{}:{}",
+            hostname(),
+            std::process::id(),
+            &uuid::Uuid::new_v4().simple().to_string()[..8]
+        );
         let pool = Arc::new(Pool {
             compute,
+            owner,
             store,
             config: config.clone(),
             flags: Mutex::new(HashMap::new()),
@@ -100,7 +119,27 @@ impl Pool {
                 .map_err(|_| JobError::Store("poisoned".into()))?
                 .push(h);
         }
+        let p = pool.clone();
+        let h = std::thread::Builder::new()
+            .name("headneck-job-heartbeat".into())
+            .spawn(move || p.heartbeat())
+            .map_err(|e| JobError::Store(format!("cannot start the heartbeat: {e}")))?;
+        pool.threads
+            .lock()
+            .map_err(|_| JobError::Store("poisoned".into()))?
+            .push(h);
+        let weak = Arc::downgrade(&pool);
+        pool.store.watch(Arc::new(move || {
+            if let Some(p) = weak.upgrade() {
+                p.notify();
+            }
+        }));
         Ok(pool)
+    }
+
+    /// This process's name in the store's leases.
+    pub fn owner(&self) -> &str {
+        &self.owner
     }
 
     /// The store.
@@ -152,6 +191,35 @@ impl Pool {
         }
     }
 
+    /// Renew the leases of the jobs running here; stop those cancelled
+    /// through another process (or lost with their lease).
+    fn heartbeat(&self) {
+        let every = self.config.heartbeat_every();
+        while !self.stopping.load(Ordering::Relaxed) {
+            std::thread::sleep(every);
+            let ids: Vec<String> = self
+                .flags
+                .lock()
+                .map(|f| f.keys().cloned().collect())
+                .unwrap_or_default();
+            if ids.is_empty() {
+                continue;
+            }
+            match self.store.heartbeat(&self.owner, &ids, self.config.lease) {
+                Ok(gone) => {
+                    if let Ok(flags) = self.flags.lock() {
+                        for id in gone {
+                            if let Some(f) = flags.get(&id) {
+                                f.store(true, Ordering::Relaxed);
+                            }
+                        }
+                    }
+                }
+                Err(e) => tracing::warn!(error = %e, "cannot renew job leases"),
+            }
+        }
+    }
+
     fn notify(&self) {
         if let Ok(mut n) = self.wake.0.lock() {
             *n += 1;
@@ -171,15 +239,10 @@ impl Pool {
                 if let Ok(ids) = self.store.purge(cutoff)
                     && !ids.is_empty()
                 {
-                    if let Some(dir) = &self.config.results_dir {
-                        for id in &ids {
-                            let _ = std::fs::remove_dir_all(dir.join(id));
-                        }
-                    }
                     tracing::info!(deleted = ids.len(), "purged finished jobs past retention");
                 }
             }
-            let job = match self.store.claim() {
+            let job = match self.store.claim(&self.owner, self.config.lease) {
                 Ok(Some(job)) => job,
                 Ok(None) => {
                     let guard = self.wake.0.lock();
@@ -221,7 +284,11 @@ impl Pool {
         };
         let outcome = self.compute.install(|| executor.run(&job, &mut progress));
         let stopped = self.stopping.load(Ordering::Relaxed) && !flag.load(Ordering::Relaxed);
-        if !stopped {
+        if stopped {
+            if let Err(e) = store.release(&self.owner, std::slice::from_ref(&job.id)) {
+                tracing::warn!(error = %e, job = %job.id, "cannot hand a job back");
+            }
+        } else {
             let label = if outcome.is_ok() {
                 "succeeded"
             } else {
@@ -229,7 +296,7 @@ impl Pool {
             };
             metrics::histogram!("headneck_job_duration_seconds", "kind" => job.kind.clone(), "outcome" => label)
                 .record(started.elapsed().as_secs_f64());
-            if let Err(e) = store.finish(&job.id, outcome) {
+            if let Err(e) = store.finish(&job.id, &self.owner, outcome) {
                 tracing::error!(error = %e, job = %job.id, "cannot record a job's outcome");
             }
         }
@@ -239,6 +306,16 @@ impl Pool {
             f.remove(&job.id);
         }
     }
+}
+
+/// The host's name, for lease owners (`HOSTNAME`, else `/etc/hostname`).
+fn hostname() -> String {
+    std::env::var("HOSTNAME")
+        .ok()
+        .or_else(|| std::fs::read_to_string("/etc/hostname").ok())
+        .map(|h| h.trim().to_string())
+        .filter(|h| !h.is_empty())
+        .unwrap_or_else(|| "host".into())
 }
 
 #[cfg(test)]
@@ -273,7 +350,7 @@ mod tests {
                 workers: 1,
                 max_queued: 10,
                 retention: Duration::from_secs(3600),
-                results_dir: None,
+                lease: Duration::from_secs(30),
             },
         )
         .unwrap();

@@ -50,6 +50,26 @@ impl Server {
         Server { child, addr }
     }
 
+    /// One HTTP/1.1 request with a binary answer; returns (status, body).
+    pub fn request_bytes(&self, method: &str, path: &str) -> (u16, Vec<u8>) {
+        let mut s = TcpStream::connect(&self.addr).unwrap();
+        s.set_read_timeout(Some(Duration::from_secs(30))).unwrap();
+        write!(
+            s,
+            "{method} {path} HTTP/1.1\r\nHost: {}\r\nContent-Length: 0\r\nConnection: close\r\n\r\n",
+            self.addr
+        )
+        .unwrap();
+        let mut out = Vec::new();
+        s.read_to_end(&mut out).unwrap();
+        let status = std::str::from_utf8(&out[9..12]).unwrap().parse().unwrap();
+        let at = out
+            .windows(4)
+            .position(|w| w == b"\r\n\r\n")
+            .map_or(out.len(), |i| i + 4);
+        (status, out[at..].to_vec())
+    }
+
     /// One HTTP/1.1 request; returns (status, body).
     pub fn request(&self, method: &str, path: &str, body: Option<&str>) -> (u16, String) {
         let mut s = TcpStream::connect(&self.addr).unwrap();
@@ -70,6 +90,11 @@ impl Server {
             .map(|x| x.1.to_string())
             .unwrap_or_default();
         (status, body)
+    }
+
+    /// The process id.
+    pub fn pid(&self) -> u32 {
+        self.child.id()
     }
 
     /// SIGKILL, no cleanup.

@@ -455,7 +455,7 @@ def part_fuzz(args, report):
                 f"`tools/fuzz.sh {args.fuzz_seconds}`: libFuzzer (cargo-fuzz, no sanitizer) on "
                 f"`fuzz/fuzz_targets/bodies.rs` — every JSON, CSV and multipart body parser and "
                 f"its validation through the router, from {len(os.listdir(os.path.join(ROOT, 'fuzz', 'seeds', 'bodies')))} seeds: "
-                (f"{runs} inputs in {args.fuzz_seconds} s, " if ok else f"stopped after {runs} inputs, ")
+                + (f"{runs} inputs in {args.fuzz_seconds} s, " if ok else f"stopped after {runs} inputs, ")
                 + ("no crash (no panic, no 5xx, every 4xx a problem+json, no input over 10 s)" if ok
                    else f"{kind.upper()} — see fuzz/artifacts/bodies/")
                 + f"; {elapsed:.0f} s with the build.",

@@ -18,17 +18,15 @@ use crate::{
 pub struct JobExecutor {
     /// Limits applied to stored requests.
     pub limits: Limits,
-    /// Where result files go (`<dir>/<job id>/`).
-    pub results_dir: std::path::PathBuf,
+    /// Where result files go.
+    pub store: std::sync::Arc<dyn crate::jobs::JobStore>,
 }
 
 impl Executor for JobExecutor {
     fn run(&self, job: &Job, progress: &mut dyn FnMut(f64) -> bool) -> Result<String, String> {
         match job.kind.as_str() {
             "fit" => super::fits::run_job(job, self.limits.max_samples, progress),
-            "sweep" => {
-                super::sweeps::run_job(job, &self.limits, &self.results_dir.join(&job.id), progress)
-            }
+            "sweep" => super::sweeps::run_job(job, &self.limits, &*self.store, progress),
             "activation_study" => super::studies::run_job(job, progress),
             other => Err(format!("unknown job kind {other}")),
         }
@@ -120,7 +118,10 @@ pub fn job_error(e: JobError) -> ApiError {
         JobError::Finished(s) => {
             ApiError::conflict(format!("the job has already {s}; nothing to cancel"))
         }
-        JobError::Store(m) => ApiError::internal(m),
+        JobError::Store(m) => {
+            tracing::error!(error = %m, "job store failed");
+            ApiError::busy(5, "the job store is unavailable; retry later")
+        }
     }
 }
 
@@ -155,6 +156,7 @@ pub struct JobList {
     responses(
         (status = 200, description = "A page of jobs", body = JobList),
         (status = 422, description = "Bad status, limit or offset", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 503, description = "The job store (SQLite or PostgreSQL) is unavailable; retry after `Retry-After` seconds", body = crate::http::error::Problem, content_type = "application/problem+json"),
     ))]
 pub async fn list(
     State(state): State<AppState>,
@@ -198,6 +200,7 @@ pub async fn list(
     responses(
         (status = 200, description = "The job", body = JobOut),
         (status = 404, description = "No such job", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 503, description = "The job store (SQLite or PostgreSQL) is unavailable; retry after `Retry-After` seconds", body = crate::http::error::Problem, content_type = "application/problem+json"),
     ))]
 pub async fn show(
     State(state): State<AppState>,
@@ -218,6 +221,7 @@ pub async fn show(
         (status = 200, description = "The job, now cancelled", body = JobOut),
         (status = 404, description = "No such job", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 409, description = "The job has already finished", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 503, description = "The job store (SQLite or PostgreSQL) is unavailable; retry after `Retry-After` seconds", body = crate::http::error::Problem, content_type = "application/problem+json"),
     ))]
 pub async fn cancel(
     State(state): State<AppState>,
@@ -239,6 +243,7 @@ pub async fn cancel(
         (status = 200, description = "NumPy `.npy`, `<f8`, shape `[c7 steps, oc steps]`", body = Vec<u8>, content_type = "application/octet-stream"),
         (status = 404, description = "No such job or file", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 409, description = "The job has not succeeded", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 503, description = "The job store (SQLite or PostgreSQL) is unavailable; retry after `Retry-After` seconds", body = crate::http::error::Problem, content_type = "application/problem+json"),
     ))]
 pub async fn result_file(
     State(state): State<AppState>,
@@ -250,7 +255,6 @@ pub async fn result_file(
         )));
     }
     let pool = state.pool.clone();
-    let path = state.data_dir.join("results").join(&id).join(&file);
     let bytes = tokio::task::spawn_blocking(move || -> ApiResult<Vec<u8>> {
         let job = pool.store().get(&id).map_err(job_error)?;
         if job.status != Status::Succeeded {
@@ -259,7 +263,10 @@ pub async fn result_file(
                 job.status.name()
             )));
         }
-        std::fs::read(&path).map_err(|_| ApiError::not_found(format!("job {id} has no {file}")))
+        pool.store()
+            .file(&id, &file)
+            .map_err(job_error)?
+            .ok_or_else(|| ApiError::not_found(format!("job {id} has no {file}")))
     })
     .await
     .map_err(ApiError::internal)??;

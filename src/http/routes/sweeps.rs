@@ -450,7 +450,7 @@ pub struct SweepJobResult {
 pub fn run_job(
     job: &crate::jobs::Job,
     limits: &crate::config::Limits,
-    dir: &std::path::Path,
+    store: &dyn crate::jobs::JobStore,
     progress: &mut dyn FnMut(f64) -> bool,
 ) -> Result<String, String> {
     let req: SweepRequest = serde_json::from_str(&job.request)
@@ -487,12 +487,12 @@ pub fn run_job(
             a.extend(b);
         }
     }
-    std::fs::create_dir_all(dir).map_err(|e| format!("cannot write results: {e}"))?;
     let mut files = std::collections::BTreeMap::new();
     for (name, data) in [("fra", &all.fra), ("fla", &all.fla), ("ratio", &all.ratio)] {
         let bytes = render::npy_f64(&[nr, nc], data).map_err(|e| e.to_string())?;
-        std::fs::write(dir.join(format!("{name}.npy")), bytes)
-            .map_err(|e| format!("cannot write results: {e}"))?;
+        store
+            .put_file(&job.id, &format!("{name}.npy"), &bytes)
+            .map_err(|e| format!("cannot keep results: {e}"))?;
         files.insert(
             name.to_string(),
             format!("/v1/jobs/{}/result/{name}.npy", job.id),

@@ -39,7 +39,7 @@ pub async fn healthz() -> Json<Health> {
 #[utoipa::path(get, path = "/readyz", tag = "system",
     responses(
         (status = 200, description = "Ready to serve", body = Health),
-        (status = 503, description = "The data directory is not usable", body = crate::http::error::Problem,
+        (status = 503, description = "The data directory is not usable or the job store (SQLite or PostgreSQL) does not answer", body = crate::http::error::Problem,
          content_type = "application/problem+json"),
     ))]
 pub async fn readyz(State(state): State<AppState>) -> Result<Json<Health>, ApiError> {
@@ -60,8 +60,11 @@ pub async fn readyz(State(state): State<AppState>) -> Result<Json<Health>, ApiEr
     match probe {
         Ok(Ok(())) => Ok(Json(Health { status: "ok" })),
         Ok(Err(e)) => {
-            tracing::warn!(error = %e, "data directory not writable");
-            Err(ApiError::busy(5, "the data directory is not writable"))
+            tracing::warn!(error = %e, "not ready");
+            Err(ApiError::busy(
+                5,
+                "not ready: the data directory is not writable or the job store does not answer",
+            ))
         }
         Err(e) => Err(ApiError::internal(e)),
     }

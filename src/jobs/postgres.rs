@@ -1,0 +1,483 @@
+//! The PostgreSQL job store, shared by every replica of the service.
+//!
+//! - **Claiming**: `UPDATE … WHERE id = (SELECT … FOR UPDATE SKIP LOCKED)`,
+//!   so concurrent replicas never take the same job.
+//! - **Leases**: a claimed job carries its replica's name (`owner`) and a
+//!   `lease_until`, renewed by that replica's heartbeat; a job whose lease
+//!   ran out (its replica died) goes back to the queue at the next claim,
+//!   or fails after [`MAX_ATTEMPTS`].
+//! - **Cancellation** is a status change any replica can make; the running
+//!   replica's heartbeat sees it and stops the computation.
+//! - **New work**: `NOTIFY headneck_jobs` on every submission wakes idle
+//!   workers of all replicas (`LISTEN`); they also poll.
+//! - **Result files** live in the database (`headneck_job_files`), so any
+//!   replica serves them.
+//! - **Migrations** run at start under an advisory lock, each once
+//!   (`headneck_migrations`), so replicas may start together.
+//!
+//! Every time in the table is the database server's clock (Unix ms), so
+//! replicas' clocks need not agree. TLS is not supported: connect over a
+//! trusted network or a local proxy.
+
+use std::{sync::Arc, time::Duration};
+
+use postgres::{NoTls, Row, fallible_iterator::FallibleIterator};
+use r2d2_postgres::PostgresConnectionManager;
+
+use super::{Job, JobError, JobStore, MAX_ATTEMPTS, Status};
+
+type Manager = PostgresConnectionManager<NoTls>;
+
+/// The database server's clock, Unix ms.
+const NOW: &str = "(EXTRACT(EPOCH FROM clock_timestamp()) * 1000)::BIGINT";
+
+const COLUMNS: &str = "id, kind, status, progress, request, result, error, created_at, started_at, finished_at, attempts";
+
+/// Key of the advisory lock that serialises migrations across replicas.
+const MIGRATION_LOCK: i64 = 0x6865_6164_6e65_636b; // "headneck"
+
+/// Schema versions, applied in order, each once.
+const MIGRATIONS: &[(i32, &str)] = &[(
+    1,
+    "CREATE TABLE headneck_jobs (
+        seq BIGSERIAL UNIQUE,
+        id TEXT PRIMARY KEY,
+        kind TEXT NOT NULL,
+        status TEXT NOT NULL,
+        progress DOUBLE PRECISION NOT NULL DEFAULT 0,
+        request TEXT NOT NULL,
+        result TEXT,
+        error TEXT,
+        created_at BIGINT NOT NULL,
+        started_at BIGINT,
+        finished_at BIGINT,
+        attempts INTEGER NOT NULL DEFAULT 0,
+        owner TEXT,
+        lease_until BIGINT
+    );
+    CREATE INDEX headneck_jobs_status_seq ON headneck_jobs (status, seq);
+    CREATE TABLE headneck_job_files (
+        job_id TEXT NOT NULL REFERENCES headneck_jobs (id) ON DELETE CASCADE,
+        name TEXT NOT NULL,
+        data BYTEA NOT NULL,
+        PRIMARY KEY (job_id, name)
+    );",
+)];
+
+/// Jobs in a PostgreSQL database, through a small connection pool. Call
+/// it from blocking threads only: the `postgres` client blocks on its own
+/// runtime (it is dropped off any async runtime, see [`OffThread`]).
+pub struct PgStore {
+    pool: OffThread<r2d2::Pool<Manager>>,
+    config: postgres::Config,
+}
+
+/// Drops its value on a thread of its own: a `postgres` client closing
+/// (and its runtime ending) panics on an async runtime's thread, where the
+/// service's last reference to the store may go.
+struct OffThread<T: Send + 'static>(Option<T>);
+
+impl<T: Send + 'static> std::ops::Deref for OffThread<T> {
+    type Target = T;
+    fn deref(&self) -> &T {
+        self.0.as_ref().expect("present until dropped")
+    }
+}
+
+impl<T: Send + 'static> Drop for OffThread<T> {
+    fn drop(&mut self) {
+        if let Some(v) = self.0.take() {
+            let _ = std::thread::spawn(move || drop(v)).join();
+        }
+    }
+}
+
+fn db(e: impl std::fmt::Display) -> JobError {
+    JobError::Store(e.to_string())
+}
+
+fn job(r: &Row) -> Result<Job, JobError> {
+    let status: String = r.try_get(2).map_err(db)?;
+    let attempts: i32 = r.try_get(10).map_err(db)?;
+    Ok(Job {
+        id: r.try_get(0).map_err(db)?,
+        kind: r.try_get(1).map_err(db)?,
+        status: Status::from_name(&status).unwrap_or(Status::Failed),
+        progress: r.try_get(3).map_err(db)?,
+        request: r.try_get(4).map_err(db)?,
+        result: r.try_get(5).map_err(db)?,
+        error: r.try_get(6).map_err(db)?,
+        created_at: r.try_get(7).map_err(db)?,
+        started_at: r.try_get(8).map_err(db)?,
+        finished_at: r.try_get(9).map_err(db)?,
+        attempts: attempts.max(0) as u32,
+    })
+}
+
+fn millis(d: Duration) -> i64 {
+    d.as_millis().min(i64::MAX as u128) as i64
+}
+
+impl PgStore {
+    /// Connect to `url` (`postgres://user:password@host:port/database`) and
+    /// bring the schema up to date.
+    pub fn connect(url: &str) -> Result<PgStore, JobError> {
+        let config: postgres::Config = url
+            .parse()
+            .map_err(|e| JobError::Store(format!("--database-url is not a PostgreSQL URL: {e}")))?;
+        let pool = r2d2::Pool::builder()
+            .max_size(16)
+            .min_idle(Some(1))
+            .connection_timeout(Duration::from_secs(10))
+            .error_handler(Box::new(r2d2::LoggingErrorHandler))
+            .build(PostgresConnectionManager::new(config.clone(), NoTls))
+            .map_err(|e| JobError::Store(format!("cannot reach the job database: {e}")))?;
+        let store = PgStore {
+            pool: OffThread(Some(pool)),
+            config,
+        };
+        store.migrate()?;
+        Ok(store)
+    }
+
+    fn conn(&self) -> Result<r2d2::PooledConnection<Manager>, JobError> {
+        self.pool
+            .get()
+            .map_err(|e| JobError::Store(format!("no connection to the job database: {e}")))
+    }
+
+    /// Apply the migrations not applied yet, one replica at a time.
+    fn migrate(&self) -> Result<(), JobError> {
+        let mut c = self.conn()?;
+        let mut tx = c.transaction().map_err(db)?;
+        tx.execute("SELECT pg_advisory_xact_lock($1)", &[&MIGRATION_LOCK])
+            .map_err(db)?;
+        tx.batch_execute(
+            "CREATE TABLE IF NOT EXISTS headneck_migrations (
+                version INTEGER PRIMARY KEY,
+                applied_at BIGINT NOT NULL
+            )",
+        )
+        .map_err(db)?;
+        let done: Vec<i32> = tx
+            .query("SELECT version FROM headneck_migrations", &[])
+            .map_err(db)?
+            .iter()
+            .map(|r| r.try_get(0))
+            .collect::<Result<_, _>>()
+            .map_err(db)?;
+        for (version, sql) in MIGRATIONS {
+            if done.contains(version) {
+                continue;
+            }
+            tx.batch_execute(sql).map_err(db)?;
+            tx.execute(
+                &format!(
+                    "INSERT INTO headneck_migrations (version, applied_at) VALUES ($1, {NOW})"
+                ),
+                &[version],
+            )
+            .map_err(db)?;
+            tracing::info!(version, "applied job-store migration");
+        }
+        tx.commit().map_err(db)
+    }
+
+    /// Running jobs whose lease has run out: back to the queue, or failed
+    /// after [`MAX_ATTEMPTS`].
+    fn expire(&self, c: &mut postgres::Client) -> Result<(usize, usize), JobError> {
+        let failed = c
+            .execute(
+                &format!(
+                    "UPDATE headneck_jobs SET status = 'failed', finished_at = {NOW}, owner = NULL,
+                        error = 'abandoned: the service stopped while running it ' || attempts || ' times'
+                     WHERE status = 'running' AND lease_until < {NOW} AND attempts >= $1"
+                ),
+                &[&(MAX_ATTEMPTS as i32)],
+            )
+            .map_err(db)?;
+        let requeued = c
+            .execute(
+                &format!(
+                    "UPDATE headneck_jobs SET status = 'queued', progress = 0, owner = NULL, lease_until = NULL
+                     WHERE status = 'running' AND lease_until < {NOW}"
+                ),
+                &[],
+            )
+            .map_err(db)?;
+        Ok((requeued as usize, failed as usize))
+    }
+}
+
+impl JobStore for PgStore {
+    fn create(&self, kind: &str, request: &str) -> Result<Job, JobError> {
+        let id = uuid::Uuid::new_v4().to_string();
+        let mut c = self.conn()?;
+        let row = c
+            .query_one(
+                &format!(
+                    "INSERT INTO headneck_jobs (id, kind, status, request, created_at)
+                     VALUES ($1, $2, 'queued', $3, {NOW}) RETURNING {COLUMNS}"
+                ),
+                &[&id, &kind, &request],
+            )
+            .map_err(db)?;
+        // Wake idle workers of every replica.
+        c.batch_execute("NOTIFY headneck_jobs").map_err(db)?;
+        job(&row)
+    }
+
+    fn get(&self, id: &str) -> Result<Job, JobError> {
+        self.conn()?
+            .query_opt(
+                &format!("SELECT {COLUMNS} FROM headneck_jobs WHERE id = $1"),
+                &[&id],
+            )
+            .map_err(db)?
+            .ok_or_else(|| JobError::NotFound(id.to_string()))
+            .and_then(|r| job(&r))
+    }
+
+    fn list(
+        &self,
+        status: Option<Status>,
+        limit: usize,
+        offset: usize,
+    ) -> Result<(Vec<Job>, usize), JobError> {
+        let mut c = self.conn()?;
+        let status = status.map(Status::name);
+        let total: i64 = c
+            .query_one(
+                "SELECT COUNT(*) FROM headneck_jobs WHERE ($1::TEXT IS NULL OR status = $1)",
+                &[&status],
+            )
+            .and_then(|r| r.try_get(0))
+            .map_err(db)?;
+        let (limit, offset) = (
+            limit.min(i64::MAX as usize) as i64,
+            offset.min(i64::MAX as usize) as i64,
+        );
+        let jobs = c
+            .query(
+                &format!(
+                    "SELECT {COLUMNS} FROM headneck_jobs WHERE ($1::TEXT IS NULL OR status = $1)
+                     ORDER BY seq DESC LIMIT $2 OFFSET $3"
+                ),
+                &[&status, &limit, &offset],
+            )
+            .map_err(db)?
+            .iter()
+            .map(job)
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok((jobs, total.max(0) as usize))
+    }
+
+    fn queued(&self) -> Result<usize, JobError> {
+        let n: i64 = self
+            .conn()?
+            .query_one(
+                "SELECT COUNT(*) FROM headneck_jobs WHERE status = 'queued'",
+                &[],
+            )
+            .and_then(|r| r.try_get(0))
+            .map_err(db)?;
+        Ok(n.max(0) as usize)
+    }
+
+    fn claim(&self, owner: &str, lease: Duration) -> Result<Option<Job>, JobError> {
+        let mut c = self.conn()?;
+        let (requeued, failed) = self.expire(&mut c)?;
+        if requeued + failed > 0 {
+            tracing::warn!(
+                requeued,
+                failed,
+                "took back jobs whose replica stopped renewing their lease"
+            );
+        }
+        c.query_opt(
+            &format!(
+                "UPDATE headneck_jobs
+                 SET status = 'running', owner = $1, lease_until = {NOW} + $2, started_at = {NOW},
+                     attempts = attempts + 1, progress = 0
+                 WHERE id = (SELECT id FROM headneck_jobs WHERE status = 'queued'
+                             ORDER BY seq LIMIT 1 FOR UPDATE SKIP LOCKED)
+                 RETURNING {COLUMNS}"
+            ),
+            &[&owner, &millis(lease)],
+        )
+        .map_err(db)?
+        .map(|r| job(&r))
+        .transpose()
+    }
+
+    fn heartbeat(
+        &self,
+        owner: &str,
+        ids: &[String],
+        lease: Duration,
+    ) -> Result<Vec<String>, JobError> {
+        let held: Vec<String> = self
+            .conn()?
+            .query(
+                &format!(
+                    "UPDATE headneck_jobs SET lease_until = {NOW} + $3
+                     WHERE owner = $1 AND status = 'running' AND id = ANY($2) RETURNING id"
+                ),
+                &[&owner, &ids, &millis(lease)],
+            )
+            .map_err(db)?
+            .iter()
+            .map(|r| r.try_get(0))
+            .collect::<Result<_, _>>()
+            .map_err(db)?;
+        Ok(ids
+            .iter()
+            .filter(|id| !held.contains(id))
+            .cloned()
+            .collect())
+    }
+
+    fn progress(&self, id: &str, progress: f64) -> Result<(), JobError> {
+        self.conn()?
+            .execute(
+                "UPDATE headneck_jobs SET progress = $2 WHERE id = $1 AND status = 'running'",
+                &[&id, &progress],
+            )
+            .map_err(db)?;
+        Ok(())
+    }
+
+    fn finish(
+        &self,
+        id: &str,
+        owner: &str,
+        outcome: Result<String, String>,
+    ) -> Result<(), JobError> {
+        let mut c = self.conn()?;
+        match outcome {
+            Ok(result) => c.execute(
+                &format!(
+                    "UPDATE headneck_jobs SET status = 'succeeded', result = $3, progress = 1,
+                        finished_at = {NOW}, lease_until = NULL
+                     WHERE id = $1 AND owner = $2 AND status = 'running'"
+                ),
+                &[&id, &owner, &result],
+            ),
+            Err(error) => c.execute(
+                &format!(
+                    "UPDATE headneck_jobs SET status = 'failed', error = $3, finished_at = {NOW},
+                        lease_until = NULL
+                     WHERE id = $1 AND owner = $2 AND status = 'running'"
+                ),
+                &[&id, &owner, &error],
+            ),
+        }
+        .map_err(db)?;
+        Ok(())
+    }
+
+    fn cancel(&self, id: &str) -> Result<Job, JobError> {
+        let mut c = self.conn()?;
+        let row = c
+            .query_opt(
+                &format!(
+                    "UPDATE headneck_jobs SET status = 'cancelled', finished_at = {NOW}, lease_until = NULL
+                     WHERE id = $1 AND status IN ('queued', 'running') RETURNING {COLUMNS}"
+                ),
+                &[&id],
+            )
+            .map_err(db)?;
+        match row {
+            Some(r) => job(&r),
+            None => {
+                let j = self.get(id)?;
+                Err(JobError::Finished(j.status.name()))
+            }
+        }
+    }
+
+    fn recover(&self) -> Result<(usize, usize), JobError> {
+        // Other replicas may be running jobs right now: only lapsed leases.
+        self.expire(&mut *self.conn()?)
+    }
+
+    fn release(&self, owner: &str, ids: &[String]) -> Result<(), JobError> {
+        let mut c = self.conn()?;
+        c.execute(
+            "UPDATE headneck_jobs SET status = 'queued', progress = 0, owner = NULL, lease_until = NULL,
+                attempts = GREATEST(attempts - 1, 0)
+             WHERE owner = $1 AND status = 'running' AND id = ANY($2)",
+            &[&owner, &ids],
+        )
+        .map_err(db)?;
+        c.batch_execute("NOTIFY headneck_jobs").map_err(db)
+    }
+
+    fn purge(&self, before_ms: i64) -> Result<Vec<String>, JobError> {
+        self.conn()?
+            .query(
+                "DELETE FROM headneck_jobs
+                 WHERE status IN ('succeeded', 'failed', 'cancelled') AND finished_at < $1 RETURNING id",
+                &[&before_ms],
+            )
+            .map_err(db)?
+            .iter()
+            .map(|r| r.try_get(0))
+            .collect::<Result<_, _>>()
+            .map_err(db)
+    }
+
+    fn put_file(&self, id: &str, name: &str, bytes: &[u8]) -> Result<(), JobError> {
+        self.conn()?
+            .execute(
+                "INSERT INTO headneck_job_files (job_id, name, data) VALUES ($1, $2, $3)
+                 ON CONFLICT (job_id, name) DO UPDATE SET data = EXCLUDED.data",
+                &[&id, &name, &bytes],
+            )
+            .map_err(db)?;
+        Ok(())
+    }
+
+    fn file(&self, id: &str, name: &str) -> Result<Option<Vec<u8>>, JobError> {
+        self.conn()?
+            .query_opt(
+                "SELECT data FROM headneck_job_files WHERE job_id = $1 AND name = $2",
+                &[&id, &name],
+            )
+            .map_err(db)?
+            .map(|r| r.try_get(0).map_err(db))
+            .transpose()
+    }
+
+    fn ping(&self) -> bool {
+        self.conn()
+            .and_then(|mut c| c.batch_execute("SELECT 1").map_err(db))
+            .is_ok()
+    }
+
+    fn watch(&self, wake: Arc<dyn Fn() + Send + Sync>) {
+        let config = self.config.clone();
+        let spawned = std::thread::Builder::new()
+            .name("headneck-job-listen".into())
+            .spawn(move || {
+                loop {
+                    match config.connect(NoTls) {
+                        Ok(mut c) => {
+                            if c.batch_execute("LISTEN headneck_jobs").is_ok() {
+                                let mut n = c.notifications();
+                                let mut it = n.blocking_iter();
+                                while let Ok(Some(_)) = it.next() {
+                                    wake();
+                                }
+                            }
+                        }
+                        Err(e) => tracing::warn!(error = %e, "cannot LISTEN for new jobs; polling"),
+                    }
+                    std::thread::sleep(Duration::from_secs(1));
+                }
+            });
+        if let Err(e) = spawned {
+            tracing::warn!(error = %e, "cannot start the LISTEN thread; idle workers poll");
+        }
+    }
+}

@@ -1,0 +1,502 @@
+//! The PostgreSQL job store, against a real server: the store itself
+//! (migrations from several processes at once, leases, `SKIP LOCKED`
+//! claiming) and three replicas of the real binary sharing one database
+//! (30 fits run exactly once each, `kill -9` of the replica running a job,
+//! cancellation through another replica, result files from any replica).
+//!
+//! They run when `HEADNECK_TEST_DATABASE_URL` (e.g.
+//! `postgres://postgres@127.0.0.1:5432/postgres`, a role that may create
+//! databases) is set when the tests are built; each test works in a fresh
+//! database of its own and drops it. Without the variable they are reported
+//! as ignored, with that reason. `.ci/run` sets it.
+//!
+//! The fleet test writes its throughput figures into the README, between
+//! the `scale-out` markers.
+
+mod common;
+
+use std::{
+    sync::{Arc, Barrier, Mutex},
+    time::{Duration, Instant},
+};
+
+use common::server::Server;
+use headneck::{
+    jobs::{JobStore, PgStore, Status},
+    model::Subject,
+};
+use serde_json::{Value, json};
+
+const NEEDS_PG: &str = "set HEADNECK_TEST_DATABASE_URL=postgres://… (a role that may create databases) to run the PostgreSQL tests";
+
+/// Replica tests share the CPUs: one at a time, so their timings are fair.
+static FLEET: Mutex<()> = Mutex::new(());
+
+/// A database of its own for one test, dropped at the end.
+struct Db {
+    admin: String,
+    name: String,
+    url: String,
+}
+
+impl Db {
+    fn fresh() -> Db {
+        let admin = std::env::var("HEADNECK_TEST_DATABASE_URL").expect(NEEDS_PG);
+        let name = format!("headneck_test_{}", common::uuid_like().replace('-', "_"));
+        let mut c = postgres::Client::connect(&admin, postgres::NoTls)
+            .expect("HEADNECK_TEST_DATABASE_URL answers");
+        c.batch_execute(&format!("CREATE DATABASE {name}"))
+            .expect("the test role may create databases");
+        let (base, query) = admin.split_once('?').unwrap_or((&admin, ""));
+        let scheme_end = base.find("://").expect("a URL") + 3;
+        let host_end = base[scheme_end..]
+            .find('/')
+            .map_or(base.len(), |i| scheme_end + i);
+        let mut url = format!("{}/{name}", &base[..host_end]);
+        if !query.is_empty() {
+            url = format!("{url}?{query}");
+        }
+        Db { admin, name, url }
+    }
+
+    fn client(&self) -> postgres::Client {
+        postgres::Client::connect(&self.url, postgres::NoTls).unwrap()
+    }
+}
+
+impl Drop for Db {
+    fn drop(&mut self) {
+        if let Ok(mut c) = postgres::Client::connect(&self.admin, postgres::NoTls) {
+            let _ = c.batch_execute(&format!(
+                "DROP DATABASE IF EXISTS {} WITH (FORCE)",
+                self.name
+            ));
+        }
+    }
+}
+
+const LEASE: Duration = Duration::from_secs(30);
+
+#[test]
+#[cfg_attr(not(headneck_pg), ignore = "set HEADNECK_TEST_DATABASE_URL to run")]
+fn migrations_run_once_when_replicas_start_together() {
+    let db = Db::fresh();
+    let n = 6;
+    let barrier = Arc::new(Barrier::new(n));
+    let handles: Vec<_> = (0..n)
+        .map(|_| {
+            let (url, b) = (db.url.clone(), barrier.clone());
+            std::thread::spawn(move || {
+                b.wait();
+                PgStore::connect(&url).map(|_| ())
+            })
+        })
+        .collect();
+    for h in handles {
+        h.join().unwrap().expect("every replica starts");
+    }
+    // And again, on the migrated schema.
+    PgStore::connect(&db.url).unwrap();
+    let rows = db
+        .client()
+        .query("SELECT version FROM headneck_migrations", &[])
+        .unwrap();
+    assert_eq!(rows.len(), 1, "each migration applied exactly once");
+}
+
+#[test]
+#[cfg_attr(not(headneck_pg), ignore = "set HEADNECK_TEST_DATABASE_URL to run")]
+fn store_lifecycle_leases_and_files() {
+    let db = Db::fresh();
+    let s = PgStore::connect(&db.url).unwrap();
+    assert!(s.ping());
+    let a = s.create("fit", "{}").unwrap();
+    let b = s.create("fit", "{\"x\":1}").unwrap();
+    assert_eq!((a.status, a.attempts), (Status::Queued, 0));
+    assert_eq!(s.queued().unwrap(), 2);
+
+    // Oldest first; a short lease that lapses.
+    let claimed = s.claim("r1", Duration::from_millis(200)).unwrap().unwrap();
+    assert_eq!((claimed.id.as_str(), claimed.attempts), (a.id.as_str(), 1));
+    assert_eq!(claimed.status, Status::Running);
+    s.progress(&a.id, 0.5).unwrap();
+    assert_eq!(s.get(&a.id).unwrap().progress, 0.5);
+    assert!(
+        s.heartbeat(
+            "r1",
+            std::slice::from_ref(&a.id),
+            Duration::from_millis(200)
+        )
+        .unwrap()
+        .is_empty(),
+        "r1 still holds a"
+    );
+    std::thread::sleep(Duration::from_millis(400));
+    // r2 takes the lapsed job back first (it is older than b).
+    let again = s.claim("r2", LEASE).unwrap().unwrap();
+    assert_eq!((again.id.as_str(), again.attempts), (a.id.as_str(), 2));
+    // r1 has lost it: its heartbeat says so, its result is ignored.
+    assert_eq!(
+        s.heartbeat("r1", std::slice::from_ref(&a.id), LEASE)
+            .unwrap(),
+        vec![a.id.clone()]
+    );
+    s.finish(&a.id, "r1", Ok("\"stale\"".into())).unwrap();
+    assert_eq!(s.get(&a.id).unwrap().status, Status::Running);
+    s.put_file(&a.id, "fra.npy", b"first").unwrap();
+    s.put_file(&a.id, "fra.npy", b"\x93NUMPY").unwrap();
+    s.finish(&a.id, "r2", Ok("{\"ok\":true}".into())).unwrap();
+    let done = s.get(&a.id).unwrap();
+    assert_eq!(done.status, Status::Succeeded);
+    assert_eq!(done.result.as_deref(), Some("{\"ok\":true}"));
+    assert_eq!(
+        s.file(&a.id, "fra.npy").unwrap().as_deref(),
+        Some(&b"\x93NUMPY"[..])
+    );
+    assert_eq!(s.file(&a.id, "fla.npy").unwrap(), None);
+
+    // Cancellation by anyone reaches the holder's heartbeat.
+    let cb = s.claim("r3", LEASE).unwrap().unwrap();
+    assert_eq!(cb.id, b.id);
+    assert_eq!(s.cancel(&b.id).unwrap().status, Status::Cancelled);
+    assert_eq!(
+        s.heartbeat("r3", std::slice::from_ref(&b.id), LEASE)
+            .unwrap(),
+        vec![b.id.clone()]
+    );
+    assert!(matches!(
+        s.cancel(&b.id),
+        Err(headneck::jobs::JobError::Finished("cancelled"))
+    ));
+    assert!(matches!(
+        s.get("nope"),
+        Err(headneck::jobs::JobError::NotFound(_))
+    ));
+
+    // A graceful stop hands a job back without counting the attempt.
+    let c = s.create("fit", "{}").unwrap();
+    s.claim("r4", LEASE).unwrap().unwrap();
+    s.release("r4", std::slice::from_ref(&c.id)).unwrap();
+    let c2 = s.get(&c.id).unwrap();
+    assert_eq!((c2.status, c2.attempts), (Status::Queued, 0));
+
+    // Three lapsed leases: failed with the reason.
+    for i in 1..=3 {
+        let j = s.claim("r5", Duration::from_millis(50)).unwrap().unwrap();
+        assert_eq!((j.id.as_str(), j.attempts), (c.id.as_str(), i));
+        std::thread::sleep(Duration::from_millis(120));
+        s.recover().unwrap();
+    }
+    let failed = s.get(&c.id).unwrap();
+    assert_eq!(failed.status, Status::Failed);
+    assert!(failed.error.unwrap().contains("3 times"));
+
+    let (list, total) = s.list(Some(Status::Succeeded), 10, 0).unwrap();
+    assert_eq!((list.len(), total), (1, 1));
+    let (all, total) = s.list(None, 2, 1).unwrap();
+    assert_eq!((all.len(), total), (2, 3));
+    let purged = s.purge(i64::MAX).unwrap();
+    assert_eq!(purged.len(), 3);
+    assert_eq!(
+        s.file(&a.id, "fra.npy").unwrap(),
+        None,
+        "files go with their job"
+    );
+}
+
+#[test]
+#[cfg_attr(not(headneck_pg), ignore = "set HEADNECK_TEST_DATABASE_URL to run")]
+fn concurrent_claims_take_each_job_once() {
+    let db = Db::fresh();
+    let s = Arc::new(PgStore::connect(&db.url).unwrap());
+    let n = 200;
+    for i in 0..n {
+        s.create("fit", &format!("{{\"i\":{i}}}")).unwrap();
+    }
+    let handles: Vec<_> = (0..8)
+        .map(|w| {
+            let s = s.clone();
+            std::thread::spawn(move || {
+                let mut got = Vec::new();
+                while let Some(j) = s.claim(&format!("w{w}"), LEASE).unwrap() {
+                    got.push(j.id);
+                }
+                got
+            })
+        })
+        .collect();
+    let mut ids: Vec<String> = handles
+        .into_iter()
+        .flat_map(|h| h.join().unwrap())
+        .collect();
+    assert_eq!(ids.len(), n);
+    ids.sort();
+    ids.dedup();
+    assert_eq!(ids.len(), n, "a job was claimed twice");
+}
+
+// ---- three replicas of the real binary ----
+
+fn trial(peak: f64, dur: f64) -> Value {
+    common::synthetic_trial(Subject::get(1).unwrap().tensed, peak, dur, 0.5, 1000.0)
+}
+
+fn fit_body(generations: u32, seed: u64) -> String {
+    json!({"trials": [trial(150.0, 0.06), trial(180.0, 0.07), trial(200.0, 0.08)], "seed": seed,
+           "options": {"population": 16, "generations": generations}})
+    .to_string()
+}
+
+fn replicas(db: &Db, n: usize, extra: &[&str]) -> Vec<Server> {
+    let mut args = vec!["--database-url", db.url.as_str()];
+    args.extend_from_slice(extra);
+    // Start together: their migrations race.
+    let handles: Vec<_> = (0..n)
+        .map(|_| {
+            let args: Vec<String> = args.iter().map(|s| s.to_string()).collect();
+            std::thread::spawn(move || {
+                let dir =
+                    std::env::temp_dir().join(format!("headneck-replica-{}", common::uuid_like()));
+                let a: Vec<&str> = args.iter().map(String::as_str).collect();
+                Server::start_with(&dir, &a)
+            })
+        })
+        .collect();
+    handles.into_iter().map(|h| h.join().unwrap()).collect()
+}
+
+fn submit(s: &Server, path: &str, body: &str) -> String {
+    let (st, b) = s.request("POST", path, Some(body));
+    assert_eq!(st, 202, "{b}");
+    serde_json::from_str::<Value>(&b).unwrap()["id"]
+        .as_str()
+        .unwrap()
+        .to_string()
+}
+
+fn job(s: &Server, id: &str) -> Value {
+    let (st, b) = s.request("GET", &format!("/v1/jobs/{id}"), None);
+    assert_eq!(st, 200, "{b}");
+    serde_json::from_str(&b).unwrap()
+}
+
+fn wait(s: &Server, id: &str, status: &str, within: Duration) -> Value {
+    let deadline = Instant::now() + within;
+    loop {
+        let j = job(s, id);
+        if j["status"] == status {
+            return j;
+        }
+        assert!(Instant::now() < deadline, "job {id} never {status}: {j}");
+        std::thread::sleep(Duration::from_millis(25));
+    }
+}
+
+/// The pid in the lease owner (`host:pid:suffix`) of job `id`.
+fn runner_pid(db: &Db, id: &str) -> Option<u32> {
+    let owner: Option<String> = db
+        .client()
+        .query_one("SELECT owner FROM headneck_jobs WHERE id = $1", &[&id])
+        .unwrap()
+        .get(0);
+    owner?.split(':').nth(1)?.parse().ok()
+}
+
+fn running_here(s: &Server) -> f64 {
+    let (_, m) = s.request("GET", "/metrics", None);
+    m.lines()
+        .find_map(|l| l.strip_prefix("headneck_jobs_running "))
+        .and_then(|v| v.trim().parse().ok())
+        .unwrap_or(0.0)
+}
+
+/// 30 fits submitted round-robin; returns (jobs per minute, jobs per replica).
+fn run_fleet(n_replicas: usize) -> (f64, Vec<usize>) {
+    let db = Db::fresh();
+    let fleet = replicas(&db, n_replicas, &[]);
+    let t0 = Instant::now();
+    let ids: Vec<String> = (0..30)
+        .map(|i| {
+            submit(
+                &fleet[i % n_replicas],
+                "/v1/fits",
+                &fit_body(12, i as u64 + 1),
+            )
+        })
+        .collect();
+    let mut last = t0;
+    for (i, id) in ids.iter().enumerate() {
+        // Ask a different replica than the one it was submitted to.
+        let j = wait(
+            &fleet[(i + 1) % n_replicas],
+            id,
+            "succeeded",
+            Duration::from_secs(600),
+        );
+        assert_eq!(j["attempts"], 1, "job {id} ran more than once: {j}");
+        last = last.max(Instant::now());
+    }
+    let per_min = 30.0 / (last - t0).as_secs_f64() * 60.0;
+    // Exactly once: every job ran one attempt, on one of these replicas.
+    let pids: Vec<u32> = fleet.iter().map(Server::pid).collect();
+    let mut per = vec![0; n_replicas];
+    for row in db
+        .client()
+        .query("SELECT owner, attempts, status FROM headneck_jobs", &[])
+        .unwrap()
+    {
+        let owner: String = row.get(0);
+        let attempts: i32 = row.get(1);
+        let status: String = row.get(2);
+        assert_eq!((attempts, status.as_str()), (1, "succeeded"));
+        let pid: u32 = owner.split(':').nth(1).unwrap().parse().unwrap();
+        let k = pids
+            .iter()
+            .position(|&p| p == pid)
+            .expect("a replica of this test ran it");
+        per[k] += 1;
+    }
+    assert_eq!(per.iter().sum::<usize>(), 30, "a job was lost");
+    for s in fleet {
+        assert!(s.terminate().success());
+    }
+    (per_min, per)
+}
+
+#[test]
+#[cfg_attr(not(headneck_pg), ignore = "set HEADNECK_TEST_DATABASE_URL to run")]
+fn thirty_fits_on_three_replicas_run_exactly_once() {
+    let _g = FLEET.lock().unwrap_or_else(|e| e.into_inner());
+    let (one, _) = run_fleet(1);
+    let (three, per) = run_fleet(3);
+    assert!(
+        per.iter().filter(|&&n| n > 0).count() >= 2,
+        "work was not shared: {per:?}"
+    );
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let block = format!(
+        "<!-- scale-out:begin (written by tests/postgres.rs::thirty_fits_on_three_replicas_run_exactly_once) -->\n\
+         Measured by the PostgreSQL fleet test on this {cores}-core machine (30 three-trial fits, \
+         population 16, 12 generations, each replica with its default workers): \
+         **1 replica: {one:.0} jobs/min; 3 replicas: {three:.0} jobs/min** \
+         (jobs per replica {per:?}; every job ran exactly once). The three replicas share the \
+         same {cores} cores here, with three times the job workers, so the difference is more \
+         jobs in flight on the same hardware, not added hardware: this shows the queue is \
+         shared, not how far it scales across machines.\n\
+         <!-- scale-out:end -->"
+    );
+    println!("{block}");
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/README.md");
+    let readme = std::fs::read_to_string(path).unwrap();
+    let start = readme
+        .find("<!-- scale-out:begin")
+        .expect("README has the scale-out block");
+    let end = readme[start..].find("<!-- scale-out:end -->").unwrap()
+        + start
+        + "<!-- scale-out:end -->".len();
+    let updated = format!("{}{}{}", &readme[..start], block, &readme[end..]);
+    if updated != readme {
+        std::fs::write(path, updated).unwrap();
+    }
+}
+
+#[test]
+#[cfg_attr(not(headneck_pg), ignore = "set HEADNECK_TEST_DATABASE_URL to run")]
+fn a_killed_replicas_job_is_finished_by_another_after_the_lease() {
+    let _g = FLEET.lock().unwrap_or_else(|e| e.into_inner());
+    let db = Db::fresh();
+    let lease = 2.0;
+    let mut fleet = replicas(&db, 3, &["--workers", "1", "--job-lease-seconds", "2"]);
+    let id = submit(&fleet[0], "/v1/fits", &fit_body(200, 5));
+    wait(&fleet[1], &id, "running", Duration::from_secs(60));
+    let pid = runner_pid(&db, &id).expect("a running job has an owner");
+    let k = fleet
+        .iter()
+        .position(|s| s.pid() == pid)
+        .expect("one of ours runs it");
+    let killed_at = Instant::now();
+    let killed_ms = headneck::jobs::now_ms();
+    fleet.remove(k).kill9();
+    let done = wait(&fleet[0], &id, "succeeded", Duration::from_secs(600));
+    assert_eq!(done["attempts"], 2, "taken over once: {done}");
+    let new_pid = runner_pid(&db, &id).unwrap();
+    assert_ne!(new_pid, pid);
+    assert!(fleet.iter().any(|s| s.pid() == new_pid));
+    // Taken over only once the lease had run out (same machine, one clock).
+    let restarted: i64 = db
+        .client()
+        .query_one("SELECT started_at FROM headneck_jobs WHERE id = $1", &[&id])
+        .unwrap()
+        .get(0);
+    let after = (restarted - killed_ms) as f64 / 1e3;
+    assert!(
+        after >= lease - 0.3,
+        "taken over {after:.2} s after the kill, before the {lease} s lease lapsed"
+    );
+    println!(
+        "taken over {after:.2} s after the kill (lease {lease} s), finished {:.1} s after it",
+        killed_at.elapsed().as_secs_f64()
+    );
+    for s in fleet {
+        assert!(s.terminate().success());
+    }
+}
+
+#[test]
+#[cfg_attr(not(headneck_pg), ignore = "set HEADNECK_TEST_DATABASE_URL to run")]
+fn cancel_through_another_replica_stops_the_runner() {
+    let _g = FLEET.lock().unwrap_or_else(|e| e.into_inner());
+    let db = Db::fresh();
+    let fleet = replicas(&db, 3, &["--workers", "1"]);
+    let id = submit(&fleet[0], "/v1/fits", &fit_body(1000, 6));
+    wait(&fleet[0], &id, "running", Duration::from_secs(60));
+    let pid = runner_pid(&db, &id).unwrap();
+    let runner = fleet.iter().position(|s| s.pid() == pid).unwrap();
+    let other = (runner + 1) % 3;
+    assert_eq!(running_here(&fleet[runner]), 1.0);
+    let t0 = Instant::now();
+    let (st, b) = fleet[other].request("DELETE", &format!("/v1/jobs/{id}"), None);
+    assert_eq!(st, 200, "{b}");
+    while running_here(&fleet[runner]) != 0.0 {
+        assert!(
+            t0.elapsed() < Duration::from_secs(2),
+            "the runner did not stop within 2 s of a cancel made elsewhere"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    println!(
+        "runner stopped {:.0} ms after the cancel through another replica",
+        t0.elapsed().as_secs_f64() * 1e3
+    );
+    assert_eq!(job(&fleet[runner], &id)["status"], "cancelled");
+    for s in fleet {
+        assert!(s.terminate().success());
+    }
+}
+
+#[test]
+#[cfg_attr(not(headneck_pg), ignore = "set HEADNECK_TEST_DATABASE_URL to run")]
+fn any_replica_serves_any_jobs_result_files() {
+    let _g = FLEET.lock().unwrap_or_else(|e| e.into_inner());
+    let db = Db::fresh();
+    // Sweeps above 100 cells become jobs.
+    let fleet = replicas(&db, 3, &["--max-grid-cells", "100"]);
+    let body = r#"{"c7_deg":{"from":-20,"to":20,"steps":21},"oc_deg":{"from":-10,"to":10,"steps":11},"contact":{"plane":{"normal":[-1,0]}}}"#;
+    let id = submit(&fleet[0], "/v1/sweeps", body);
+    wait(&fleet[0], &id, "succeeded", Duration::from_secs(120));
+    let mut seen = Vec::new();
+    for s in &fleet {
+        for name in ["fra.npy", "fla.npy", "ratio.npy"] {
+            let (st, b) = s.request_bytes("GET", &format!("/v1/jobs/{id}/result/{name}"));
+            assert_eq!(st, 200, "{name} from {}", s.addr);
+            assert!(b.starts_with(b"\x93NUMPY"), "{name} is an NPY file");
+            seen.push((name, b));
+        }
+    }
+    assert!(seen.iter().all(|(_, b)| b.len() > 21 * 11 * 8));
+    assert_eq!(seen[0..3], seen[3..6]);
+    assert_eq!(seen[0..3], seen[6..9]);
+    for s in fleet {
+        assert!(s.terminate().success());
+    }
+}
