@@ -86,6 +86,13 @@ impl std::fmt::Debug for DatabaseUrl {
     }
 }
 
+fn retention_hours(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && (0.0..=1e6).contains(&v) => Ok(v),
+        _ => Err("must be a number of hours from 0 to 1000000".into()),
+    }
+}
+
 fn positive_seconds(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() && (0.1..=1e6).contains(&v) => Ok(v),
@@ -169,7 +176,8 @@ pub struct Limits {
     #[arg(long, env = "HEADNECK_MAX_QUEUED", default_value_t = 64)]
     pub max_queued: usize,
     /// Hours finished jobs are kept (default 168: a week).
-    #[arg(long, env = "HEADNECK_JOB_RETENTION_HOURS", default_value_t = 168.0)]
+    #[arg(long, env = "HEADNECK_JOB_RETENTION_HOURS", default_value_t = 168.0,
+          value_parser = retention_hours)]
     pub job_retention_hours: f64,
     /// Seconds a running job stays this replica's without a heartbeat
     /// (renewed every 250 ms); with a shared PostgreSQL store, a job whose

@@ -22,7 +22,7 @@ use std::{
 
 use common::server::Server;
 use headneck::{
-    jobs::{JobStore, PgStore, Status},
+    jobs::{Claim, JobStore, PgStore, Status},
     model::Subject,
 };
 use serde_json::{Value, json};
@@ -77,6 +77,13 @@ impl Drop for Db {
 
 const LEASE: Duration = Duration::from_secs(30);
 
+fn claim(id: &str, token: &str) -> [Claim; 1] {
+    [Claim {
+        id: id.to_string(),
+        token: token.to_string(),
+    }]
+}
+
 #[test]
 #[cfg_attr(not(headneck_pg), ignore = "set HEADNECK_TEST_DATABASE_URL to run")]
 fn migrations_run_once_when_replicas_start_together() {
@@ -102,6 +109,29 @@ fn migrations_run_once_when_replicas_start_together() {
         .query("SELECT version FROM headneck_migrations", &[])
         .unwrap();
     assert_eq!(rows.len(), 1, "each migration applied exactly once");
+    // Under REPEATABLE READ by default too (the migration sets its level).
+    let db2 = Db::fresh();
+    db2.client()
+        .batch_execute(&format!(
+            "ALTER DATABASE {} SET default_transaction_isolation = 'repeatable read'",
+            db2.name
+        ))
+        .unwrap();
+    let barrier = Arc::new(Barrier::new(n));
+    let handles: Vec<_> = (0..n)
+        .map(|_| {
+            let (url, b) = (db2.url.clone(), barrier.clone());
+            std::thread::spawn(move || {
+                b.wait();
+                PgStore::connect(&url).map(|_| ())
+            })
+        })
+        .collect();
+    for h in handles {
+        h.join()
+            .unwrap()
+            .expect("every replica starts under REPEATABLE READ");
+    }
 }
 
 #[test]
@@ -116,36 +146,37 @@ fn store_lifecycle_leases_and_files() {
     assert_eq!(s.queued().unwrap(), 2);
 
     // Oldest first; a short lease that lapses.
-    let claimed = s.claim("r1", Duration::from_millis(200)).unwrap().unwrap();
+    let claimed = s
+        .claim("r1:0", Duration::from_millis(200))
+        .unwrap()
+        .unwrap();
     assert_eq!((claimed.id.as_str(), claimed.attempts), (a.id.as_str(), 1));
     assert_eq!(claimed.status, Status::Running);
     s.progress(&a.id, 0.5).unwrap();
     assert_eq!(s.get(&a.id).unwrap().progress, 0.5);
     assert!(
-        s.heartbeat(
-            "r1",
-            std::slice::from_ref(&a.id),
-            Duration::from_millis(200)
-        )
-        .unwrap()
-        .is_empty(),
-        "r1 still holds a"
+        s.heartbeat(&claim(&a.id, "r1:0"), Duration::from_millis(200))
+            .unwrap()
+            .is_empty(),
+        "claim r1:0 still holds a"
     );
     std::thread::sleep(Duration::from_millis(400));
-    // r2 takes the lapsed job back first (it is older than b).
-    let again = s.claim("r2", LEASE).unwrap().unwrap();
+    // The same replica's next claim takes the lapsed job back first (it is
+    // older than b): a new claim, fenced from the old one.
+    let again = s.claim("r1:1", LEASE).unwrap().unwrap();
     assert_eq!((again.id.as_str(), again.attempts), (a.id.as_str(), 2));
-    // r1 has lost it: its heartbeat says so, its result is ignored.
+    // The old claim is lost: its heartbeat says so, its writes are ignored.
     assert_eq!(
-        s.heartbeat("r1", std::slice::from_ref(&a.id), LEASE)
-            .unwrap(),
-        vec![a.id.clone()]
+        s.heartbeat(&claim(&a.id, "r1:0"), LEASE).unwrap(),
+        vec!["r1:0".to_string()]
     );
-    s.finish(&a.id, "r1", Ok("\"stale\"".into())).unwrap();
-    assert_eq!(s.get(&a.id).unwrap().status, Status::Running);
+    s.finish(&a.id, "r1:0", Ok("\"stale\"".into())).unwrap();
+    s.release(&claim(&a.id, "r1:0")).unwrap();
+    let still = s.get(&a.id).unwrap();
+    assert_eq!((still.status, still.attempts), (Status::Running, 2));
     s.put_file(&a.id, "fra.npy", b"first").unwrap();
     s.put_file(&a.id, "fra.npy", b"\x93NUMPY").unwrap();
-    s.finish(&a.id, "r2", Ok("{\"ok\":true}".into())).unwrap();
+    s.finish(&a.id, "r1:1", Ok("{\"ok\":true}".into())).unwrap();
     let done = s.get(&a.id).unwrap();
     assert_eq!(done.status, Status::Succeeded);
     assert_eq!(done.result.as_deref(), Some("{\"ok\":true}"));
@@ -156,13 +187,12 @@ fn store_lifecycle_leases_and_files() {
     assert_eq!(s.file(&a.id, "fla.npy").unwrap(), None);
 
     // Cancellation by anyone reaches the holder's heartbeat.
-    let cb = s.claim("r3", LEASE).unwrap().unwrap();
+    let cb = s.claim("r3:0", LEASE).unwrap().unwrap();
     assert_eq!(cb.id, b.id);
     assert_eq!(s.cancel(&b.id).unwrap().status, Status::Cancelled);
     assert_eq!(
-        s.heartbeat("r3", std::slice::from_ref(&b.id), LEASE)
-            .unwrap(),
-        vec![b.id.clone()]
+        s.heartbeat(&claim(&b.id, "r3:0"), LEASE).unwrap(),
+        vec!["r3:0".to_string()]
     );
     assert!(matches!(
         s.cancel(&b.id),
@@ -175,14 +205,17 @@ fn store_lifecycle_leases_and_files() {
 
     // A graceful stop hands a job back without counting the attempt.
     let c = s.create("fit", "{}").unwrap();
-    s.claim("r4", LEASE).unwrap().unwrap();
-    s.release("r4", std::slice::from_ref(&c.id)).unwrap();
+    s.claim("r4:0", LEASE).unwrap().unwrap();
+    s.release(&claim(&c.id, "r4:0")).unwrap();
     let c2 = s.get(&c.id).unwrap();
     assert_eq!((c2.status, c2.attempts), (Status::Queued, 0));
 
     // Three lapsed leases: failed with the reason.
     for i in 1..=3 {
-        let j = s.claim("r5", Duration::from_millis(50)).unwrap().unwrap();
+        let j = s
+            .claim(&format!("r5:{i}"), Duration::from_millis(50))
+            .unwrap()
+            .unwrap();
         assert_eq!((j.id.as_str(), j.attempts), (c.id.as_str(), i));
         std::thread::sleep(Duration::from_millis(120));
         s.recover().unwrap();
@@ -195,7 +228,8 @@ fn store_lifecycle_leases_and_files() {
     assert_eq!((list.len(), total), (1, 1));
     let (all, total) = s.list(None, 2, 1).unwrap();
     assert_eq!((all.len(), total), (2, 3));
-    let purged = s.purge(i64::MAX).unwrap();
+    std::thread::sleep(Duration::from_millis(5));
+    let purged = s.purge(Duration::ZERO).unwrap();
     assert_eq!(purged.len(), 3);
     assert_eq!(
         s.file(&a.id, "fra.npy").unwrap(),
@@ -233,6 +267,57 @@ fn concurrent_claims_take_each_job_once() {
     ids.sort();
     ids.dedup();
     assert_eq!(ids.len(), n, "a job was claimed twice");
+}
+
+/// The service on a PostgreSQL store, in process: when the database goes
+/// away, job endpoints answer 503 problem+json (not 500) and readiness
+/// fails; dropping the service on the async runtime does not panic (the
+/// `postgres` client must not close there).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[cfg_attr(not(headneck_pg), ignore = "set HEADNECK_TEST_DATABASE_URL to run")]
+async fn a_lost_database_answers_503_and_the_service_drops_cleanly() {
+    use axum::{body::Body, http::Request};
+    let db = tokio::task::spawn_blocking(Db::fresh).await.unwrap();
+    let url = db.url.clone();
+    let dir = std::env::temp_dir().join(format!("headneck-pg-outage-{}", common::uuid_like()));
+    let state = tokio::task::spawn_blocking(move || {
+        headneck::http::AppState::open(headneck::config::Limits::default(), dir, Some(&url))
+    })
+    .await
+    .unwrap()
+    .unwrap();
+    let pool = state.pool.clone();
+    let app = headneck::http::router(state);
+    let r = common::get(&app, "/v1/jobs").await;
+    assert_eq!(r.status, 200);
+    tokio::task::spawn_blocking(move || drop(db)).await.unwrap();
+    for path in [
+        "/v1/jobs",
+        "/v1/jobs/00000000-0000-0000-0000-000000000000",
+        "/readyz",
+    ] {
+        let r = common::send(&app, Request::get(path).body(Body::empty()).unwrap()).await;
+        assert_eq!(
+            r.status,
+            503,
+            "{path}: {}",
+            String::from_utf8_lossy(&r.body)
+        );
+        assert!(
+            r.content_type.starts_with("application/problem+json"),
+            "{path}"
+        );
+        assert!(r.headers.contains_key("retry-after"), "{path}");
+    }
+    // As `serve` ends: stop the workers, then the last references to the
+    // store go on this async thread.
+    let p = pool.clone();
+    tokio::task::spawn_blocking(move || p.shutdown())
+        .await
+        .unwrap();
+    drop(app);
+    assert_eq!(Arc::strong_count(&pool), 1, "the workers have let go");
+    drop(pool);
 }
 
 // ---- three replicas of the real binary ----
@@ -405,8 +490,8 @@ fn thirty_fits_on_three_replicas_run_exactly_once() {
 fn a_killed_replicas_job_is_finished_by_another_after_the_lease() {
     let _g = FLEET.lock().unwrap_or_else(|e| e.into_inner());
     let db = Db::fresh();
-    let lease = 2.0;
-    let mut fleet = replicas(&db, 3, &["--workers", "1", "--job-lease-seconds", "2"]);
+    let lease = 5.0;
+    let mut fleet = replicas(&db, 3, &["--workers", "1", "--job-lease-seconds", "5"]);
     let id = submit(&fleet[0], "/v1/fits", &fit_body(200, 5));
     wait(&fleet[1], &id, "running", Duration::from_secs(60));
     let pid = runner_pid(&db, &id).expect("a running job has an owner");
@@ -415,8 +500,16 @@ fn a_killed_replicas_job_is_finished_by_another_after_the_lease() {
         .position(|s| s.pid() == pid)
         .expect("one of ours runs it");
     let killed_at = Instant::now();
-    let killed_ms = headneck::jobs::now_ms();
     fleet.remove(k).kill9();
+    // The dead replica's last renewal: no one can extend it now.
+    let lapses: i64 = db
+        .client()
+        .query_one(
+            "SELECT lease_until FROM headneck_jobs WHERE id = $1",
+            &[&id],
+        )
+        .unwrap()
+        .get(0);
     let done = wait(&fleet[0], &id, "succeeded", Duration::from_secs(600));
     assert_eq!(done["attempts"], 2, "taken over once: {done}");
     let new_pid = runner_pid(&db, &id).unwrap();
@@ -428,13 +521,13 @@ fn a_killed_replicas_job_is_finished_by_another_after_the_lease() {
         .query_one("SELECT started_at FROM headneck_jobs WHERE id = $1", &[&id])
         .unwrap()
         .get(0);
-    let after = (restarted - killed_ms) as f64 / 1e3;
     assert!(
-        after >= lease - 0.3,
-        "taken over {after:.2} s after the kill, before the {lease} s lease lapsed"
+        restarted >= lapses,
+        "taken over at {restarted}, before the lease lapsed at {lapses}"
     );
     println!(
-        "taken over {after:.2} s after the kill (lease {lease} s), finished {:.1} s after it",
+        "taken over {:.2} s after the lease lapsed (lease {lease} s), finished {:.1} s after the kill",
+        (restarted - lapses) as f64 / 1e3,
         killed_at.elapsed().as_secs_f64()
     );
     for s in fleet {
@@ -453,7 +546,14 @@ fn cancel_through_another_replica_stops_the_runner() {
     let pid = runner_pid(&db, &id).unwrap();
     let runner = fleet.iter().position(|s| s.pid() == pid).unwrap();
     let other = (runner + 1) % 3;
-    assert_eq!(running_here(&fleet[runner]), 1.0);
+    let t0 = Instant::now();
+    while running_here(&fleet[runner]) != 1.0 {
+        assert!(
+            t0.elapsed() < Duration::from_secs(10),
+            "the runner never counted the job"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
     let t0 = Instant::now();
     let (st, b) = fleet[other].request("DELETE", &format!("/v1/jobs/{id}"), None);
     assert_eq!(st, 200, "{b}");

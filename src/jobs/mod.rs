@@ -108,10 +108,22 @@ pub enum JobError {
 /// Most attempts before a job left running by crashes is failed.
 pub const MAX_ATTEMPTS: u32 = 3;
 
+/// A claimed job: its id and the claim token it runs under.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Claim {
+    /// The job.
+    pub id: String,
+    /// The claim.
+    pub token: String,
+}
+
 /// Persistence of jobs, shared by every process that uses the same store.
 ///
-/// A process claims a job under its `owner` name with a lease; it keeps the
-/// lease alive with [`JobStore::heartbeat`] while it computes. A store
+/// A process claims a job under a claim token of its own (its name plus a
+/// counter, unique per claim) with a lease; it keeps the lease alive with
+/// [`JobStore::heartbeat`] while it computes, and every later write of that
+/// run (finish, release) is fenced by the token, so a run that lost its
+/// claim can never overwrite the run that took over. A store
 /// shared by several processes (PostgreSQL) gives a job whose lease ran out
 /// to the next claimant; the embedded SQLite store belongs to one process
 /// and re-queues its running jobs at start ([`JobStore::recover`]).
@@ -129,26 +141,22 @@ pub trait JobStore: Send + Sync {
     ) -> Result<(Vec<Job>, usize), JobError>;
     /// Number of queued jobs.
     fn queued(&self) -> Result<usize, JobError>;
-    /// Take the oldest queued job for `owner`: mark it running, count the
-    /// attempt, lease it for `lease`. Exactly one claimant gets each job.
-    fn claim(&self, owner: &str, lease: Duration) -> Result<Option<Job>, JobError>;
-    /// Renew `owner`'s leases on `ids`; returns those of `ids` that are no
-    /// longer running under `owner` (cancelled, or lost with their lease):
-    /// their computations should stop.
-    fn heartbeat(
-        &self,
-        owner: &str,
-        ids: &[String],
-        lease: Duration,
-    ) -> Result<Vec<String>, JobError>;
+    /// Take the oldest queued job under claim `token`: mark it running,
+    /// count the attempt, lease it for `lease`. Exactly one claimant gets
+    /// each job.
+    fn claim(&self, token: &str, lease: Duration) -> Result<Option<Job>, JobError>;
+    /// Renew the leases of `claims`; returns the tokens no longer held (the
+    /// job was cancelled, or taken over after its lease lapsed): their
+    /// computations should stop.
+    fn heartbeat(&self, claims: &[Claim], lease: Duration) -> Result<Vec<String>, JobError>;
     /// Record progress of a running job.
     fn progress(&self, id: &str, progress: f64) -> Result<(), JobError>;
-    /// Finish a job `owner` runs (no effect if it was cancelled meanwhile
-    /// or another process holds it now).
+    /// Finish job `id` run under claim `token` (no effect if it was
+    /// cancelled meanwhile or the claim was lost).
     fn finish(
         &self,
         id: &str,
-        owner: &str,
+        token: &str,
         outcome: Result<String, String>,
     ) -> Result<(), JobError>;
     /// Cancel a queued or running job.
@@ -157,20 +165,26 @@ pub trait JobStore: Send + Sync {
     /// [`MAX_ATTEMPTS`]; returns (requeued, failed). SQLite: every running
     /// job, at start. A shared store: those whose lease has run out.
     fn recover(&self) -> Result<(usize, usize), JobError>;
-    /// A stopping process hands the jobs it was running back (default:
-    /// nothing; [`JobStore::recover`] re-queues them at the next start).
-    fn release(&self, _owner: &str, _ids: &[String]) -> Result<(), JobError> {
+    /// A process that stops computing `claims` without an outcome hands
+    /// them back to the queue, the attempt not counted (default: nothing;
+    /// [`JobStore::recover`] re-queues them at the next start).
+    fn release(&self, _claims: &[Claim]) -> Result<(), JobError> {
         Ok(())
     }
-    /// Delete finished jobs that ended before `before_ms`, with their
-    /// files; their ids.
-    fn purge(&self, before_ms: i64) -> Result<Vec<String>, JobError>;
+    /// Delete finished jobs that ended more than `retention` ago (by the
+    /// store's clock), with their files; their ids.
+    fn purge(&self, retention: Duration) -> Result<Vec<String>, JobError>;
     /// Keep a result file of job `id` (replacing one of the same name).
     fn put_file(&self, id: &str, name: &str, bytes: &[u8]) -> Result<(), JobError>;
     /// A result file of job `id`, if it has one of that name.
     fn file(&self, id: &str, name: &str) -> Result<Option<Vec<u8>>, JobError>;
     /// Whether the store answers.
     fn ping(&self) -> bool;
+    /// Whether other processes share this store (and so may take over a
+    /// job whose lease lapses). Default: no.
+    fn shared(&self) -> bool {
+        false
+    }
     /// Call `wake` whenever another process queues a job (default: never;
     /// idle workers poll the store).
     fn watch(&self, _wake: std::sync::Arc<dyn Fn() + Send + Sync>) {}

@@ -2,8 +2,10 @@
 //!
 //! - **Claiming**: `UPDATE … WHERE id = (SELECT … FOR UPDATE SKIP LOCKED)`,
 //!   so concurrent replicas never take the same job.
-//! - **Leases**: a claimed job carries its replica's name (`owner`) and a
-//!   `lease_until`, renewed by that replica's heartbeat; a job whose lease
+//! - **Leases**: a claimed job carries its claim token (`owner`: the
+//!   replica's `host:pid:suffix` and a claim counter) and a `lease_until`,
+//!   renewed by that replica's heartbeat; finish and release are fenced by
+//!   the token; a job whose lease
 //!   ran out (its replica died) goes back to the queue at the next claim,
 //!   or fails after [`MAX_ATTEMPTS`].
 //! - **Cancellation** is a status change any replica can make; the running
@@ -24,7 +26,7 @@ use std::{sync::Arc, time::Duration};
 use postgres::{NoTls, Row, fallible_iterator::FallibleIterator};
 use r2d2_postgres::PostgresConnectionManager;
 
-use super::{Job, JobError, JobStore, MAX_ATTEMPTS, Status};
+use super::{Claim, Job, JobError, JobStore, MAX_ATTEMPTS, Status};
 
 type Manager = PostgresConnectionManager<NoTls>;
 
@@ -122,13 +124,28 @@ impl PgStore {
     /// Connect to `url` (`postgres://user:password@host:port/database`) and
     /// bring the schema up to date.
     pub fn connect(url: &str) -> Result<PgStore, JobError> {
-        let config: postgres::Config = url
+        let mut config: postgres::Config = url
             .parse()
             .map_err(|e| JobError::Store(format!("--database-url is not a PostgreSQL URL: {e}")))?;
+        // A silent network partition must fail calls within seconds, not
+        // after TCP's retransmissions (~15 min): the heartbeat then stops
+        // jobs whose lease it cannot renew.
+        config
+            .connect_timeout(Duration::from_secs(5))
+            .tcp_user_timeout(Duration::from_secs(10))
+            .keepalives(true)
+            .keepalives_idle(Duration::from_secs(10))
+            .keepalives_interval(Duration::from_secs(5))
+            .keepalives_retries(2);
+        let options = format!(
+            "{} -c statement_timeout=10000 -c lock_timeout=10000",
+            config.get_options().unwrap_or("")
+        );
+        config.options(options.trim());
         let pool = r2d2::Pool::builder()
-            .max_size(16)
+            .max_size(24)
             .min_idle(Some(1))
-            .connection_timeout(Duration::from_secs(10))
+            .connection_timeout(Duration::from_secs(5))
             .error_handler(Box::new(r2d2::LoggingErrorHandler))
             .build(PostgresConnectionManager::new(config.clone(), NoTls))
             .map_err(|e| JobError::Store(format!("cannot reach the job database: {e}")))?;
@@ -149,7 +166,13 @@ impl PgStore {
     /// Apply the migrations not applied yet, one replica at a time.
     fn migrate(&self) -> Result<(), JobError> {
         let mut c = self.conn()?;
-        let mut tx = c.transaction().map_err(db)?;
+        // READ COMMITTED whatever the server's default: each statement
+        // after the lock must see what the replica before us committed.
+        let mut tx = c
+            .build_transaction()
+            .isolation_level(postgres::IsolationLevel::ReadCommitted)
+            .start()
+            .map_err(db)?;
         tx.execute("SELECT pg_advisory_xact_lock($1)", &[&MIGRATION_LOCK])
             .map_err(db)?;
         tx.batch_execute(
@@ -284,7 +307,7 @@ impl JobStore for PgStore {
         Ok(n.max(0) as usize)
     }
 
-    fn claim(&self, owner: &str, lease: Duration) -> Result<Option<Job>, JobError> {
+    fn claim(&self, token: &str, lease: Duration) -> Result<Option<Job>, JobError> {
         let mut c = self.conn()?;
         let (requeued, failed) = self.expire(&mut c)?;
         if requeued + failed > 0 {
@@ -303,37 +326,36 @@ impl JobStore for PgStore {
                              ORDER BY seq LIMIT 1 FOR UPDATE SKIP LOCKED)
                  RETURNING {COLUMNS}"
             ),
-            &[&owner, &millis(lease)],
+            &[&token, &millis(lease)],
         )
         .map_err(db)?
         .map(|r| job(&r))
         .transpose()
     }
 
-    fn heartbeat(
-        &self,
-        owner: &str,
-        ids: &[String],
-        lease: Duration,
-    ) -> Result<Vec<String>, JobError> {
+    fn heartbeat(&self, claims: &[Claim], lease: Duration) -> Result<Vec<String>, JobError> {
+        let ids: Vec<&str> = claims.iter().map(|c| c.id.as_str()).collect();
+        let tokens: Vec<&str> = claims.iter().map(|c| c.token.as_str()).collect();
         let held: Vec<String> = self
             .conn()?
             .query(
                 &format!(
-                    "UPDATE headneck_jobs SET lease_until = {NOW} + $3
-                     WHERE owner = $1 AND status = 'running' AND id = ANY($2) RETURNING id"
+                    "UPDATE headneck_jobs j SET lease_until = {NOW} + $3
+                     FROM unnest($1::TEXT[], $2::TEXT[]) AS c (id, owner)
+                     WHERE j.id = c.id AND j.owner = c.owner AND j.status = 'running'
+                     RETURNING j.owner"
                 ),
-                &[&owner, &ids, &millis(lease)],
+                &[&ids, &tokens, &millis(lease)],
             )
             .map_err(db)?
             .iter()
             .map(|r| r.try_get(0))
             .collect::<Result<_, _>>()
             .map_err(db)?;
-        Ok(ids
-            .iter()
-            .filter(|id| !held.contains(id))
-            .cloned()
+        Ok(tokens
+            .into_iter()
+            .filter(|t| !held.iter().any(|h| h == t))
+            .map(str::to_string)
             .collect())
     }
 
@@ -350,7 +372,7 @@ impl JobStore for PgStore {
     fn finish(
         &self,
         id: &str,
-        owner: &str,
+        token: &str,
         outcome: Result<String, String>,
     ) -> Result<(), JobError> {
         let mut c = self.conn()?;
@@ -361,7 +383,7 @@ impl JobStore for PgStore {
                         finished_at = {NOW}, lease_until = NULL
                      WHERE id = $1 AND owner = $2 AND status = 'running'"
                 ),
-                &[&id, &owner, &result],
+                &[&id, &token, &result],
             ),
             Err(error) => c.execute(
                 &format!(
@@ -369,7 +391,7 @@ impl JobStore for PgStore {
                         lease_until = NULL
                      WHERE id = $1 AND owner = $2 AND status = 'running'"
                 ),
-                &[&id, &owner, &error],
+                &[&id, &token, &error],
             ),
         }
         .map_err(db)?;
@@ -390,8 +412,16 @@ impl JobStore for PgStore {
         match row {
             Some(r) => job(&r),
             None => {
-                let j = self.get(id)?;
-                Err(JobError::Finished(j.status.name()))
+                // One connection at a time: reuse this one.
+                let status: String = c
+                    .query_opt("SELECT status FROM headneck_jobs WHERE id = $1", &[&id])
+                    .map_err(db)?
+                    .ok_or_else(|| JobError::NotFound(id.to_string()))?
+                    .try_get(0)
+                    .map_err(db)?;
+                Err(JobError::Finished(
+                    Status::from_name(&status).unwrap_or(Status::Failed).name(),
+                ))
             }
         }
     }
@@ -401,24 +431,30 @@ impl JobStore for PgStore {
         self.expire(&mut *self.conn()?)
     }
 
-    fn release(&self, owner: &str, ids: &[String]) -> Result<(), JobError> {
+    fn release(&self, claims: &[Claim]) -> Result<(), JobError> {
+        let ids: Vec<&str> = claims.iter().map(|c| c.id.as_str()).collect();
+        let tokens: Vec<&str> = claims.iter().map(|c| c.token.as_str()).collect();
         let mut c = self.conn()?;
         c.execute(
-            "UPDATE headneck_jobs SET status = 'queued', progress = 0, owner = NULL, lease_until = NULL,
-                attempts = GREATEST(attempts - 1, 0)
-             WHERE owner = $1 AND status = 'running' AND id = ANY($2)",
-            &[&owner, &ids],
+            "UPDATE headneck_jobs j SET status = 'queued', progress = 0, owner = NULL, lease_until = NULL,
+                attempts = GREATEST(j.attempts - 1, 0)
+             FROM unnest($1::TEXT[], $2::TEXT[]) AS c (id, owner)
+             WHERE j.id = c.id AND j.owner = c.owner AND j.status = 'running'",
+            &[&ids, &tokens],
         )
         .map_err(db)?;
         c.batch_execute("NOTIFY headneck_jobs").map_err(db)
     }
 
-    fn purge(&self, before_ms: i64) -> Result<Vec<String>, JobError> {
+    fn purge(&self, retention: Duration) -> Result<Vec<String>, JobError> {
         self.conn()?
             .query(
-                "DELETE FROM headneck_jobs
-                 WHERE status IN ('succeeded', 'failed', 'cancelled') AND finished_at < $1 RETURNING id",
-                &[&before_ms],
+                &format!(
+                    "DELETE FROM headneck_jobs
+                     WHERE status IN ('succeeded', 'failed', 'cancelled') AND finished_at < {NOW} - $1
+                     RETURNING id"
+                ),
+                &[&millis(retention)],
             )
             .map_err(db)?
             .iter()
@@ -453,6 +489,10 @@ impl JobStore for PgStore {
         self.conn()
             .and_then(|mut c| c.batch_execute("SELECT 1").map_err(db))
             .is_ok()
+    }
+
+    fn shared(&self) -> bool {
+        true
     }
 
     fn watch(&self, wake: Arc<dyn Fn() + Send + Sync>) {

@@ -8,7 +8,7 @@ use std::{
 
 use rusqlite::{Connection, OptionalExtension, params};
 
-use super::{Job, JobError, JobStore, MAX_ATTEMPTS, Status, now_ms};
+use super::{Claim, Job, JobError, JobStore, MAX_ATTEMPTS, Status, now_ms};
 
 /// Jobs in one SQLite file, WAL mode, for one process. One connection
 /// behind a mutex: every operation is a short statement. Result files live
@@ -152,7 +152,7 @@ impl JobStore for SqliteStore {
         })
     }
 
-    fn claim(&self, _owner: &str, _lease: Duration) -> Result<Option<Job>, JobError> {
+    fn claim(&self, _token: &str, _lease: Duration) -> Result<Option<Job>, JobError> {
         let id: Option<String> = self.with(|c| {
             let tx = c.transaction().map_err(db)?;
             let id: Option<String> = tx
@@ -186,7 +186,7 @@ impl JobStore for SqliteStore {
     fn finish(
         &self,
         id: &str,
-        _owner: &str,
+        _token: &str,
         outcome: Result<String, String>,
     ) -> Result<(), JobError> {
         let now = now_ms();
@@ -240,18 +240,13 @@ impl JobStore for SqliteStore {
         })
     }
 
-    fn heartbeat(
-        &self,
-        _owner: &str,
-        ids: &[String],
-        _lease: Duration,
-    ) -> Result<Vec<String>, JobError> {
+    fn heartbeat(&self, claims: &[Claim], _lease: Duration) -> Result<Vec<String>, JobError> {
         // One process: no leases to renew; report jobs cancelled meanwhile.
         let mut gone = Vec::new();
-        for id in ids {
-            match self.get(id) {
+        for c in claims {
+            match self.get(&c.id) {
                 Ok(j) if j.status == Status::Running => {}
-                Ok(_) | Err(JobError::NotFound(_)) => gone.push(id.clone()),
+                Ok(_) | Err(JobError::NotFound(_)) => gone.push(c.token.clone()),
                 Err(e) => return Err(e),
             }
         }
@@ -275,7 +270,8 @@ impl JobStore for SqliteStore {
         }
     }
 
-    fn purge(&self, before_ms: i64) -> Result<Vec<String>, JobError> {
+    fn purge(&self, retention: Duration) -> Result<Vec<String>, JobError> {
+        let before_ms = now_ms().saturating_sub(retention.as_millis().min(i64::MAX as u128) as i64);
         let ids = self.with(|c| {
             let mut st = c
                 .prepare(
@@ -346,7 +342,8 @@ mod tests {
         assert!(matches!(s.get("nope"), Err(JobError::NotFound(_))));
         let (list, total) = s.list(Some(Status::Failed), 10, 0).unwrap();
         assert_eq!((list.len(), total), (1, 1));
-        assert_eq!(s.purge(now_ms() + 1).unwrap().len(), 2);
+        std::thread::sleep(std::time::Duration::from_millis(2));
+        assert_eq!(s.purge(Duration::ZERO).unwrap().len(), 2);
         let _ = std::fs::remove_dir_all(dir);
     }
 }

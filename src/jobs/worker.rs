@@ -1,16 +1,17 @@
 //! The worker pool: its own threads (never the async runtime), a bounded
-//! queue, cancellation flags, periodic retention.
+//! queue, cancellation flags, leases renewed by a heartbeat, periodic
+//! retention.
 
 use std::{
     collections::HashMap,
     sync::{
         Arc, Condvar, Mutex,
-        atomic::{AtomicBool, AtomicUsize, Ordering},
+        atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering},
     },
     time::{Duration, Instant},
 };
 
-use super::{Job, JobError, JobStore, now_ms};
+use super::{Claim, Job, JobError, JobStore};
 
 /// Runs jobs of the kinds the service knows.
 pub trait Executor: Send + Sync + 'static {
@@ -59,8 +60,11 @@ pub struct Pool {
     store: Arc<dyn JobStore>,
     /// This process's name in the store's leases: host, pid, random suffix.
     owner: String,
+    /// Claims made so far (the counter in claim tokens).
+    claims: AtomicU64,
     config: PoolConfig,
-    flags: Mutex<HashMap<String, Arc<AtomicBool>>>,
+    /// The runs in progress here, by claim token.
+    runs: Mutex<HashMap<String, Run>>,
     wake: (Mutex<u64>, Condvar),
     stopping: AtomicBool,
     running: AtomicUsize,
@@ -69,6 +73,17 @@ pub struct Pool {
     /// queue synchronous requests (sweeps, studies) behind them in the
     /// global rayon pool, where a request would wait for a generation to end.
     compute: rayon::ThreadPool,
+}
+
+/// One run in progress.
+struct Run {
+    id: String,
+    /// Set to stop the computation (cancelled, claim lost, lease lapsed).
+    stop: Arc<AtomicBool>,
+    /// The lease lapsed unrenewed: hand the job back, record no failure.
+    lost: bool,
+    /// When the lease was last renewed (or claimed): a request sent then.
+    renewed: Instant,
 }
 
 impl Pool {
@@ -99,9 +114,10 @@ impl Pool {
         let pool = Arc::new(Pool {
             compute,
             owner,
+            claims: AtomicU64::new(0),
             store,
             config: config.clone(),
-            flags: Mutex::new(HashMap::new()),
+            runs: Mutex::new(HashMap::new()),
             wake: (Mutex::new(0), Condvar::new()),
             stopping: AtomicBool::new(false),
             running: AtomicUsize::new(0),
@@ -119,6 +135,7 @@ impl Pool {
                 .map_err(|_| JobError::Store("poisoned".into()))?
                 .push(h);
         }
+        // Joined last by `shutdown`: it renews leases until every run ended.
         let p = pool.clone();
         let h = std::thread::Builder::new()
             .name("headneck-job-heartbeat".into())
@@ -165,19 +182,21 @@ impl Pool {
     }
 
     /// Cancel a queued job at once, or a running one (its computation
-    /// sees the flag at its next progress report).
+    /// sees the flag at its next progress report; a run in another process
+    /// sees it through that process's heartbeat).
     pub fn cancel(&self, id: &str) -> Result<Job, JobError> {
         let job = self.store.cancel(id)?;
-        if let Ok(flags) = self.flags.lock()
-            && let Some(f) = flags.get(id)
-        {
-            f.store(true, Ordering::Relaxed);
+        if let Ok(runs) = self.runs.lock() {
+            for r in runs.values().filter(|r| r.id == id) {
+                r.stop.store(true, Ordering::Relaxed);
+            }
         }
         Ok(job)
     }
 
-    /// Stop taking jobs; running computations are told to stop and stay
-    /// `running` in the store, so the next start re-queues them.
+    /// Stop taking jobs; running computations are told to stop and are
+    /// handed back to the queue (SQLite: stay `running`, re-queued by the
+    /// next start).
     pub fn shutdown(&self) {
         self.stopping.store(true, Ordering::Relaxed);
         self.notify();
@@ -191,31 +210,60 @@ impl Pool {
         }
     }
 
-    /// Renew the leases of the jobs running here; stop those cancelled
-    /// through another process (or lost with their lease).
+    /// Renew the leases of the runs here; stop those cancelled through
+    /// another process or taken over, and, with a shared store, those whose
+    /// lease has gone a whole lease unrenewed (another process may hold
+    /// them by then). Runs until stopping and no run is left.
     fn heartbeat(&self) {
         let every = self.config.heartbeat_every();
-        while !self.stopping.load(Ordering::Relaxed) {
+        loop {
+            let claims: Vec<Claim> = match self.runs.lock() {
+                Ok(runs) => {
+                    if runs.is_empty() && self.stopping.load(Ordering::Relaxed) {
+                        return;
+                    }
+                    runs.iter()
+                        .filter(|(_, r)| !r.lost)
+                        .map(|(token, r)| Claim {
+                            id: r.id.clone(),
+                            token: token.clone(),
+                        })
+                        .collect()
+                }
+                Err(_) => return,
+            };
             std::thread::sleep(every);
-            let ids: Vec<String> = self
-                .flags
-                .lock()
-                .map(|f| f.keys().cloned().collect())
-                .unwrap_or_default();
-            if ids.is_empty() {
+            if claims.is_empty() {
                 continue;
             }
-            match self.store.heartbeat(&self.owner, &ids, self.config.lease) {
+            let sent = Instant::now();
+            let answer = self.store.heartbeat(&claims, self.config.lease);
+            let Ok(mut runs) = self.runs.lock() else {
+                return;
+            };
+            match answer {
                 Ok(gone) => {
-                    if let Ok(flags) = self.flags.lock() {
-                        for id in gone {
-                            if let Some(f) = flags.get(&id) {
-                                f.store(true, Ordering::Relaxed);
+                    for c in &claims {
+                        if let Some(r) = runs.get_mut(&c.token) {
+                            if gone.contains(&c.token) {
+                                r.stop.store(true, Ordering::Relaxed);
+                            } else {
+                                r.renewed = sent;
                             }
                         }
                     }
                 }
                 Err(e) => tracing::warn!(error = %e, "cannot renew job leases"),
+            }
+            if self.store.shared() {
+                for (token, r) in runs.iter_mut() {
+                    if !r.lost && r.renewed.elapsed() >= self.config.lease {
+                        tracing::error!(job = %r.id, claim = %token,
+                            "job lease lapsed unrenewed; stopping its computation");
+                        r.lost = true;
+                        r.stop.store(true, Ordering::Relaxed);
+                    }
+                }
             }
         }
     }
@@ -235,22 +283,29 @@ impl Pool {
         while !self.stopping.load(Ordering::Relaxed) {
             if last_purge.elapsed() >= every {
                 last_purge = Instant::now();
-                let cutoff = now_ms() - self.config.retention.as_millis() as i64;
-                if let Ok(ids) = self.store.purge(cutoff)
+                if let Ok(ids) = self.store.purge(self.config.retention)
                     && !ids.is_empty()
                 {
                     tracing::info!(deleted = ids.len(), "purged finished jobs past retention");
                 }
             }
-            let job = match self.store.claim(&self.owner, self.config.lease) {
+            let token = format!(
+                "{}:{}",
+                self.owner,
+                self.claims.fetch_add(1, Ordering::Relaxed)
+            );
+            let asked = Instant::now();
+            let seen = self.wake.0.lock().map(|n| *n).unwrap_or(0);
+            let job = match self.store.claim(&token, self.config.lease) {
                 Ok(Some(job)) => job,
                 Ok(None) => {
-                    let guard = self.wake.0.lock();
-                    if let Ok(g) = guard {
-                        let _ = self
-                            .wake
-                            .1
-                            .wait_timeout(g, every.min(Duration::from_millis(500)));
+                    // Sleep unless a submission came in since we asked.
+                    if let Ok(g) = self.wake.0.lock() {
+                        let _ = self.wake.1.wait_timeout_while(
+                            g,
+                            every.min(Duration::from_millis(500)),
+                            |n| *n == seen && !self.stopping.load(Ordering::Relaxed),
+                        );
                     }
                     continue;
                 }
@@ -260,14 +315,22 @@ impl Pool {
                     continue;
                 }
             };
-            self.run_one(executor, job);
+            self.run_one(executor, job, token, asked);
         }
     }
 
-    fn run_one(&self, executor: &dyn Executor, job: Job) {
-        let flag = Arc::new(AtomicBool::new(false));
-        if let Ok(mut f) = self.flags.lock() {
-            f.insert(job.id.clone(), flag.clone());
+    fn run_one(&self, executor: &dyn Executor, job: Job, token: String, claimed: Instant) {
+        let stop = Arc::new(AtomicBool::new(false));
+        if let Ok(mut runs) = self.runs.lock() {
+            runs.insert(
+                token.clone(),
+                Run {
+                    id: job.id.clone(),
+                    stop: stop.clone(),
+                    lost: false,
+                    renewed: claimed,
+                },
+            );
         }
         self.running.fetch_add(1, Ordering::Relaxed);
         metrics::gauge!("headneck_jobs_running").increment(1.0);
@@ -280,12 +343,29 @@ impl Pool {
                 last = Instant::now();
                 let _ = store.progress(&id, p.clamp(0.0, 1.0));
             }
-            !flag.load(Ordering::Relaxed) && !self.stopping.load(Ordering::Relaxed)
+            !stop.load(Ordering::Relaxed) && !self.stopping.load(Ordering::Relaxed)
         };
-        let outcome = self.compute.install(|| executor.run(&job, &mut progress));
-        let stopped = self.stopping.load(Ordering::Relaxed) && !flag.load(Ordering::Relaxed);
-        if stopped {
-            if let Err(e) = store.release(&self.owner, std::slice::from_ref(&job.id)) {
+        let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            self.compute.install(|| executor.run(&job, &mut progress))
+        }))
+        .unwrap_or_else(|_| {
+            tracing::error!(job = %job.id, kind = %job.kind, "a job's computation panicked");
+            Err("internal error: the computation failed unexpectedly".into())
+        });
+        let lost = self
+            .runs
+            .lock()
+            .is_ok_and(|runs| runs.get(&token).is_some_and(|r| r.lost));
+        // Stopped by this process (shutting down, or its lease lapsed) rather
+        // than finished or cancelled: hand the job back.
+        let interrupted = outcome.is_err()
+            && (lost || (self.stopping.load(Ordering::Relaxed) && !stop.load(Ordering::Relaxed)));
+        let claim = Claim {
+            id: job.id.clone(),
+            token: token.clone(),
+        };
+        if interrupted {
+            if let Err(e) = store.release(std::slice::from_ref(&claim)) {
                 tracing::warn!(error = %e, job = %job.id, "cannot hand a job back");
             }
         } else {
@@ -296,14 +376,34 @@ impl Pool {
             };
             metrics::histogram!("headneck_job_duration_seconds", "kind" => job.kind.clone(), "outcome" => label)
                 .record(started.elapsed().as_secs_f64());
-            if let Err(e) = store.finish(&job.id, &self.owner, outcome) {
-                tracing::error!(error = %e, job = %job.id, "cannot record a job's outcome");
-            }
+            self.record(&claim, outcome);
         }
         self.running.fetch_sub(1, Ordering::Relaxed);
         metrics::gauge!("headneck_jobs_running").decrement(1.0);
-        if let Ok(mut f) = self.flags.lock() {
-            f.remove(&job.id);
+        if let Ok(mut runs) = self.runs.lock() {
+            runs.remove(&token);
+        }
+    }
+
+    /// Record an outcome, retrying through a store outage for up to a lease
+    /// (the heartbeat keeps renewing it meanwhile; the write is fenced by
+    /// the claim, so a late one cannot overwrite another run).
+    fn record(&self, claim: &Claim, outcome: Result<String, String>) {
+        let t0 = Instant::now();
+        let mut wait = Duration::from_millis(100);
+        loop {
+            match self.store.finish(&claim.id, &claim.token, outcome.clone()) {
+                Ok(()) => return,
+                Err(e) if t0.elapsed() + wait < self.config.lease => {
+                    tracing::warn!(error = %e, job = %claim.id, "cannot record a job's outcome yet; retrying");
+                    std::thread::sleep(wait);
+                    wait = (wait * 2).min(Duration::from_secs(2));
+                }
+                Err(e) => {
+                    tracing::error!(error = %e, job = %claim.id, "cannot record a job's outcome");
+                    return;
+                }
+            }
         }
     }
 }
@@ -373,5 +473,124 @@ mod tests {
                 "job work ran on thread {n:?}"
             );
         }
+    }
+}
+
+#[cfg(test)]
+mod lease_tests {
+    use super::*;
+    use crate::jobs::{SqliteStore, Status};
+
+    /// A shared store whose heartbeats fail (the database is unreachable);
+    /// everything else goes to SQLite. Records finish and release calls.
+    struct Partitioned {
+        inner: SqliteStore,
+        calls: Mutex<Vec<&'static str>>,
+    }
+
+    impl JobStore for Partitioned {
+        fn create(&self, kind: &str, request: &str) -> Result<Job, JobError> {
+            self.inner.create(kind, request)
+        }
+        fn get(&self, id: &str) -> Result<Job, JobError> {
+            self.inner.get(id)
+        }
+        fn list(
+            &self,
+            status: Option<Status>,
+            limit: usize,
+            offset: usize,
+        ) -> Result<(Vec<Job>, usize), JobError> {
+            self.inner.list(status, limit, offset)
+        }
+        fn queued(&self) -> Result<usize, JobError> {
+            self.inner.queued()
+        }
+        fn claim(&self, owner: &str, lease: Duration) -> Result<Option<Job>, JobError> {
+            self.inner.claim(owner, lease)
+        }
+        fn heartbeat(&self, _: &[Claim], _: Duration) -> Result<Vec<String>, JobError> {
+            Err(JobError::Store("connection refused".into()))
+        }
+        fn progress(&self, id: &str, p: f64) -> Result<(), JobError> {
+            self.inner.progress(id, p)
+        }
+        fn finish(&self, id: &str, o: &str, r: Result<String, String>) -> Result<(), JobError> {
+            self.calls.lock().unwrap().push("finish");
+            self.inner.finish(id, o, r)
+        }
+        fn cancel(&self, id: &str) -> Result<Job, JobError> {
+            self.inner.cancel(id)
+        }
+        fn recover(&self) -> Result<(usize, usize), JobError> {
+            self.inner.recover()
+        }
+        fn release(&self, _: &[Claim]) -> Result<(), JobError> {
+            self.calls.lock().unwrap().push("release");
+            Ok(())
+        }
+        fn purge(&self, retention: Duration) -> Result<Vec<String>, JobError> {
+            self.inner.purge(retention)
+        }
+        fn put_file(&self, id: &str, name: &str, bytes: &[u8]) -> Result<(), JobError> {
+            self.inner.put_file(id, name, bytes)
+        }
+        fn file(&self, id: &str, name: &str) -> Result<Option<Vec<u8>>, JobError> {
+            self.inner.file(id, name)
+        }
+        fn ping(&self) -> bool {
+            false
+        }
+        fn shared(&self) -> bool {
+            true
+        }
+    }
+
+    /// Runs until told to stop.
+    struct Forever;
+
+    impl Executor for Forever {
+        fn run(&self, _: &Job, progress: &mut dyn FnMut(f64) -> bool) -> Result<String, String> {
+            while progress(0.5) {
+                std::thread::sleep(Duration::from_millis(5));
+            }
+            Err("cancelled".into())
+        }
+    }
+
+    /// A replica cut off from a shared store stops its jobs once their lease
+    /// has lapsed unrenewed, and hands them back instead of recording an
+    /// outcome (another replica may be running them by then).
+    #[test]
+    fn lapsed_leases_stop_the_computation_and_record_nothing() {
+        let dir =
+            std::env::temp_dir().join(format!("headneck-lease-test-{}", uuid::Uuid::new_v4()));
+        let store = Arc::new(Partitioned {
+            inner: SqliteStore::open(&dir).unwrap(),
+            calls: Mutex::new(Vec::new()),
+        });
+        let pool = Pool::start(
+            store.clone(),
+            Arc::new(Forever),
+            PoolConfig {
+                workers: 1,
+                max_queued: 10,
+                retention: Duration::from_secs(3600),
+                lease: Duration::from_millis(300),
+            },
+        )
+        .unwrap();
+        pool.submit("test", "{}").unwrap();
+        let t0 = Instant::now();
+        while store.calls.lock().unwrap().is_empty() {
+            assert!(
+                t0.elapsed() < Duration::from_secs(20),
+                "the job never stopped"
+            );
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        pool.shutdown();
+        assert_eq!(*store.calls.lock().unwrap(), ["release"]);
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }
