@@ -465,9 +465,9 @@ fn thirty_fits_on_three_replicas_run_exactly_once() {
          population 16, 12 generations, each replica with its default workers): \
          **1 replica: {one:.0} jobs/min; 3 replicas: {three:.0} jobs/min** \
          (jobs per replica {per:?}; every job ran exactly once). The three replicas share the \
-         same {cores} cores here, with three times the job workers, so the difference is more \
-         jobs in flight on the same hardware, not added hardware: this shows the queue is \
-         shared, not how far it scales across machines.\n\
+         same {cores} cores here (three times the job workers on the same hardware), so these \
+         figures show that the queue is shared, not how far it scales across machines; they \
+         vary by tens of percent from run to run.\n\
          <!-- scale-out:end -->"
     );
     println!("{block}");
