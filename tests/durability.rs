@@ -6,19 +6,8 @@ mod common;
 
 use std::time::{Duration, Instant};
 
-use common::server::Server;
-use headneck::model::Subject;
-use serde_json::{Value, json};
-
-fn trial(peak: f64, dur: f64) -> Value {
-    common::synthetic_trial(Subject::get(1).unwrap().tensed, peak, dur, 0.5, 1000.0)
-}
-
-fn body(generations: u32, seed: u64) -> String {
-    json!({"trials": [trial(150.0, 0.06), trial(180.0, 0.07), trial(200.0, 0.08)], "seed": seed,
-           "options": {"population": 16, "generations": generations}})
-    .to_string()
-}
+use common::{lab_fit_body, server::Server};
+use serde_json::Value;
 
 fn job(s: &Server, id: &str) -> Value {
     let (st, b) = s.request("GET", &format!("/v1/jobs/{id}"), None);
@@ -51,10 +40,10 @@ fn wait(s: &Server, id: &str, status: &str) -> Value {
 fn jobs_survive_kill_9() {
     let dir = std::env::temp_dir().join(format!("headneck-durable-{}", common::uuid_like()));
     let s = Server::start_with(&dir, &["--workers", "1"]);
-    let a = submit(&s, &body(3, 1));
+    let a = submit(&s, &lab_fit_body(3, 1));
     let done_a = wait(&s, &a, "succeeded");
-    let b = submit(&s, &body(400, 2));
-    let c = submit(&s, &body(3, 3));
+    let b = submit(&s, &lab_fit_body(400, 2));
+    let c = submit(&s, &lab_fit_body(3, 3));
     wait(&s, &b, "running");
     assert_eq!(job(&s, &c)["status"], "queued");
     s.kill9();

@@ -21,11 +21,8 @@ use std::{
 };
 
 use common::server::Server;
-use headneck::{
-    jobs::{Claim, JobStore, PgStore, Status},
-    model::Subject,
-};
-use serde_json::{Value, json};
+use headneck::jobs::{Claim, JobStore, PgStore, Status};
+use serde_json::Value;
 
 const NEEDS_PG: &str = "set HEADNECK_TEST_DATABASE_URL=postgres://… (a role that may create databases) to run the PostgreSQL tests";
 
@@ -87,21 +84,24 @@ fn claim(id: &str, token: &str) -> [Claim; 1] {
 #[test]
 #[cfg_attr(not(headneck_pg), ignore = "set HEADNECK_TEST_DATABASE_URL to run")]
 fn migrations_run_once_when_replicas_start_together() {
-    let db = Db::fresh();
-    let n = 6;
-    let barrier = Arc::new(Barrier::new(n));
-    let handles: Vec<_> = (0..n)
-        .map(|_| {
-            let (url, b) = (db.url.clone(), barrier.clone());
-            std::thread::spawn(move || {
-                b.wait();
-                PgStore::connect(&url).map(|_| ())
+    /// `n` stores connecting (and migrating) at the same instant.
+    fn start_together(url: &str, n: usize) {
+        let barrier = Arc::new(Barrier::new(n));
+        let handles: Vec<_> = (0..n)
+            .map(|_| {
+                let (url, b) = (url.to_string(), barrier.clone());
+                std::thread::spawn(move || {
+                    b.wait();
+                    PgStore::connect(&url).map(|_| ())
+                })
             })
-        })
-        .collect();
-    for h in handles {
-        h.join().unwrap().expect("every replica starts");
+            .collect();
+        for h in handles {
+            h.join().unwrap().expect("every replica starts");
+        }
     }
+    let db = Db::fresh();
+    start_together(&db.url, 6);
     // And again, on the migrated schema.
     PgStore::connect(&db.url).unwrap();
     let rows = db
@@ -109,7 +109,8 @@ fn migrations_run_once_when_replicas_start_together() {
         .query("SELECT version FROM headneck_migrations", &[])
         .unwrap();
     assert_eq!(rows.len(), 1, "each migration applied exactly once");
-    // Under REPEATABLE READ by default too (the migration sets its level).
+    // Under a REPEATABLE READ default too (the migration sets its level;
+    // at that level a plain transaction fails with "already exists").
     let db2 = Db::fresh();
     db2.client()
         .batch_execute(&format!(
@@ -117,21 +118,7 @@ fn migrations_run_once_when_replicas_start_together() {
             db2.name
         ))
         .unwrap();
-    let barrier = Arc::new(Barrier::new(n));
-    let handles: Vec<_> = (0..n)
-        .map(|_| {
-            let (url, b) = (db2.url.clone(), barrier.clone());
-            std::thread::spawn(move || {
-                b.wait();
-                PgStore::connect(&url).map(|_| ())
-            })
-        })
-        .collect();
-    for h in handles {
-        h.join()
-            .unwrap()
-            .expect("every replica starts under REPEATABLE READ");
-    }
+    start_together(&db2.url, 6);
 }
 
 #[test]
@@ -322,15 +309,7 @@ async fn a_lost_database_answers_503_and_the_service_drops_cleanly() {
 
 // ---- three replicas of the real binary ----
 
-fn trial(peak: f64, dur: f64) -> Value {
-    common::synthetic_trial(Subject::get(1).unwrap().tensed, peak, dur, 0.5, 1000.0)
-}
-
-fn fit_body(generations: u32, seed: u64) -> String {
-    json!({"trials": [trial(150.0, 0.06), trial(180.0, 0.07), trial(200.0, 0.08)], "seed": seed,
-           "options": {"population": 16, "generations": generations}})
-    .to_string()
-}
+use common::lab_fit_body as fit_body;
 
 fn replicas(db: &Db, n: usize, extra: &[&str]) -> Vec<Server> {
     let mut args = vec!["--database-url", db.url.as_str()];

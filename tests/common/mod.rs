@@ -173,3 +173,17 @@ pub fn synthetic_trial(
     serde_json::json!({"force": {"type": "half_sine", "peak": peak, "duration": pulse},
            "measured": {"t": tr.t, "angular_velocity": tr.angular_velocity}})
 }
+
+/// A fit request over three laboratory trials of subject 1 tensed
+/// (150/180/200 N half-sines of 60/70/80 ms, 0.5 s records at 1 kHz),
+/// population 16, `generations` generations.
+pub fn lab_fit_body(generations: u32, seed: u64) -> String {
+    let tensed = headneck::model::Subject::get(1).unwrap().tensed;
+    let trials: Vec<Value> = [(150.0, 0.06), (180.0, 0.07), (200.0, 0.08)]
+        .iter()
+        .map(|&(peak, dur)| synthetic_trial(tensed, peak, dur, 0.5, 1000.0))
+        .collect();
+    serde_json::json!({"trials": trials, "seed": seed,
+           "options": {"population": 16, "generations": generations}})
+    .to_string()
+}
