@@ -1,7 +1,7 @@
 # Multi-stage build of the release binary; slim runtime, non-root.
 FROM rust:1-slim-bookworm AS build
 WORKDIR /src
-COPY Cargo.toml Cargo.lock ./
+COPY Cargo.toml Cargo.lock build.rs ./
 COPY src ./src
 COPY benches ./benches
 COPY assets ./assets
