@@ -59,8 +59,8 @@ pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
     axum::serve(listener, app)
         .with_graceful_shutdown(shutdown_signal())
         .await?;
-    // Stop taking jobs; a job still running stays `running` in the store
-    // and is re-queued by the next start.
+    // Stop taking jobs; a job interrupted by the stop goes back to the queue
+    // (attempt not counted) for the next start or another replica.
     tokio::task::spawn_blocking(move || pool.shutdown()).await?;
     tracing::info!("headneck stopped");
     Ok(())

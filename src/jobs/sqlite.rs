@@ -253,6 +253,21 @@ impl JobStore for SqliteStore {
         Ok(gone)
     }
 
+    fn release(&self, claims: &[Claim]) -> Result<(), JobError> {
+        // One process: the job is ours; back to the queue, attempt uncounted.
+        self.with(|c| {
+            for cl in claims {
+                c.execute(
+                    "UPDATE jobs SET status = 'queued', progress = 0, attempts = MAX(attempts - 1, 0)
+                     WHERE id = ?1 AND status = 'running'",
+                    [&cl.id],
+                )
+                .map_err(db)?;
+            }
+            Ok(())
+        })
+    }
+
     fn put_file(&self, id: &str, name: &str, bytes: &[u8]) -> Result<(), JobError> {
         let dir = self.files.join(id);
         std::fs::create_dir_all(&dir)
@@ -333,6 +348,19 @@ mod tests {
         let a2 = s.get(&a.id).unwrap();
         assert_eq!(a2.status, Status::Failed);
         assert!(a2.error.unwrap().contains("3 times"));
+        // A graceful stop hands a job back, the attempt not counted.
+        let d = s.create("fit", "{}").unwrap();
+        // (a is failed, b queued: b is claimed first; hand it back.)
+        let cb = s.claim("me", LEASE).unwrap().unwrap();
+        assert_eq!((cb.id.as_str(), cb.attempts), (b.id.as_str(), 1));
+        s.release(&[Claim {
+            id: b.id.clone(),
+            token: "me".into(),
+        }])
+        .unwrap();
+        let b2 = s.get(&b.id).unwrap();
+        assert_eq!((b2.status, b2.attempts), (Status::Queued, 0));
+        s.cancel(&d.id).unwrap();
         // Cancel queued b; cancelling again is a conflict.
         assert_eq!(s.cancel(&b.id).unwrap().status, Status::Cancelled);
         assert!(matches!(
@@ -343,7 +371,7 @@ mod tests {
         let (list, total) = s.list(Some(Status::Failed), 10, 0).unwrap();
         assert_eq!((list.len(), total), (1, 1));
         std::thread::sleep(std::time::Duration::from_millis(2));
-        assert_eq!(s.purge(Duration::ZERO).unwrap().len(), 2);
+        assert_eq!(s.purge(Duration::ZERO).unwrap().len(), 3);
         let _ = std::fs::remove_dir_all(dir);
     }
 }

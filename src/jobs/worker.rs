@@ -84,6 +84,11 @@ struct Run {
     lost: bool,
     /// When the lease was last renewed (or claimed): a request sent then.
     renewed: Instant,
+    /// The computation's latest progress (f64 bits), written by the
+    /// heartbeat: a slow store never stalls the computation.
+    progress: Arc<AtomicU64>,
+    /// The progress last written to the store.
+    written: f64,
 }
 
 impl Pool {
@@ -195,8 +200,7 @@ impl Pool {
     }
 
     /// Stop taking jobs; running computations are told to stop and are
-    /// handed back to the queue (SQLite: stay `running`, re-queued by the
-    /// next start).
+    /// handed back to the queue, the attempt not counted.
     pub fn shutdown(&self) {
         self.stopping.store(true, Ordering::Relaxed);
         self.notify();
@@ -238,6 +242,7 @@ impl Pool {
             }
             let sent = Instant::now();
             let answer = self.store.heartbeat(&claims, self.config.lease);
+            self.write_progress();
             let Ok(mut runs) = self.runs.lock() else {
                 return;
             };
@@ -264,6 +269,28 @@ impl Pool {
                         r.stop.store(true, Ordering::Relaxed);
                     }
                 }
+            }
+        }
+    }
+
+    /// Write the progress of runs that moved since the last write.
+    fn write_progress(&self) {
+        let moved: Vec<(String, String, f64)> = match self.runs.lock() {
+            Ok(runs) => runs
+                .iter()
+                .filter_map(|(token, r)| {
+                    let p = f64::from_bits(r.progress.load(Ordering::Relaxed));
+                    (p != r.written).then(|| (token.clone(), r.id.clone(), p))
+                })
+                .collect(),
+            Err(_) => return,
+        };
+        for (token, id, p) in moved {
+            if self.store.progress(&id, p).is_ok()
+                && let Ok(mut runs) = self.runs.lock()
+                && let Some(r) = runs.get_mut(&token)
+            {
+                r.written = p;
             }
         }
     }
@@ -321,6 +348,7 @@ impl Pool {
 
     fn run_one(&self, executor: &dyn Executor, job: Job, token: String, claimed: Instant) {
         let stop = Arc::new(AtomicBool::new(false));
+        let progress_now = Arc::new(AtomicU64::new(0f64.to_bits()));
         if let Ok(mut runs) = self.runs.lock() {
             runs.insert(
                 token.clone(),
@@ -329,19 +357,18 @@ impl Pool {
                     stop: stop.clone(),
                     lost: false,
                     renewed: claimed,
+                    progress: progress_now.clone(),
+                    written: 0.0,
                 },
             );
         }
         self.running.fetch_add(1, Ordering::Relaxed);
         metrics::gauge!("headneck_jobs_running").increment(1.0);
         let started = Instant::now();
-        let mut last = Instant::now();
         let store = &self.store;
-        let id = job.id.clone();
         let mut progress = |p: f64| {
-            if last.elapsed() > Duration::from_millis(200) {
-                last = Instant::now();
-                let _ = store.progress(&id, p.clamp(0.0, 1.0));
+            if p.is_finite() {
+                progress_now.store(p.clamp(0.0, 1.0).to_bits(), Ordering::Relaxed);
             }
             !stop.load(Ordering::Relaxed) && !self.stopping.load(Ordering::Relaxed)
         };
