@@ -4,55 +4,29 @@
 
 mod common;
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use common::{lab_fit_body, server::Server};
-use serde_json::Value;
 
-fn job(s: &Server, id: &str) -> Value {
-    let (st, b) = s.request("GET", &format!("/v1/jobs/{id}"), None);
-    assert_eq!(st, 200, "{b}");
-    serde_json::from_str(&b).unwrap()
-}
-
-fn submit(s: &Server, body: &str) -> String {
-    let (st, b) = s.request("POST", "/v1/fits", Some(body));
-    assert_eq!(st, 202, "{b}");
-    serde_json::from_str::<Value>(&b).unwrap()["id"]
-        .as_str()
-        .unwrap()
-        .to_string()
-}
-
-fn wait(s: &Server, id: &str, status: &str) -> Value {
-    let deadline = Instant::now() + Duration::from_secs(180);
-    loop {
-        let j = job(s, id);
-        if j["status"] == status {
-            return j;
-        }
-        assert!(Instant::now() < deadline, "job {id} never {status}: {j}");
-        std::thread::sleep(Duration::from_millis(50));
-    }
-}
+const LONG: Duration = Duration::from_secs(180);
 
 #[test]
 fn jobs_survive_kill_9() {
     let dir = std::env::temp_dir().join(format!("headneck-durable-{}", common::uuid_like()));
     let s = Server::start_with(&dir, &["--workers", "1"]);
-    let a = submit(&s, &lab_fit_body(3, 1));
-    let done_a = wait(&s, &a, "succeeded");
-    let b = submit(&s, &lab_fit_body(400, 2));
-    let c = submit(&s, &lab_fit_body(3, 3));
-    wait(&s, &b, "running");
-    assert_eq!(job(&s, &c)["status"], "queued");
+    let a = s.submit("/v1/fits", &lab_fit_body(3, 1));
+    let done_a = s.wait_job(&a, "succeeded", LONG);
+    let b = s.submit("/v1/fits", &lab_fit_body(400, 2));
+    let c = s.submit("/v1/fits", &lab_fit_body(3, 3));
+    s.wait_job(&b, "running", LONG);
+    assert_eq!(s.job(&c)["status"], "queued");
     s.kill9();
 
     let s = Server::start_with(&dir, &["--workers", "1"]);
-    let done_b = wait(&s, &b, "succeeded");
+    let done_b = s.wait_job(&b, "succeeded", LONG);
     assert_eq!(done_b["attempts"], 2, "re-queued once after the kill");
-    wait(&s, &c, "succeeded");
-    let again_a = job(&s, &a);
+    s.wait_job(&c, "succeeded", LONG);
+    let again_a = s.job(&a);
     assert_eq!(
         again_a["result"], done_a["result"],
         "a finished job's result changed"

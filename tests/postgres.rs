@@ -22,7 +22,6 @@ use std::{
 
 use common::server::Server;
 use headneck::jobs::{Claim, JobStore, PgStore, Status};
-use serde_json::Value;
 
 const NEEDS_PG: &str = "set HEADNECK_TEST_DATABASE_URL=postgres://… (a role that may create databases) to run the PostgreSQL tests";
 
@@ -329,33 +328,6 @@ fn replicas(db: &Db, n: usize, extra: &[&str]) -> Vec<Server> {
     handles.into_iter().map(|h| h.join().unwrap()).collect()
 }
 
-fn submit(s: &Server, path: &str, body: &str) -> String {
-    let (st, b) = s.request("POST", path, Some(body));
-    assert_eq!(st, 202, "{b}");
-    serde_json::from_str::<Value>(&b).unwrap()["id"]
-        .as_str()
-        .unwrap()
-        .to_string()
-}
-
-fn job(s: &Server, id: &str) -> Value {
-    let (st, b) = s.request("GET", &format!("/v1/jobs/{id}"), None);
-    assert_eq!(st, 200, "{b}");
-    serde_json::from_str(&b).unwrap()
-}
-
-fn wait(s: &Server, id: &str, status: &str, within: Duration) -> Value {
-    let deadline = Instant::now() + within;
-    loop {
-        let j = job(s, id);
-        if j["status"] == status {
-            return j;
-        }
-        assert!(Instant::now() < deadline, "job {id} never {status}: {j}");
-        std::thread::sleep(Duration::from_millis(25));
-    }
-}
-
 /// The pid in the lease owner (`host:pid:suffix`) of job `id`.
 fn runner_pid(db: &Db, id: &str) -> Option<u32> {
     let owner: Option<String> = db
@@ -380,23 +352,12 @@ fn run_fleet(n_replicas: usize) -> (f64, Vec<usize>) {
     let fleet = replicas(&db, n_replicas, &[]);
     let t0 = Instant::now();
     let ids: Vec<String> = (0..30)
-        .map(|i| {
-            submit(
-                &fleet[i % n_replicas],
-                "/v1/fits",
-                &fit_body(12, i as u64 + 1),
-            )
-        })
+        .map(|i| fleet[i % n_replicas].submit("/v1/fits", &fit_body(12, i as u64 + 1)))
         .collect();
     let mut last = t0;
     for (i, id) in ids.iter().enumerate() {
         // Ask a different replica than the one it was submitted to.
-        let j = wait(
-            &fleet[(i + 1) % n_replicas],
-            id,
-            "succeeded",
-            Duration::from_secs(600),
-        );
+        let j = fleet[(i + 1) % n_replicas].wait_job(id, "succeeded", Duration::from_secs(600));
         assert_eq!(j["attempts"], 1, "job {id} ran more than once: {j}");
         last = last.max(Instant::now());
     }
@@ -471,8 +432,8 @@ fn a_killed_replicas_job_is_finished_by_another_after_the_lease() {
     let db = Db::fresh();
     let lease = 5.0;
     let mut fleet = replicas(&db, 3, &["--workers", "1", "--job-lease-seconds", "5"]);
-    let id = submit(&fleet[0], "/v1/fits", &fit_body(200, 5));
-    wait(&fleet[1], &id, "running", Duration::from_secs(60));
+    let id = fleet[0].submit("/v1/fits", &fit_body(200, 5));
+    fleet[1].wait_job(&id, "running", Duration::from_secs(60));
     let pid = runner_pid(&db, &id).expect("a running job has an owner");
     let k = fleet
         .iter()
@@ -489,7 +450,7 @@ fn a_killed_replicas_job_is_finished_by_another_after_the_lease() {
         )
         .unwrap()
         .get(0);
-    let done = wait(&fleet[0], &id, "succeeded", Duration::from_secs(600));
+    let done = fleet[0].wait_job(&id, "succeeded", Duration::from_secs(600));
     assert_eq!(done["attempts"], 2, "taken over once: {done}");
     let new_pid = runner_pid(&db, &id).unwrap();
     assert_ne!(new_pid, pid);
@@ -520,8 +481,8 @@ fn cancel_through_another_replica_stops_the_runner() {
     let _g = FLEET.lock().unwrap_or_else(|e| e.into_inner());
     let db = Db::fresh();
     let fleet = replicas(&db, 3, &["--workers", "1"]);
-    let id = submit(&fleet[0], "/v1/fits", &fit_body(1000, 6));
-    wait(&fleet[0], &id, "running", Duration::from_secs(60));
+    let id = fleet[0].submit("/v1/fits", &fit_body(1000, 6));
+    fleet[0].wait_job(&id, "running", Duration::from_secs(60));
     let pid = runner_pid(&db, &id).unwrap();
     let runner = fleet.iter().position(|s| s.pid() == pid).unwrap();
     let other = (runner + 1) % 3;
@@ -547,7 +508,7 @@ fn cancel_through_another_replica_stops_the_runner() {
         "runner stopped {:.0} ms after the cancel through another replica",
         t0.elapsed().as_secs_f64() * 1e3
     );
-    assert_eq!(job(&fleet[runner], &id)["status"], "cancelled");
+    assert_eq!(fleet[runner].job(&id)["status"], "cancelled");
     for s in fleet {
         assert!(s.terminate().success());
     }
@@ -561,8 +522,8 @@ fn any_replica_serves_any_jobs_result_files() {
     // Sweeps above 100 cells become jobs.
     let fleet = replicas(&db, 3, &["--max-grid-cells", "100"]);
     let body = r#"{"c7_deg":{"from":-20,"to":20,"steps":21},"oc_deg":{"from":-10,"to":10,"steps":11},"contact":{"plane":{"normal":[-1,0]}}}"#;
-    let id = submit(&fleet[0], "/v1/sweeps", body);
-    wait(&fleet[0], &id, "succeeded", Duration::from_secs(120));
+    let id = fleet[0].submit("/v1/sweeps", body);
+    fleet[0].wait_job(&id, "succeeded", Duration::from_secs(120));
     let mut seen = Vec::new();
     for s in &fleet {
         for name in ["fra.npy", "fla.npy", "ratio.npy"] {

@@ -240,17 +240,10 @@ impl JobStore for SqliteStore {
         })
     }
 
-    fn heartbeat(&self, claims: &[Claim], _lease: Duration) -> Result<Vec<String>, JobError> {
-        // One process: no leases to renew; report jobs cancelled meanwhile.
-        let mut gone = Vec::new();
-        for c in claims {
-            match self.get(&c.id) {
-                Ok(j) if j.status == Status::Running => {}
-                Ok(_) | Err(JobError::NotFound(_)) => gone.push(c.token.clone()),
-                Err(e) => return Err(e),
-            }
-        }
-        Ok(gone)
+    fn heartbeat(&self, _claims: &[Claim], _lease: Duration) -> Result<Vec<String>, JobError> {
+        // One process: no leases to renew, and a cancel can only come
+        // through this process's `Pool::cancel`, which stops the run itself.
+        Ok(Vec::new())
     }
 
     fn release(&self, claims: &[Claim]) -> Result<(), JobError> {

@@ -92,6 +92,36 @@ impl Server {
         (status, body)
     }
 
+    /// `POST path` that must answer 202; the job's id.
+    pub fn submit(&self, path: &str, body: &str) -> String {
+        let (st, b) = self.request("POST", path, Some(body));
+        assert_eq!(st, 202, "{b}");
+        serde_json::from_str::<serde_json::Value>(&b).unwrap()["id"]
+            .as_str()
+            .unwrap()
+            .to_string()
+    }
+
+    /// `GET /v1/jobs/{id}`.
+    pub fn job(&self, id: &str) -> serde_json::Value {
+        let (st, b) = self.request("GET", &format!("/v1/jobs/{id}"), None);
+        assert_eq!(st, 200, "{b}");
+        serde_json::from_str(&b).unwrap()
+    }
+
+    /// Poll job `id` until it has `status`, at most `within`.
+    pub fn wait_job(&self, id: &str, status: &str, within: Duration) -> serde_json::Value {
+        let deadline = Instant::now() + within;
+        loop {
+            let j = self.job(id);
+            if j["status"] == status {
+                return j;
+            }
+            assert!(Instant::now() < deadline, "job {id} never {status}: {j}");
+            std::thread::sleep(Duration::from_millis(25));
+        }
+    }
+
     /// The process id.
     pub fn pid(&self) -> u32 {
         self.child.id()
