@@ -11,7 +11,7 @@
 //! - [`model`] — anatomy and presets, subject joint parameters (Table II),
 //!   kinematics, the corrected equations of motion, admittances. Pure
 //!   functions on fixed-size types; no HTTP, runtime or storage.
-//! - [`sim`] — force profiles, the impact simulation (DOPRI5 behind a small
+//! - [`sim`] — force profiles, the impact simulation (DOP853 behind a small
 //!   trait, restarted at force breakpoints), kinematic injury metrics.
 //! - [`fit`] — the fitting objective, seeded differential evolution and
 //!   Levenberg–Marquardt, VAF and parameter intervals.

@@ -10,7 +10,10 @@
 
 use headneck::{
     model::{Anatomy, AnatomyParams, Configuration, Direction, HeadPoint, JointParams, Torso},
-    sim::{ForceProfile, ImpactSpec, Preload, Tolerances, simulate},
+    sim::{
+        Dopri5, ForceProfile, ImpactSpec, ImpactTrace, Preload, Tolerances, impact::sample_count,
+        simulate, simulate_with,
+    },
 };
 use serde_json::Value;
 
@@ -111,10 +114,28 @@ fn impact_traces_match_mujoco_scipy() {
     let fx: Value = serde_json::from_str(&text).unwrap();
     let scenarios = fx["scenarios"].as_array().unwrap();
     assert!(scenarios.len() >= 8);
+    // The default engine (DOP853) through `simulate`, and the crate's
+    // DOPRI5 that can be swapped in, each against the oracle.
+    for engine in ["DOP853", "DOPRI5"] {
+        let worst = match engine {
+            "DOP853" => compare_all(scenarios, |s| simulate(s, &|| false).unwrap()),
+            _ => compare_all(scenarios, |s| {
+                let times = (0..sample_count(s.duration, s.sample_rate) as usize)
+                    .map(|i| i as f64 / s.sample_rate)
+                    .collect();
+                let dopri = Dopri5 { tol: s.tolerances };
+                simulate_with(&dopri, s, times, &|| false).unwrap()
+            }),
+        };
+        println!("{engine}: worst difference from MuJoCo+SciPy: {worst:e} of peak");
+    }
+}
+
+fn compare_all(scenarios: &[Value], run: impl Fn(&ImpactSpec) -> ImpactTrace) -> f64 {
     let mut worst: f64 = 0.0;
     for s in scenarios {
         let name = s["name"].as_str().unwrap();
-        let tr = simulate(&spec(s), &|| false).unwrap();
+        let tr = run(&spec(s));
         let t = vecf(&s["t"]);
         assert_eq!(tr.t.len(), t.len(), "{name}: samples");
         for (a, b) in tr.t.iter().zip(&t) {
@@ -168,5 +189,5 @@ fn impact_traces_match_mujoco_scipy() {
             tr.stats.steps, tr.stats.evaluations
         );
     }
-    eprintln!("worst difference from MuJoCo+SciPy: {worst:e} of peak");
+    worst
 }

@@ -7,13 +7,13 @@ use std::time::{Duration, Instant};
 use nalgebra::{Vector2, Vector3};
 
 use super::{
+    dop853::Dop853,
     force::ForceProfile,
-    integrate::{Dopri5, IntegrateError, Integrator, Rhs, State, Stats, Tolerances},
+    integrate::{IntegrateError, Integrator, Rhs, State, Stats, Tolerances},
     metrics::{Metrics, kinematic_metrics},
 };
 use crate::model::{
-    Anatomy, Configuration, HeadPoint, JointParams, Pose, Torso,
-    dynamics::{Ldl3, coriolis, gravity_force, mass_matrix},
+    Anatomy, Configuration, HeadPoint, JointParams, Pose, Torso, dynamics::gravity_force,
 };
 
 /// How the posture is held before the load arrives.
@@ -90,44 +90,169 @@ pub enum SimError {
     Singular,
 }
 
-/// The impact's right-hand side.
+/// The impact's right-hand side, with every constant product of the
+/// equations of motion (MODEL.md §3) folded once per simulation, so an
+/// evaluation is two `sin_cos` calls and a few dozen flops (the 2-DOF
+/// fixed-torso case solves its 2×2 system directly).
 struct System<'a> {
-    spec: &'a ImpactSpec,
-    preload: Vector3<f64>,
+    force: &'a ForceProfile,
+    /// `H_zz + N_zz + m_H (h² + L²) + m_N L²/4` (`M11 = a + 2 b cos φ`).
+    a: f64,
+    /// `m_H h L`.
+    b: f64,
+    /// `H_zz + m_H h²` (`M22`, and `M12 = c + b cos φ`).
+    c: f64,
+    /// `(m_H + m_N/2) L`.
+    e: f64,
+    /// `m_H h`.
+    fh: f64,
+    /// `m_H + m_B + m_N` (sliding torso).
+    mt: f64,
+    g: f64,
+    l: f64,
+    h: f64,
+    point: HeadPoint,
+    joints: JointParams,
+    rest: (f64, f64),
+    /// Preload generalized force at C7 and OC (`G3 = 0`).
+    preload: [f64; 2],
     slide: bool,
 }
 
-impl System<'_> {
-    /// The trigonometry of the state's posture.
+/// The trigonometry of a state's posture: `(sin θ, cos θ, sin φ, cos φ,
+/// sin ψ, cos ψ)`.
+#[derive(Clone, Copy)]
+struct Trig {
+    st: f64,
+    ct: f64,
+    sp: f64,
+    cp: f64,
+    sps: f64,
+    cps: f64,
+}
+
+impl Trig {
     #[inline]
-    fn pose(&self, y: &State) -> Pose {
-        Pose::new(&Configuration {
-            theta: y[0],
-            phi: y[1],
-            x: if self.slide { y[2] } else { 0.0 },
-        })
+    fn of(y: &State) -> Trig {
+        let (st, ct) = y[0].sin_cos();
+        let (sp, cp) = y[1].sin_cos();
+        Trig {
+            st,
+            ct,
+            sp,
+            cp,
+            sps: st * cp + ct * sp,
+            cps: ct * cp - st * sp,
+        }
+    }
+}
+
+impl<'a> System<'a> {
+    fn new(spec: &'a ImpactSpec) -> System<'a> {
+        let an = &spec.anatomy;
+        let (m_h, m_n, l, h) = (an.m_h(), an.m_n(), an.l(), an.h());
+        let preload = match spec.preload {
+            Preload::Gravity => {
+                let g = gravity_force(an, &Pose::new(&spec.initial));
+                [-g[0], -g[1]]
+            }
+            Preload::None => [0.0, 0.0],
+        };
+        System {
+            force: &spec.force,
+            a: an.h_zz() + an.n_zz() + m_h * (h * h + l * l) + 0.25 * m_n * l * l,
+            b: m_h * h * l,
+            c: an.h_zz() + m_h * h * h,
+            e: (m_h + 0.5 * m_n) * l,
+            fh: m_h * h,
+            mt: m_h + an.m_b() + m_n,
+            g: an.g(),
+            l,
+            h,
+            point: spec.point,
+            joints: spec.joints,
+            rest: spec.rest,
+            preload,
+            slide: an.torso() == Torso::Sliding,
+        }
     }
 
-    /// Generalized accelerations `q̈ = M⁻¹ (Q − C)` at the state `y`
-    /// whose trigonometry is `pose`.
+    /// Generalized accelerations `q̈ = M⁻¹ (Q − C)` at time `t` and state
+    /// `y` whose trigonometry is `tr`; NaN where `M` is not positive
+    /// definite.
     #[inline]
-    fn qdd(&self, t: f64, y: &State, pose: &Pose) -> Vector3<f64> {
-        let s = self.spec;
-        let anat = &s.anatomy;
-        let qd = Vector3::new(y[3], y[4], if self.slide { y[5] } else { 0.0 });
-        let j = &s.joints;
-        let tau = Vector3::new(
-            -j.k_c7 * (y[0] - s.rest.0) - j.b_c7 * qd[0],
-            -j.k_oc * (y[1] - s.rest.1) - j.b_oc * qd[1],
-            0.0,
-        );
-        let f = s.force.at(t);
-        let jv = pose.point_jacobian(anat, &s.point);
-        let qf = jv.transpose() * f;
-        let rhs = qf + tau + gravity_force(anat, pose) + self.preload - coriolis(anat, pose, &qd);
-        match Ldl3::new(&mass_matrix(anat, pose)) {
-            Some(l) => l.solve(&rhs),
-            None => Vector3::repeat(f64::NAN),
+    fn qdd(&self, t: f64, y: &State, tr: &Trig) -> [f64; 3] {
+        self.qdd_force(t, y, tr).0
+    }
+
+    /// [`Self::qdd`] and the load `F(t)`, N.
+    #[inline]
+    fn qdd_force(&self, t: f64, y: &State, tr: &Trig) -> ([f64; 3], Vector2<f64>) {
+        let j = &self.joints;
+        let (td, pd) = (y[3], y[4]);
+        let psid = td + pd;
+        let f = self.force.at(t);
+        // Generalized force of the load, `J_vᵀ F` (offset `d` of the point
+        // from OC, `r` from C7).
+        let p = &self.point;
+        let dx = -self.h * tr.sps + tr.cps * p.x - tr.sps * p.y;
+        let dy = self.h * tr.cps + tr.sps * p.x + tr.cps * p.y;
+        let rx = dx - self.l * tr.st;
+        let ry = dy + self.l * tr.ct;
+        let gh = self.g * self.fh * tr.sps;
+        let k = self.b * tr.sp;
+        let r1 = -ry * f.x + rx * f.y - j.k_c7 * (y[0] - self.rest.0) - j.b_c7 * td
+            + self.g * self.e * tr.st
+            + gh
+            + self.preload[0]
+            - k * (td * td - psid * psid);
+        let r2 = -dy * f.x + dx * f.y - j.k_oc * (y[1] - self.rest.1) - j.b_oc * pd
+            + gh
+            + self.preload[1]
+            - k * td * td;
+        let m11 = self.a + 2.0 * self.b * tr.cp;
+        let m12 = self.c + self.b * tr.cp;
+        let m22 = self.c;
+        if self.slide {
+            let m13 = -(self.e * tr.ct + self.fh * tr.cps);
+            let m23 = -self.fh * tr.cps;
+            let r3 = f.x - (self.e * tr.st * td * td + self.fh * tr.sps * psid * psid);
+            // Cramer's rule with the symmetric adjugate: one division, and
+            // the cofactors computed side by side (a factorisation chains
+            // three divisions, and this is the latency every stage waits on).
+            let m33 = self.mt;
+            let c11 = m22 * m33 - m23 * m23;
+            let c12 = m13 * m23 - m12 * m33;
+            let c13 = m12 * m23 - m13 * m22;
+            let c22 = m11 * m33 - m13 * m13;
+            let c23 = m12 * m13 - m11 * m23;
+            let c33 = m11 * m22 - m12 * m12;
+            let det = m11 * c11 + m12 * c12 + m13 * c13;
+            // Positive definite (Sylvester): leading minors m11, c33, det.
+            let a = if m11 > 0.0 && c33 > 0.0 && det > 0.0 && det.is_finite() {
+                let inv = 1.0 / det;
+                [
+                    (c11 * r1 + c12 * r2 + c13 * r3) * inv,
+                    (c12 * r1 + c22 * r2 + c23 * r3) * inv,
+                    (c13 * r1 + c23 * r2 + c33 * r3) * inv,
+                ]
+            } else {
+                [f64::NAN; 3]
+            };
+            (a, f)
+        } else {
+            let det = m11 * m22 - m12 * m12;
+            if m11 > 0.0 && det > 0.0 && det.is_finite() {
+                let inv = 1.0 / det;
+                let a = [
+                    (m22 * r1 - m12 * r2) * inv,
+                    (m11 * r2 - m12 * r1) * inv,
+                    0.0,
+                ];
+                (a, f)
+            } else {
+                ([f64::NAN; 3], f)
+            }
         }
     }
 }
@@ -135,7 +260,7 @@ impl System<'_> {
 impl Rhs for System<'_> {
     #[inline]
     fn rhs(&self, t: f64, y: &State) -> State {
-        let a = self.qdd(t, y, &self.pose(y));
+        let a = self.qdd(t, y, &Trig::of(y));
         State::new(y[3], y[4], y[5], a[0], a[1], a[2])
     }
 }
@@ -185,18 +310,23 @@ pub fn simulate_at(
     times: Vec<f64>,
     cancel: &dyn Fn() -> bool,
 ) -> Result<ImpactTrace, SimError> {
+    let engine = Dop853 {
+        tol: spec.tolerances,
+    };
+    simulate_with(&engine, spec, times, cancel)
+}
+
+/// [`simulate_at`] on a given integrator (its own tolerances apply, not
+/// `spec.tolerances`).
+pub fn simulate_with(
+    engine: &impl Integrator,
+    spec: &ImpactSpec,
+    times: Vec<f64>,
+    cancel: &dyn Fn() -> bool,
+) -> Result<ImpactTrace, SimError> {
     let anat = &spec.anatomy;
     let q0 = spec.initial;
-    let slide = anat.torso() == Torso::Sliding;
-    let preload = match spec.preload {
-        Preload::Gravity => -gravity_force(anat, &Pose::new(&q0)),
-        Preload::None => Vector3::zeros(),
-    };
-    let sys = System {
-        spec,
-        preload,
-        slide,
-    };
+    let sys = System::new(spec);
     let n = times.len();
     let mut tr = ImpactTrace {
         t: times.clone(),
@@ -221,32 +351,56 @@ pub fn simulate_at(
             None
         }
     };
-    let mut singular = false;
-    let stats = Dopri5 {
-        tol: spec.tolerances,
-    }
-    .integrate(
+    // The integration only records the state at each sample; the
+    // accelerations are computed afterwards in one pass whose iterations
+    // are independent, so the processor overlaps them (evaluated inside
+    // the integration, each waited on the previous one's latency). The
+    // velocities wait in the trace's own columns (`φ̇` in
+    // `angular_acceleration`, `ẋ` in `force`) so that no state buffer is
+    // allocated.
+    let stats = engine.integrate(
         &sys,
         y0,
         &spec.force.breakpoints(),
         &times,
         &mut |i, y| {
-            let t = times[i];
-            let pose = sys.pose(y);
-            let qdd = sys.qdd(t, y, &pose);
-            singular |= !qdd.iter().all(|v| v.is_finite());
-            let a = com_acceleration(anat, y, &pose, &qdd);
-            let f = spec.force.at(t);
             tr.theta[i] = y[0];
             tr.phi[i] = y[1];
             tr.torso_x[i] = y[2];
-            tr.angular_velocity[i] = y[3] + y[4];
-            tr.angular_acceleration[i] = qdd[0] + qdd[1];
-            tr.linear_acceleration[i] = [a.x, a.y];
-            tr.force[i] = [f.x, f.y];
+            tr.angular_velocity[i] = y[3];
+            tr.angular_acceleration[i] = y[4];
+            tr.force[i][0] = y[5];
         },
         &stop,
     )?;
+    let mut singular = false;
+    for (i, &t) in times.iter().enumerate() {
+        let y = State::new(
+            tr.theta[i],
+            tr.phi[i],
+            tr.torso_x[i],
+            tr.angular_velocity[i],
+            tr.angular_acceleration[i],
+            tr.force[i][0],
+        );
+        let trig = Trig::of(&y);
+        let (qdd, f) = sys.qdd_force(t, &y, &trig);
+        singular |= !qdd.iter().all(|v| v.is_finite());
+        let pose = Pose {
+            s_theta: trig.st,
+            c_theta: trig.ct,
+            s_phi: trig.sp,
+            c_phi: trig.cp,
+            s_psi: trig.sps,
+            c_psi: trig.cps,
+            x: y[2],
+        };
+        let a = com_acceleration(anat, &y, &pose, &qdd.into());
+        tr.angular_velocity[i] = y[3] + y[4];
+        tr.angular_acceleration[i] = qdd[0] + qdd[1];
+        tr.linear_acceleration[i] = [a.x, a.y];
+        tr.force[i] = [f.x, f.y];
+    }
     if singular {
         return Err(SimError::Singular);
     }
@@ -270,5 +424,87 @@ impl ImpactTrace {
             Some(&self.angular_acceleration),
             Some(&lin),
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{
+        Direction, Subject,
+        dynamics::{Ldl3, coriolis, mass_matrix},
+    };
+
+    /// The folded right-hand side equals the model's own terms
+    /// (`M`, `C`, `G`, `J_vᵀ F`, springs, preload) solved by the LDLᵀ
+    /// factorisation, for both torso modes, at scattered states.
+    #[test]
+    fn folded_rhs_equals_the_model_terms() {
+        let mut worst: f64 = 0.0;
+        for anatomy in [Anatomy::human(), Anatomy::woodpecker()] {
+            let spec = ImpactSpec {
+                anatomy,
+                joints: Subject::get(3).unwrap().tensed,
+                initial: Configuration {
+                    theta: 0.2,
+                    phi: -0.3,
+                    x: 0.0,
+                },
+                rest: (0.05, -0.1),
+                preload: Preload::Gravity,
+                point: HeadPoint { x: 0.07, y: -0.04 },
+                force: ForceProfile::half_sine(
+                    300.0,
+                    0.02,
+                    0.001,
+                    Direction::new(-0.8, 0.3).unwrap(),
+                )
+                .unwrap(),
+                duration: 0.1,
+                sample_rate: 1000.0,
+                tolerances: Tolerances::default(),
+                time_limit: None,
+            };
+            let sys = System::new(&spec);
+            let an = &spec.anatomy;
+            let slide = an.torso() == Torso::Sliding;
+            let g0 = gravity_force(an, &Pose::new(&spec.initial));
+            for i in 0..200 {
+                let u = |k: u32| ((i * 7 + k as usize * 13) as f64 * 0.618_034).fract() - 0.5;
+                let y = State::new(
+                    2.0 * u(1),
+                    2.0 * u(2),
+                    if slide { 0.1 * u(3) } else { 0.0 },
+                    40.0 * u(4),
+                    40.0 * u(5),
+                    if slide { 3.0 * u(6) } else { 0.0 },
+                );
+                let t = 0.001 + 0.02 * (u(7) + 0.5);
+                let pose = Pose::new(&Configuration {
+                    theta: y[0],
+                    phi: y[1],
+                    x: y[2],
+                });
+                let qd = Vector3::new(y[3], y[4], y[5]);
+                let j = &spec.joints;
+                let tau = Vector3::new(
+                    -j.k_c7 * (y[0] - spec.rest.0) - j.b_c7 * y[3],
+                    -j.k_oc * (y[1] - spec.rest.1) - j.b_oc * y[4],
+                    0.0,
+                );
+                let q = pose.point_jacobian(an, &spec.point).transpose() * spec.force.at(t)
+                    + tau
+                    + gravity_force(an, &pose)
+                    - g0
+                    - coriolis(an, &pose, &qd);
+                let want = Ldl3::new(&mass_matrix(an, &pose)).unwrap().solve(&q);
+                let got = sys.qdd(t, &y, &Trig::of(&y));
+                for k in 0..3 {
+                    let scale = want.abs().max().max(1.0);
+                    worst = worst.max((got[k] - want[k]).abs() / scale);
+                }
+            }
+        }
+        assert!(worst < 1e-13, "{worst}");
     }
 }

@@ -1,15 +1,20 @@
 //! Time integration behind a small trait, so the engine can be swapped.
 //!
-//! The default engine is the adaptive Dormand–Prince 5(4) method (DOPRI5,
-//! 4th-order continuous extension for dense output) of the
-//! `differential-equations` crate. (Its DOP853 was tried first: its steps
-//! are accurate but its dense output is not — 7.5e-7 error on a unit
-//! oscillator at rtol 1e-10, against 6.5e-9 for DOPRI5; see the test
-//! below.) The driver here restarts it at every
-//! force breakpoint (where the load or its derivative jumps, MODEL.md §5),
-//! never lets a step cross one, and reads the state at the sample times
-//! from the dense output. The state is a fixed-size 6-vector: no heap
+//! Two engines implement [`Integrator`]; both restart at every force
+//! breakpoint (where the load or its derivative jumps, MODEL.md §5), never
+//! let a step cross one, and read the state at the sample times from
+//! their dense output. The state is a fixed-size 6-vector: no heap
 //! allocation per step.
+//!
+//! - [`super::dop853::Dop853`], the default: Dormand–Prince 8(5,3) with
+//!   its 7th-order dense output, written for this state (see there why).
+//! - [`Dopri5`]: the adaptive Dormand–Prince 5(4) method (4th-order
+//!   continuous extension) of the maintained `differential-equations`
+//!   crate, the engine of the first releases, kept as the swap-in and as
+//!   a cross-check (`tests/oracle_impacts.rs` runs every scenario on
+//!   both). The crate's own DOP853 was not used: its steps are accurate
+//!   but its dense output is not — 7.5e-7 error on a unit oscillator at
+//!   rtol 1e-10, against 6.5e-9 for its DOPRI5 and 3.2e-10 for ours.
 
 use differential_equations::{
     interpolate::Interpolation,
@@ -39,10 +44,11 @@ pub struct Tolerances {
 }
 
 impl Default for Tolerances {
-    /// `rtol = 1e-9`, `atol = 1e-11`: every trace of the MuJoCo/SciPy
-    /// oracle within 3.4e-7 of its peak (the target is 1e-6; rtol 1e-8
-    /// misses it at 1.3e-6, rtol 1e-10 reaches 7.6e-8 at 1.6× the steps),
-    /// about 330 steps for a 300 ms laboratory impact.
+    /// `rtol = 1e-9`, `atol = 1e-11`: with the default DOP853 every trace
+    /// of the MuJoCo/SciPy oracle is within 8.1e-8 of its peak (the target
+    /// is 1e-6; rtol 3e-9 gives 4.4e-7, rtol 1e-8 misses at 1.6e-6), in 95
+    /// steps for a 300 ms laboratory impact. (The crate's DOPRI5 at these
+    /// tolerances: 4.9e-7 in 327 steps.)
     fn default() -> Self {
         Tolerances {
             rtol: 1e-9,

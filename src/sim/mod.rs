@@ -1,12 +1,16 @@
 //! Impact simulation (MODEL.md §3, §5) and kinematic injury metrics
 //! (MODEL.md §7). Plain functions on plain types; no HTTP.
 
+pub mod dop853;
 pub mod force;
 pub mod impact;
 pub mod integrate;
 pub mod metrics;
 
+pub use dop853::Dop853;
 pub use force::{ForceError, ForceProfile};
-pub use impact::{ImpactSpec, ImpactTrace, Preload, SimError, simulate, simulate_at};
-pub use integrate::{Integrator, Tolerances};
+pub use impact::{
+    ImpactSpec, ImpactTrace, Preload, SimError, simulate, simulate_at, simulate_with,
+};
+pub use integrate::{Dopri5, Integrator, Tolerances};
 pub use metrics::{Metrics, Peak, damage, hic, kinematic_metrics};

@@ -475,7 +475,7 @@ fn prepare(req: &SimulationRequest, limits: &crate::config::Limits) -> ApiResult
         torso: anat.torso().name(),
         joints: [joints.k_c7, joints.k_oc, joints.b_c7, joints.b_oc],
         point: [point.x, point.y],
-        integrator: "adaptive Dormand–Prince 5(4) with dense output (differential-equations 0.7), restarted at force breakpoints",
+        integrator: "adaptive Dormand–Prince 8(5,3) (DOP853) with its 7th-order dense output, restarted at force breakpoints",
         rtol: tol.rtol,
         atol: tol.atol,
         steps: 0,

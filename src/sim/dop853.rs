@@ -1,0 +1,628 @@
+//! The Dormand–Prince 8(5,3) method with its 7th-order dense output
+//! (Hairer, Nørsett & Wanner, *Solving Ordinary Differential Equations I*,
+//! 2nd ed., §II.5 and §II.6, the method of their code DOP853), written
+//! here for the fixed-size state of the impact.
+//!
+//! Why our own engine: the `differential-equations` crate's DOPRI5 needs
+//! 2291 evaluations of the right-hand side for a 300 ms laboratory impact
+//! at rtol 1e-9, and each evaluation is a latency chain the processor
+//! cannot overlap; its DOP853 takes 95 steps but its dense output is only
+//! ~4th-order accurate (see `integrate.rs`). This engine keeps DOP853's
+//! steps and error control and gives the interpolant of the method's
+//! authors, with no heap allocation: every stage lives on the stack. The
+//! crate's DOPRI5 stays behind the same [`Integrator`] trait; tests check
+//! the two engines against each other and against the MuJoCo/SciPy oracle.
+//!
+//! Tableau: the coefficients published with DOP853 (the same numbers as in
+//! the `differential-equations` 0.7 tableau, `dorman_prince.rs`); each row
+//! of `A` sums to its node `c` and the `B` weights to 1 (tested).
+//!
+//! Step control as in DOP853: the 5th- and 3rd-order error estimates
+//! combined, `safe = 0.9`, step ratio within `[1/6, 3]`, no step growth
+//! right after a rejection, and the authors' initial-step heuristic.
+
+use super::integrate::{IntegrateError, Integrator, Rhs, State, Stats, Tolerances};
+
+/// Number of state components.
+const N: usize = 6;
+type V = [f64; N];
+
+const C: [f64; 16] = [
+    0.0,
+    0.05260015195876773,
+    0.0789002279381516,
+    0.1183503419072274,
+    0.2816496580927726,
+    0.3333333333333333,
+    0.25,
+    0.3076923076923077,
+    0.6512820512820513,
+    0.6,
+    0.8571428571428571,
+    1.0,
+    0.0,
+    0.1,
+    0.2,
+    0.7777777777777778,
+];
+const A1: [(usize, f64); 1] = [(0, 0.05260015195876773)];
+const A2: [(usize, f64); 2] = [(0, 0.0197250569845379), (1, 0.0591751709536137)];
+const A3: [(usize, f64); 2] = [(0, 0.02958758547680685), (2, 0.08876275643042054)];
+const A4: [(usize, f64); 3] = [
+    (0, 0.2413651341592667),
+    (2, -0.8845494793282861),
+    (3, 0.924834003261792),
+];
+const A5: [(usize, f64); 3] = [
+    (0, 0.037037037037037035),
+    (3, 0.17082860872947386),
+    (4, 0.12546768756682242),
+];
+const A6: [(usize, f64); 4] = [
+    (0, 0.037109375),
+    (3, 0.17025221101954405),
+    (4, 0.06021653898045596),
+    (5, -0.017578125),
+];
+const A7: [(usize, f64); 5] = [
+    (0, 0.03709200011850479),
+    (3, 0.17038392571223998),
+    (4, 0.10726203044637328),
+    (5, -0.015319437748624402),
+    (6, 0.008273789163814023),
+];
+const A8: [(usize, f64); 6] = [
+    (0, 0.6241109587160757),
+    (3, -3.3608926294469414),
+    (4, -0.868219346841726),
+    (5, 27.59209969944671),
+    (6, 20.154067550477894),
+    (7, -43.48988418106996),
+];
+const A9: [(usize, f64); 7] = [
+    (0, 0.47766253643826434),
+    (3, -2.4881146199716677),
+    (4, -0.590290826836843),
+    (5, 21.230051448181193),
+    (6, 15.279233632882423),
+    (7, -33.28821096898486),
+    (8, -0.020331201708508627),
+];
+const A10: [(usize, f64); 8] = [
+    (0, -0.9371424300859873),
+    (3, 5.186372428844064),
+    (4, 1.0914373489967295),
+    (5, -8.149787010746927),
+    (6, -18.52006565999696),
+    (7, 22.739487099350505),
+    (8, 2.4936055526796523),
+    (9, -3.0467644718982196),
+];
+const A11: [(usize, f64); 9] = [
+    (0, 2.273310147516538),
+    (3, -10.53449546673725),
+    (4, -2.0008720582248625),
+    (5, -17.9589318631188),
+    (6, 27.94888452941996),
+    (7, -2.8589982771350235),
+    (8, -8.87285693353063),
+    (9, 12.360567175794303),
+    (10, 0.6433927460157636),
+];
+const A13: [(usize, f64); 8] = [
+    (0, 0.056167502283047954),
+    (6, 0.25350021021662483),
+    (7, -0.2462390374708025),
+    (8, -0.12419142326381637),
+    (9, 0.15329179827876568),
+    (10, 0.00820105229563469),
+    (11, 0.007567897660545699),
+    (12, -0.008298),
+];
+const A14: [(usize, f64); 8] = [
+    (0, 0.03183464816350214),
+    (5, 0.028300909672366776),
+    (6, 0.053541988307438566),
+    (7, -0.05492374857139099),
+    (10, -0.00010834732869724932),
+    (11, 0.0003825710908356584),
+    (12, -0.00034046500868740456),
+    (13, 0.1413124436746325),
+];
+const A15: [(usize, f64); 8] = [
+    (0, -0.42889630158379194),
+    (5, -4.697621415361164),
+    (6, 7.683421196062599),
+    (7, 4.06898981839711),
+    (8, 0.3567271874552811),
+    (12, -0.0013990241651590145),
+    (13, 2.9475147891527724),
+    (14, -9.15095847217987),
+];
+const B: [(usize, f64); 8] = [
+    (0, 0.054293734116568765),
+    (5, 4.450312892752409),
+    (6, 1.8915178993145003),
+    (7, -5.801203960010585),
+    (8, 0.3111643669578199),
+    (9, -0.1521609496625161),
+    (10, 0.20136540080403034),
+    (11, 0.04471061572777259),
+];
+const BH: [(usize, f64); 3] = [
+    (0, 0.2440944881889764),
+    (8, 0.7338466882816118),
+    (11, 0.022058823529411766),
+];
+const ER: [(usize, f64); 8] = [
+    (0, 0.01312004499419488),
+    (5, -1.2251564463762044),
+    (6, -0.4957589496572502),
+    (7, 1.6643771824549864),
+    (8, -0.35032884874997366),
+    (9, 0.3341791187130175),
+    (10, 0.08192320648511571),
+    (11, -0.022355307863886294),
+];
+const D4: [(usize, f64); 12] = [
+    (0, -8.428938276109013),
+    (5, 0.5667149535193777),
+    (6, -3.0689499459498917),
+    (7, 2.38466765651207),
+    (8, 2.117034582445028),
+    (9, -0.871391583777973),
+    (10, 2.2404374302607883),
+    (11, 0.6315787787694688),
+    (12, -0.08899033645133331),
+    (13, 18.148505520854727),
+    (14, -9.194632392478356),
+    (15, -4.436036387594894),
+];
+const D5: [(usize, f64); 12] = [
+    (0, 10.427508642579134),
+    (5, 242.28349177525817),
+    (6, 165.20045171727028),
+    (7, -374.5467547226902),
+    (8, -22.113666853125306),
+    (9, 7.733432668472264),
+    (10, -30.674084731089398),
+    (11, -9.332130526430229),
+    (12, 15.697238121770845),
+    (13, -31.139403219565178),
+    (14, -9.35292435884448),
+    (15, 35.81684148639408),
+];
+const D6: [(usize, f64); 12] = [
+    (0, 19.985053242002433),
+    (5, -387.0373087493518),
+    (6, -189.17813819516758),
+    (7, 527.8081592054236),
+    (8, -11.57390253995963),
+    (9, 6.8812326946963),
+    (10, -1.0006050966910838),
+    (11, 0.7777137798053443),
+    (12, -2.778205752353508),
+    (13, -60.19669523126412),
+    (14, 84.32040550667716),
+    (15, 11.99229113618279),
+];
+const D7: [(usize, f64); 12] = [
+    (0, -25.69393346270375),
+    (5, -154.18974869023643),
+    (6, -231.5293791760455),
+    (7, 357.6391179106141),
+    (8, 93.40532418362432),
+    (9, -37.45832313645163),
+    (10, 104.0996495089623),
+    (11, 29.8402934266605),
+    (12, -43.53345659001114),
+    (13, 96.32455395918828),
+    (14, -39.17726167561544),
+    (15, -149.72683625798564),
+];
+
+/// DOP853 with dense output, on the stack.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Dop853 {
+    /// Tolerances.
+    pub tol: Tolerances,
+}
+
+/// `y + h Σ a_j k_j` over the listed stages.
+#[inline(always)]
+fn stage<const M: usize>(y: &V, h: f64, k: &[V; 16], row: &[(usize, f64); M]) -> V {
+    let mut out = [0.0; N];
+    for i in 0..N {
+        let mut s = 0.0;
+        for &(j, a) in row {
+            s += a * k[j][i];
+        }
+        out[i] = y[i] + h * s;
+    }
+    out
+}
+
+/// `Σ w_j k_j` over the listed stages.
+#[inline(always)]
+fn comb<const M: usize>(k: &[V; 16], row: &[(usize, f64); M]) -> V {
+    let mut out = [0.0; N];
+    for i in 0..N {
+        let mut s = 0.0;
+        for &(j, w) in row {
+            s += w * k[j][i];
+        }
+        out[i] = s;
+    }
+    out
+}
+
+#[inline(always)]
+fn eval<F: Rhs>(f: &F, t: f64, y: &V, evaluations: &mut usize) -> V {
+    *evaluations += 1;
+    f.rhs(t, &State::from(*y)).into()
+}
+
+/// The dense output of one step: `y(t₀ + s h)` for `s ∈ [0, 1]`.
+struct Dense {
+    t0: f64,
+    h: f64,
+    r: [V; 8],
+}
+
+impl Dense {
+    #[inline]
+    fn at(&self, t: f64) -> V {
+        let s = (t - self.t0) / self.h;
+        let s1 = 1.0 - s;
+        let r = &self.r;
+        let mut y = [0.0; N];
+        for i in 0..N {
+            let conpar = r[4][i] + s * (r[5][i] + s1 * (r[6][i] + s * r[7][i]));
+            y[i] = r[0][i] + s * (r[1][i] + s1 * (r[2][i] + s * (r[3][i] + s1 * conpar)));
+        }
+        y
+    }
+}
+
+/// Weighted squared norm `Σ (v_i / sk_i)²`.
+#[inline]
+fn sq(v: &V, sk: &V) -> f64 {
+    let mut s = 0.0;
+    for i in 0..N {
+        let x = v[i] / sk[i];
+        s += x * x;
+    }
+    s
+}
+
+impl Dop853 {
+    /// The authors' initial step for a piece starting at `(t, y)` with
+    /// derivative `f0`, at most `hmax`.
+    fn initial_step<F: Rhs>(&self, f: &F, t: f64, y: &V, f0: &V, hmax: f64, ev: &mut usize) -> f64 {
+        let (rtol, atol) = (self.tol.rtol, self.tol.atol);
+        let mut sk = [0.0; N];
+        for i in 0..N {
+            sk[i] = atol + rtol * y[i].abs();
+        }
+        let dnf = sq(f0, &sk);
+        let dny = sq(y, &sk);
+        let mut h = if dnf <= 1e-10 || dny <= 1e-10 {
+            1e-6
+        } else {
+            (dny / dnf).sqrt() * 0.01
+        };
+        h = h.min(hmax);
+        let mut y1 = [0.0; N];
+        for i in 0..N {
+            y1[i] = y[i] + h * f0[i];
+        }
+        let f1 = eval(f, t + h, &y1, ev);
+        let mut d = [0.0; N];
+        for i in 0..N {
+            d[i] = f1[i] - f0[i];
+        }
+        let der2 = sq(&d, &sk).sqrt() / h;
+        let der12 = der2.abs().max(dnf.sqrt());
+        let h1 = if der12 <= 1e-15 {
+            (h * 1e-3).max(1e-6)
+        } else {
+            (0.01 / der12).powf(1.0 / 8.0)
+        };
+        (100.0 * h).min(h1).min(hmax)
+    }
+}
+
+impl Integrator for Dop853 {
+    fn integrate<F: Rhs>(
+        &self,
+        f: &F,
+        y0: State,
+        breaks: &[f64],
+        times: &[f64],
+        out: &mut dyn FnMut(usize, &State),
+        stop: &dyn Fn() -> Option<&'static str>,
+    ) -> Result<Stats, IntegrateError> {
+        const SAFE: f64 = 0.9;
+        // Step ratio bounds: h_new / h ∈ [1/6, 1/0.333].
+        const FAC_MIN: f64 = 1.0 / 0.333;
+        const FAC_MAX: f64 = 1.0 / 6.0;
+        let Some(&t_end) = times.last() else {
+            return Ok(Stats::default());
+        };
+        let (rtol, atol) = (self.tol.rtol, self.tol.atol);
+        let mut stats = Stats::default();
+        let mut ev = 0usize;
+        let mut y: V = y0.into();
+        let mut next = 0;
+        while next < times.len() && times[next] <= 0.0 {
+            out(next, &State::from(y));
+            next += 1;
+        }
+        let mut a = 0.0;
+        // Piece ends: breakpoints strictly inside (0, t_end), then t_end
+        // (no allocation: walk `breaks`, which is sorted).
+        let mut bi = 0;
+        loop {
+            while bi < breaks.len() && !(breaks[bi] > a && breaks[bi] < t_end) {
+                bi += 1;
+            }
+            let b = if bi < breaks.len() { breaks[bi] } else { t_end };
+            if b <= a {
+                break;
+            }
+            stats.pieces += 1;
+            let mut k = [[0.0; N]; 16];
+            k[0] = eval(f, a, &y, &mut ev);
+            let mut t = a;
+            let mut h = self.initial_step(f, t, &y, &k[0], b - a, &mut ev);
+            let mut rejected = false;
+            loop {
+                let left = b - t;
+                if left <= 8.0 * f64::EPSILON * b.abs() {
+                    break;
+                }
+                if t + 1.01 * h >= b {
+                    h = left;
+                }
+                if 0.1 * h.abs() <= t.abs() * f64::EPSILON {
+                    return Err(IntegrateError::Failed {
+                        t,
+                        reason: "the step size became too small".into(),
+                    });
+                }
+                stats.steps += 1;
+                if stats.steps > self.tol.max_steps {
+                    return Err(IntegrateError::TooManySteps(self.tol.max_steps));
+                }
+                if stats.steps % 64 == 0
+                    && let Some(reason) = stop()
+                {
+                    return Err(IntegrateError::Stopped(reason));
+                }
+                k[1] = eval(f, t + C[1] * h, &stage(&y, h, &k, &A1), &mut ev);
+                k[2] = eval(f, t + C[2] * h, &stage(&y, h, &k, &A2), &mut ev);
+                k[3] = eval(f, t + C[3] * h, &stage(&y, h, &k, &A3), &mut ev);
+                k[4] = eval(f, t + C[4] * h, &stage(&y, h, &k, &A4), &mut ev);
+                k[5] = eval(f, t + C[5] * h, &stage(&y, h, &k, &A5), &mut ev);
+                k[6] = eval(f, t + C[6] * h, &stage(&y, h, &k, &A6), &mut ev);
+                k[7] = eval(f, t + C[7] * h, &stage(&y, h, &k, &A7), &mut ev);
+                k[8] = eval(f, t + C[8] * h, &stage(&y, h, &k, &A8), &mut ev);
+                k[9] = eval(f, t + C[9] * h, &stage(&y, h, &k, &A9), &mut ev);
+                k[10] = eval(f, t + C[10] * h, &stage(&y, h, &k, &A10), &mut ev);
+                let t_new = if h == left { b } else { t + h };
+                k[11] = eval(f, t_new, &stage(&y, h, &k, &A11), &mut ev);
+                let inc = comb(&k, &B);
+                let mut y_new = [0.0; N];
+                for i in 0..N {
+                    y_new[i] = y[i] + h * inc[i];
+                }
+                // Error: the 5th-order estimate, damped by the 3rd-order one.
+                let e5 = comb(&k, &ER);
+                let e3b = comb(&k, &BH);
+                let mut sk = [0.0; N];
+                let mut e3 = [0.0; N];
+                for i in 0..N {
+                    sk[i] = atol + rtol * y[i].abs().max(y_new[i].abs());
+                    e3[i] = inc[i] - e3b[i];
+                }
+                let err5 = sq(&e5, &sk);
+                let err3 = sq(&e3, &sk);
+                let mut deno = err5 + 0.01 * err3;
+                if deno <= 0.0 {
+                    deno = 1.0;
+                }
+                let err = h.abs() * err5 * (1.0 / (N as f64 * deno)).sqrt();
+                if !err.is_finite() || !y_new.iter().all(|v| v.is_finite()) {
+                    return Err(IntegrateError::Failed {
+                        t,
+                        reason: "the state became non-finite".into(),
+                    });
+                }
+                let fac11 = err.powf(1.0 / 8.0);
+                if err <= 1.0 {
+                    // Accepted: the derivative at the new point (the next
+                    // step's first stage), then the dense output if a
+                    // sample falls inside this step.
+                    k[12] = eval(f, t_new, &y_new, &mut ev);
+                    let wants = next < times.len() && times[next] < t_new && times[next] < b;
+                    if wants {
+                        k[13] = eval(f, t + C[13] * h, &stage(&y, h, &k, &A13), &mut ev);
+                        k[14] = eval(f, t + C[14] * h, &stage(&y, h, &k, &A14), &mut ev);
+                        k[15] = eval(f, t + C[15] * h, &stage(&y, h, &k, &A15), &mut ev);
+                        let (d4, d5, d6, d7) =
+                            (comb(&k, &D4), comb(&k, &D5), comb(&k, &D6), comb(&k, &D7));
+                        let mut r = [[0.0; N]; 8];
+                        for i in 0..N {
+                            let ydiff = y_new[i] - y[i];
+                            let bspl = h * k[0][i] - ydiff;
+                            r[0][i] = y[i];
+                            r[1][i] = ydiff;
+                            r[2][i] = bspl;
+                            r[3][i] = ydiff - h * k[12][i] - bspl;
+                            r[4][i] = h * d4[i];
+                            r[5][i] = h * d5[i];
+                            r[6][i] = h * d6[i];
+                            r[7][i] = h * d7[i];
+                        }
+                        let dense = Dense { t0: t, h, r };
+                        while next < times.len() && times[next] < t_new && times[next] < b {
+                            out(next, &State::from(dense.at(times[next])));
+                            next += 1;
+                        }
+                    }
+                    while next < times.len() && times[next] == t_new && t_new < b {
+                        out(next, &State::from(y_new));
+                        next += 1;
+                    }
+                    let mut fac = (fac11 / SAFE).clamp(FAC_MAX, FAC_MIN);
+                    if rejected {
+                        fac = fac.max(1.0);
+                    }
+                    k[0] = k[12];
+                    y = y_new;
+                    t = t_new;
+                    h /= fac;
+                    rejected = false;
+                } else {
+                    h /= FAC_MIN.min(fac11 / SAFE);
+                    rejected = true;
+                }
+            }
+            while next < times.len() && times[next] <= b {
+                out(next, &State::from(y));
+                next += 1;
+            }
+            a = b;
+        }
+        stats.evaluations = ev;
+        Ok(stats)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_tableau_is_consistent() {
+        fn sum<const M: usize>(row: &[(usize, f64); M]) -> f64 {
+            row.iter().map(|&(_, a)| a).sum()
+        }
+        let rows: [(usize, f64); 14] = [
+            (1, sum(&A1)),
+            (2, sum(&A2)),
+            (3, sum(&A3)),
+            (4, sum(&A4)),
+            (5, sum(&A5)),
+            (6, sum(&A6)),
+            (7, sum(&A7)),
+            (8, sum(&A8)),
+            (9, sum(&A9)),
+            (10, sum(&A10)),
+            (11, sum(&A11)),
+            (13, sum(&A13)),
+            (14, sum(&A14)),
+            (15, sum(&A15)),
+        ];
+        for (i, s) in rows {
+            assert!((s - C[i]).abs() < 1e-14, "row {i}: {s} vs {}", C[i]);
+        }
+        assert!((sum(&B) - 1.0).abs() < 1e-15);
+        assert!((sum(&BH) - 1.0).abs() < 1e-15);
+        assert!(sum(&ER).abs() < 1e-15);
+        for d in [sum(&D4), sum(&D5), sum(&D6), sum(&D7)] {
+            assert!(d.abs() < 1e-12, "{d}");
+        }
+    }
+
+    /// Undamped unit oscillator: closed form `x = cos t`.
+    struct Osc;
+    impl Rhs for Osc {
+        fn rhs(&self, _t: f64, y: &State) -> State {
+            let mut d = State::zeros();
+            d[0] = y[3];
+            d[3] = -y[0];
+            d
+        }
+    }
+
+    fn oscillate(engine: &impl Integrator, breaks: &[f64]) -> (f64, Stats) {
+        let mut y0 = State::zeros();
+        y0[0] = 1.0;
+        let times: Vec<f64> = (0..=1000).map(|i| i as f64 * 0.01).collect();
+        let mut worst: f64 = 0.0;
+        let mut seen = 0;
+        let stats = engine
+            .integrate(
+                &Osc,
+                y0,
+                breaks,
+                &times,
+                &mut |i, y| {
+                    assert_eq!(i, seen);
+                    seen += 1;
+                    worst = worst.max((y[0] - times[i].cos()).abs());
+                },
+                &|| None,
+            )
+            .unwrap();
+        assert_eq!(seen, times.len());
+        (worst, stats)
+    }
+
+    /// The dense output is as accurate as the steps: at rtol 1e-10 the
+    /// sampled trace stays within 1e-9 of the closed form over 10 s
+    /// (the crate's DOPRI5: 2e-8, its DOP853: 7.5e-7).
+    #[test]
+    fn dense_output_keeps_the_steps_accuracy() {
+        let tol = Tolerances {
+            rtol: 1e-10,
+            atol: 1e-12,
+            ..Tolerances::default()
+        };
+        let (worst, stats) = oscillate(&Dop853 { tol }, &[0.5, 3.3333, 7.0]);
+        assert!(worst < 1e-9, "{worst:e}");
+        assert_eq!(stats.pieces, 4);
+        // Tighter tolerance, smaller error: the interpolant converges.
+        let tol = Tolerances {
+            rtol: 1e-12,
+            atol: 1e-14,
+            ..Tolerances::default()
+        };
+        let (fine, _) = oscillate(&Dop853 { tol }, &[]);
+        assert!(fine < worst / 10.0, "{fine:e} vs {worst:e}");
+    }
+
+    #[test]
+    fn step_limit_and_stop_are_honoured() {
+        let mut y0 = State::zeros();
+        y0[0] = 1.0;
+        let times = [0.0, 1000.0];
+        let tol = Tolerances {
+            max_steps: 10,
+            ..Tolerances::default()
+        };
+        let e = Dop853 { tol }.integrate(&Osc, y0, &[], &times, &mut |_, _| {}, &|| None);
+        assert_eq!(e, Err(IntegrateError::TooManySteps(10)));
+        let e = Dop853::default()
+            .integrate(&Osc, y0, &[], &times, &mut |_, _| {}, &|| Some("cancelled"));
+        assert_eq!(e, Err(IntegrateError::Stopped("cancelled")));
+    }
+
+    /// A state that blows up is an error, not a trace of NaN.
+    #[test]
+    fn a_diverging_state_is_an_error() {
+        struct Blow;
+        impl Rhs for Blow {
+            fn rhs(&self, _t: f64, y: &State) -> State {
+                let mut d = State::zeros();
+                d[0] = y[0] * y[0];
+                d
+            }
+        }
+        let mut y0 = State::zeros();
+        y0[0] = 1.0;
+        let e = Dop853::default().integrate(&Blow, y0, &[], &[0.0, 2.0], &mut |_, _| {}, &|| None);
+        assert!(matches!(e, Err(IntegrateError::Failed { .. })), "{e:?}");
+    }
+}
