@@ -329,7 +329,7 @@ pub fn simulate_with(
     let sys = System::new(spec);
     let n = times.len();
     let mut tr = ImpactTrace {
-        t: times.clone(),
+        t: Vec::new(),
         theta: vec![0.0; n],
         phi: vec![0.0; n],
         torso_x: vec![0.0; n],
@@ -405,6 +405,7 @@ pub fn simulate_with(
         return Err(SimError::Singular);
     }
     tr.stats = stats;
+    tr.t = times;
     Ok(tr)
 }
 

@@ -24,8 +24,9 @@ MODEL.md section 3 (math.sin/cos, explicit adjugate solve of the symmetric
 tools/peer/impact_peers.py (make_rhs) is a closure over that module's single
 fixed scenario (joints, peak, duration) and importing the module loads its
 fixture, so it cannot be reused for other joints or pulses.  Methods: DOP853
-(the peer of the Rust DOPRI5 at the same tolerances) and RK45 (SciPy's
-Dormand-Prince 5(4), the same tableau family as the Rust integrator).
+(the same method as the Rust DOP853, at the same tolerances) and RK45
+(SciPy's Dormand-Prince 5(4), the method of the crate engine the Rust
+service can swap in).
 
 (1) best of N (--repeat, default 10) wall time per evaluation -> evaluations/s.
 (2) scipy.optimize.differential_evolution on the same objective (DOP853 by
@@ -38,9 +39,9 @@ Before timing, the RHS is checked against MuJoCo's qacc through the oracle
 (tools/oracle/gen_impacts.Sim) at random states (not timed), and the
 objective at the subject-2 parameters is checked to be 0.
 
-Compared with: the Rust objective of benches/fit.rs (DOPRI5, rtol 1e-9 /
-atol 1e-11, restarted at the pulse end; 696 us per evaluation on one core =
-1437 evaluations/s as measured by the project; --rust-us to change), shown
+Compared with: the Rust objective of benches/fit.rs (DOP853, rtol 1e-9 /
+atol 1e-11, restarted at the pulse end; 425 us per evaluation on one core =
+2350 evaluations/s as measured by the project; --rust-us to change), shown
 as the ratio SciPy time / Rust time.
 
 Run:  python3 tools/peer/fit_peer.py [--repeat 10] [--de-method DOP853] [--json]
@@ -76,7 +77,7 @@ SUBJECT2_TENSED = (20.28, 30.10, 2.854, 3.048)
 EVAL_AT = (20.0, 30.0, 2.8, 3.0)
 RTOL, ATOL = 1e-9, 1e-11
 BOUNDS = [(0.0, 1000.0), (0.0, 1000.0), (0.0, 30.0), (0.0, 30.0)]
-RUST_US = 696.0
+RUST_US = 425.0
 
 # split index per trial: TS[i] == pulse end exactly (0.06 = 120/2000 etc.)
 SPLITS = []
@@ -221,7 +222,7 @@ def main():
     ap.add_argument("--de-popsize", type=int, default=4)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--rust-us", type=float, default=RUST_US,
-                    help="Rust us per evaluation for the ratio column (default 696)")
+                    help="Rust us per evaluation for the ratio column (default 425)")
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args()
     out = sys.stderr if a.json else sys.stdout
