@@ -256,10 +256,20 @@ fn comb<const M: usize>(k: &[V; 16], row: &[(usize, f64); M]) -> V {
     out
 }
 
+/// Counts the evaluations and keeps their times inside the current piece
+/// `[lo, hi]`: a load that jumps at a breakpoint (a trace's first and last
+/// sample) is evaluated on this piece's side of the jump, not the next
+/// one's, at the piece's ends too.
+struct Evals {
+    n: usize,
+    lo: f64,
+    hi: f64,
+}
+
 #[inline(always)]
-fn eval<F: Rhs>(f: &F, t: f64, y: &V, evaluations: &mut usize) -> V {
-    *evaluations += 1;
-    f.rhs(t, &State::from(*y)).into()
+fn eval<F: Rhs>(f: &F, t: f64, y: &V, ev: &mut Evals) -> V {
+    ev.n += 1;
+    f.rhs(t.max(ev.lo).min(ev.hi), &State::from(*y)).into()
 }
 
 /// The dense output of one step: `y(t₀ + s h)` for `s ∈ [0, 1]`.
@@ -298,7 +308,7 @@ fn sq(v: &V, sk: &V) -> f64 {
 impl Dop853 {
     /// The authors' initial step for a piece starting at `(t, y)` with
     /// derivative `f0`, at most `hmax`.
-    fn initial_step<F: Rhs>(&self, f: &F, t: f64, y: &V, f0: &V, hmax: f64, ev: &mut usize) -> f64 {
+    fn initial_step<F: Rhs>(&self, f: &F, t: f64, y: &V, f0: &V, hmax: f64, ev: &mut Evals) -> f64 {
         let (rtol, atol) = (self.tol.rtol, self.tol.atol);
         let mut sk = [0.0; N];
         for i in 0..N {
@@ -344,14 +354,18 @@ impl Integrator for Dop853 {
     ) -> Result<Stats, IntegrateError> {
         const SAFE: f64 = 0.9;
         // Step ratio bounds: h_new / h ∈ [1/6, 1/0.333].
-        const FAC_MIN: f64 = 1.0 / 0.333;
-        const FAC_MAX: f64 = 1.0 / 6.0;
+        const FAC_SHRINK: f64 = 1.0 / 0.333;
+        const FAC_GROW: f64 = 1.0 / 6.0;
         let Some(&t_end) = times.last() else {
             return Ok(Stats::default());
         };
         let (rtol, atol) = (self.tol.rtol, self.tol.atol);
         let mut stats = Stats::default();
-        let mut ev = 0usize;
+        let mut ev = Evals {
+            n: 0,
+            lo: 0.0,
+            hi: t_end,
+        };
         let mut y: V = y0.into();
         let mut next = 0;
         while next < times.len() && times[next] <= 0.0 {
@@ -372,6 +386,9 @@ impl Integrator for Dop853 {
             }
             stats.pieces += 1;
             let mut k = [[0.0; N]; 16];
+            // Breakpoints are approached from inside the piece.
+            ev.lo = if a > 0.0 { a.next_up() } else { a };
+            ev.hi = if b < t_end { b.next_down() } else { b };
             k[0] = eval(f, a, &y, &mut ev);
             let mut t = a;
             let mut h = self.initial_step(f, t, &y, &k[0], b - a, &mut ev);
@@ -381,14 +398,16 @@ impl Integrator for Dop853 {
                 if left <= 8.0 * f64::EPSILON * b.abs() {
                     break;
                 }
-                if t + 1.01 * h >= b {
-                    h = left;
-                }
+                // The step-size floor applies to the controller's step, not
+                // to a short last step that only closes the piece.
                 if 0.1 * h.abs() <= t.abs() * f64::EPSILON {
                     return Err(IntegrateError::Failed {
                         t,
                         reason: "the step size became too small".into(),
                     });
+                }
+                if t + 1.01 * h >= b {
+                    h = left;
                 }
                 stats.steps += 1;
                 if stats.steps > self.tol.max_steps {
@@ -431,12 +450,14 @@ impl Integrator for Dop853 {
                 if deno <= 0.0 {
                     deno = 1.0;
                 }
-                let err = h.abs() * err5 * (1.0 / (N as f64 * deno)).sqrt();
+                let mut err = h.abs() * err5 * (1.0 / (N as f64 * deno)).sqrt();
                 if !err.is_finite() || !y_new.iter().all(|v| v.is_finite()) {
-                    return Err(IntegrateError::Failed {
-                        t,
-                        reason: "the state became non-finite".into(),
-                    });
+                    // A trial step too long for the dynamics (the initial
+                    // heuristic can propose a whole pulse: a half-sine is
+                    // zero at both ends) is rejected and shrunk like any
+                    // other; a state that truly diverges ends at the
+                    // step-size floor above.
+                    err = f64::INFINITY;
                 }
                 let fac11 = err.powf(1.0 / 8.0);
                 if err <= 1.0 {
@@ -444,6 +465,12 @@ impl Integrator for Dop853 {
                     // step's first stage), then the dense output if a
                     // sample falls inside this step.
                     k[12] = eval(f, t_new, &y_new, &mut ev);
+                    if !k[12].iter().all(|v| v.is_finite()) {
+                        return Err(IntegrateError::Failed {
+                            t: t_new,
+                            reason: "the state became non-finite".into(),
+                        });
+                    }
                     let wants = next < times.len() && times[next] < t_new && times[next] < b;
                     if wants {
                         k[13] = eval(f, t + C[13] * h, &stage(&y, h, &k, &A13), &mut ev);
@@ -474,7 +501,7 @@ impl Integrator for Dop853 {
                         out(next, &State::from(y_new));
                         next += 1;
                     }
-                    let mut fac = (fac11 / SAFE).clamp(FAC_MAX, FAC_MIN);
+                    let mut fac = (fac11 / SAFE).clamp(FAC_GROW, FAC_SHRINK);
                     if rejected {
                         fac = fac.max(1.0);
                     }
@@ -484,7 +511,7 @@ impl Integrator for Dop853 {
                     h /= fac;
                     rejected = false;
                 } else {
-                    h /= FAC_MIN.min(fac11 / SAFE);
+                    h /= FAC_SHRINK.min(fac11 / SAFE);
                     rejected = true;
                 }
             }
@@ -494,7 +521,7 @@ impl Integrator for Dop853 {
             }
             a = b;
         }
-        stats.evaluations = ev;
+        stats.evaluations = ev.n;
         Ok(stats)
     }
 }
@@ -624,5 +651,38 @@ mod tests {
         y0[0] = 1.0;
         let e = Dop853::default().integrate(&Blow, y0, &[], &[0.0, 2.0], &mut |_, _| {}, &|| None);
         assert!(matches!(e, Err(IntegrateError::Failed { .. })), "{e:?}");
+    }
+
+    /// A load that jumps at the breakpoints (a trace's first and last
+    /// samples, closed on both ends): `x' = u(t)`, `u = 1` on `[1, 2]`,
+    /// so `x = clamp(t − 1, 0, 1)`. Each piece must see its own side of
+    /// the jumps, at its ends too.
+    #[test]
+    fn jumps_at_breakpoints_are_seen_from_inside_each_piece() {
+        struct Step;
+        impl Rhs for Step {
+            fn rhs(&self, t: f64, _y: &State) -> State {
+                let mut d = State::zeros();
+                d[0] = if (1.0..=2.0).contains(&t) { 1.0 } else { 0.0 };
+                d
+            }
+        }
+        let times: Vec<f64> = (0..=3000).map(|i| i as f64 * 1e-3).collect();
+        let mut worst: f64 = 0.0;
+        let stats = Dop853::default()
+            .integrate(
+                &Step,
+                State::zeros(),
+                &[1.0, 2.0],
+                &times,
+                &mut |i, y| {
+                    let exact = (times[i] - 1.0).clamp(0.0, 1.0);
+                    worst = worst.max((y[0] - exact).abs());
+                },
+                &|| None,
+            )
+            .unwrap();
+        assert!(worst < 1e-12, "{worst:e}");
+        assert_eq!(stats.pieces, 3);
     }
 }

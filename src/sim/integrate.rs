@@ -117,12 +117,20 @@ pub struct Dopri5 {
 /// nalgebra version, so our `SVector` is converted at the boundary).
 type Raw = [f64; 6];
 
-struct Adapter<'a, F: Rhs>(&'a F, std::cell::Cell<usize>);
+/// The right-hand side as the engine sees it: counts evaluations and
+/// keeps their times inside the current piece `[lo, hi]`, so a load that
+/// jumps at a breakpoint is evaluated on this piece's side of the jump.
+struct Adapter<'a, F: Rhs> {
+    f: &'a F,
+    evaluations: std::cell::Cell<usize>,
+    piece: std::cell::Cell<(f64, f64)>,
+}
 
 impl<F: Rhs> ODE<f64, Raw> for Adapter<'_, F> {
     fn diff(&self, t: f64, y: &Raw, dydt: &mut Raw) {
-        self.1.set(self.1.get() + 1);
-        *dydt = self.0.rhs(t, &State::from(*y)).into();
+        self.evaluations.set(self.evaluations.get() + 1);
+        let (lo, hi) = self.piece.get();
+        *dydt = self.f.rhs(t.max(lo).min(hi), &State::from(*y)).into();
     }
 }
 
@@ -139,7 +147,11 @@ impl Integrator for Dopri5 {
         let Some(&t_end) = times.last() else {
             return Ok(Stats::default());
         };
-        let ode = Adapter(f, std::cell::Cell::new(0));
+        let ode = Adapter {
+            f,
+            evaluations: std::cell::Cell::new(0),
+            piece: std::cell::Cell::new((0.0, t_end)),
+        };
         let mut stats = Stats::default();
         let mut y = y0;
         let mut next = 0; // next sample index
@@ -160,6 +172,10 @@ impl Integrator for Dopri5 {
                 continue;
             }
             stats.pieces += 1;
+            ode.piece.set((
+                if a > 0.0 { a.next_up() } else { a },
+                if b < t_end { b.next_down() } else { b },
+            ));
             // The engine's own step bound (10 000 per piece by default)
             // is lifted: `max_steps` above bounds the whole integration.
             let mut m = ExplicitRungeKutta::dopri5()
@@ -214,7 +230,7 @@ impl Integrator for Dopri5 {
             }
             a = b;
         }
-        stats.evaluations = ode.1.get();
+        stats.evaluations = ode.evaluations.get();
         Ok(stats)
     }
 }
@@ -301,5 +317,32 @@ mod tests {
             .unwrap();
         assert!(stats.steps > 10_000, "{}", stats.steps);
         assert!((last[0] - 3000f64.cos()).abs() < 1e-4, "{}", last[0]);
+    }
+
+    /// As for DOP853: a load that jumps at the breakpoints is seen from
+    /// inside each piece (`x' = u`, `u = 1` on `[1, 2]`).
+    #[test]
+    fn jumps_at_breakpoints_are_seen_from_inside_each_piece() {
+        struct Step;
+        impl Rhs for Step {
+            fn rhs(&self, t: f64, _y: &State) -> State {
+                let mut d = State::zeros();
+                d[0] = if (1.0..=2.0).contains(&t) { 1.0 } else { 0.0 };
+                d
+            }
+        }
+        let times: Vec<f64> = (0..=3000).map(|i| i as f64 * 1e-3).collect();
+        let mut worst: f64 = 0.0;
+        Dopri5::default()
+            .integrate(
+                &Step,
+                State::zeros(),
+                &[1.0, 2.0],
+                &times,
+                &mut |i, y| worst = worst.max((y[0] - (times[i] - 1.0).clamp(0.0, 1.0)).abs()),
+                &|| None,
+            )
+            .unwrap();
+        assert!(worst < 1e-12, "{worst:e}");
     }
 }
