@@ -529,6 +529,7 @@ impl Integrator for Dop853 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sim::integrate::tests::oscillate;
 
     #[test]
     fn the_tableau_is_consistent() {
@@ -562,78 +563,20 @@ mod tests {
         }
     }
 
-    /// Undamped unit oscillator: closed form `x = cos t`.
-    struct Osc;
-    impl Rhs for Osc {
-        fn rhs(&self, _t: f64, y: &State) -> State {
-            let mut d = State::zeros();
-            d[0] = y[3];
-            d[3] = -y[0];
-            d
-        }
-    }
-
-    fn oscillate(engine: &impl Integrator, breaks: &[f64]) -> (f64, Stats) {
-        let mut y0 = State::zeros();
-        y0[0] = 1.0;
-        let times: Vec<f64> = (0..=1000).map(|i| i as f64 * 0.01).collect();
-        let mut worst: f64 = 0.0;
-        let mut seen = 0;
-        let stats = engine
-            .integrate(
-                &Osc,
-                y0,
-                breaks,
-                &times,
-                &mut |i, y| {
-                    assert_eq!(i, seen);
-                    seen += 1;
-                    worst = worst.max((y[0] - times[i].cos()).abs());
-                },
-                &|| None,
-            )
-            .unwrap();
-        assert_eq!(seen, times.len());
-        (worst, stats)
-    }
-
-    /// The dense output is as accurate as the steps: at rtol 1e-10 the
-    /// sampled trace stays within 1e-9 of the closed form over 10 s
-    /// (the crate's DOPRI5: 2e-8, its DOP853: 7.5e-7).
+    /// The interpolant converges with the tolerance: 10× tighter
+    /// tolerances, more than 10× smaller sample errors (3.2e-10 at rtol
+    /// 1e-10, 3.2e-12 at rtol 1e-12).
     #[test]
-    fn dense_output_keeps_the_steps_accuracy() {
-        let tol = Tolerances {
-            rtol: 1e-10,
-            atol: 1e-12,
+    fn dense_output_converges_with_the_tolerance() {
+        let tol = |rtol: f64| Tolerances {
+            rtol,
+            atol: rtol / 100.0,
             ..Tolerances::default()
         };
-        let (worst, stats) = oscillate(&Dop853 { tol }, &[0.5, 3.3333, 7.0]);
-        assert!(worst < 1e-9, "{worst:e}");
-        assert_eq!(stats.pieces, 4);
-        // Tighter tolerance, smaller error: the interpolant converges.
-        let tol = Tolerances {
-            rtol: 1e-12,
-            atol: 1e-14,
-            ..Tolerances::default()
-        };
-        let (fine, _) = oscillate(&Dop853 { tol }, &[]);
-        assert!(fine < worst / 10.0, "{fine:e} vs {worst:e}");
-    }
-
-    #[test]
-    fn step_limit_and_stop_are_honoured() {
-        let mut y0 = State::zeros();
-        y0[0] = 1.0;
-        let times = [0.0, 1000.0];
-        let tol = Tolerances {
-            max_steps: 10,
-            ..Tolerances::default()
-        };
-        let e = Dop853 { tol }.integrate(&Osc, y0, &[], &times, &mut |_, _| {}, &|| None);
-        assert_eq!(e, Err(IntegrateError::TooManySteps(10)));
-        let e = Dop853::default()
-            .integrate(&Osc, y0, &[], &times, &mut |_, _| {}, &|| Some("cancelled"));
-        assert_eq!(e, Err(IntegrateError::Stopped("cancelled")));
+        let (coarse, _) = oscillate(&Dop853 { tol: tol(1e-10) }, &[]);
+        let (fine, _) = oscillate(&Dop853 { tol: tol(1e-12) }, &[]);
+        assert!(coarse < 1e-9, "{coarse:e}");
+        assert!(fine < coarse / 10.0, "{fine:e} vs {coarse:e}");
     }
 
     /// A state that blows up is an error, not a trace of NaN.
@@ -651,38 +594,5 @@ mod tests {
         y0[0] = 1.0;
         let e = Dop853::default().integrate(&Blow, y0, &[], &[0.0, 2.0], &mut |_, _| {}, &|| None);
         assert!(matches!(e, Err(IntegrateError::Failed { .. })), "{e:?}");
-    }
-
-    /// A load that jumps at the breakpoints (a trace's first and last
-    /// samples, closed on both ends): `x' = u(t)`, `u = 1` on `[1, 2]`,
-    /// so `x = clamp(t − 1, 0, 1)`. Each piece must see its own side of
-    /// the jumps, at its ends too.
-    #[test]
-    fn jumps_at_breakpoints_are_seen_from_inside_each_piece() {
-        struct Step;
-        impl Rhs for Step {
-            fn rhs(&self, t: f64, _y: &State) -> State {
-                let mut d = State::zeros();
-                d[0] = if (1.0..=2.0).contains(&t) { 1.0 } else { 0.0 };
-                d
-            }
-        }
-        let times: Vec<f64> = (0..=3000).map(|i| i as f64 * 1e-3).collect();
-        let mut worst: f64 = 0.0;
-        let stats = Dop853::default()
-            .integrate(
-                &Step,
-                State::zeros(),
-                &[1.0, 2.0],
-                &times,
-                &mut |i, y| {
-                    let exact = (times[i] - 1.0).clamp(0.0, 1.0);
-                    worst = worst.max((y[0] - exact).abs());
-                },
-                &|| None,
-            )
-            .unwrap();
-        assert!(worst < 1e-12, "{worst:e}");
-        assert_eq!(stats.pieces, 3);
     }
 }

@@ -119,32 +119,14 @@ struct System<'a> {
     slide: bool,
 }
 
-/// The trigonometry of a state's posture: `(sin θ, cos θ, sin φ, cos φ,
-/// sin ψ, cos ψ)`.
-#[derive(Clone, Copy)]
-struct Trig {
-    st: f64,
-    ct: f64,
-    sp: f64,
-    cp: f64,
-    sps: f64,
-    cps: f64,
-}
-
-impl Trig {
-    #[inline]
-    fn of(y: &State) -> Trig {
-        let (st, ct) = y[0].sin_cos();
-        let (sp, cp) = y[1].sin_cos();
-        Trig {
-            st,
-            ct,
-            sp,
-            cp,
-            sps: st * cp + ct * sp,
-            cps: ct * cp - st * sp,
-        }
-    }
+/// The trigonometry of a state's posture (its torso position too).
+#[inline]
+fn pose_of(y: &State) -> Pose {
+    Pose::new(&Configuration {
+        theta: y[0],
+        phi: y[1],
+        x: y[2],
+    })
 }
 
 impl<'a> System<'a> {
@@ -181,13 +163,13 @@ impl<'a> System<'a> {
     /// `y` whose trigonometry is `tr`; NaN where `M` is not positive
     /// definite.
     #[inline]
-    fn qdd(&self, t: f64, y: &State, tr: &Trig) -> [f64; 3] {
+    fn qdd(&self, t: f64, y: &State, tr: &Pose) -> [f64; 3] {
         self.qdd_force(t, y, tr).0
     }
 
     /// [`Self::qdd`] and the load `F(t)`, N.
     #[inline]
-    fn qdd_force(&self, t: f64, y: &State, tr: &Trig) -> ([f64; 3], Vector2<f64>) {
+    fn qdd_force(&self, t: f64, y: &State, tr: &Pose) -> ([f64; 3], Vector2<f64>) {
         let j = &self.joints;
         let (td, pd) = (y[3], y[4]);
         let psid = td + pd;
@@ -195,14 +177,14 @@ impl<'a> System<'a> {
         // Generalized force of the load, `J_vᵀ F` (offset `d` of the point
         // from OC, `r` from C7).
         let p = &self.point;
-        let dx = -self.h * tr.sps + tr.cps * p.x - tr.sps * p.y;
-        let dy = self.h * tr.cps + tr.sps * p.x + tr.cps * p.y;
-        let rx = dx - self.l * tr.st;
-        let ry = dy + self.l * tr.ct;
-        let gh = self.g * self.fh * tr.sps;
-        let k = self.b * tr.sp;
+        let dx = -self.h * tr.s_psi + tr.c_psi * p.x - tr.s_psi * p.y;
+        let dy = self.h * tr.c_psi + tr.s_psi * p.x + tr.c_psi * p.y;
+        let rx = dx - self.l * tr.s_theta;
+        let ry = dy + self.l * tr.c_theta;
+        let gh = self.g * self.fh * tr.s_psi;
+        let k = self.b * tr.s_phi;
         let r1 = -ry * f.x + rx * f.y - j.k_c7 * (y[0] - self.rest.0) - j.b_c7 * td
-            + self.g * self.e * tr.st
+            + self.g * self.e * tr.s_theta
             + gh
             + self.preload[0]
             - k * (td * td - psid * psid);
@@ -210,13 +192,13 @@ impl<'a> System<'a> {
             + gh
             + self.preload[1]
             - k * td * td;
-        let m11 = self.a + 2.0 * self.b * tr.cp;
-        let m12 = self.c + self.b * tr.cp;
+        let m11 = self.a + 2.0 * self.b * tr.c_phi;
+        let m12 = self.c + self.b * tr.c_phi;
         let m22 = self.c;
         if self.slide {
-            let m13 = -(self.e * tr.ct + self.fh * tr.cps);
-            let m23 = -self.fh * tr.cps;
-            let r3 = f.x - (self.e * tr.st * td * td + self.fh * tr.sps * psid * psid);
+            let m13 = -(self.e * tr.c_theta + self.fh * tr.c_psi);
+            let m23 = -self.fh * tr.c_psi;
+            let r3 = f.x - (self.e * tr.s_theta * td * td + self.fh * tr.s_psi * psid * psid);
             // Cramer's rule with the symmetric adjugate: one division, and
             // the cofactors computed side by side (a factorisation chains
             // three divisions, and this is the latency every stage waits on).
@@ -260,7 +242,7 @@ impl<'a> System<'a> {
 impl Rhs for System<'_> {
     #[inline]
     fn rhs(&self, t: f64, y: &State) -> State {
-        let a = self.qdd(t, y, &Trig::of(y));
+        let a = self.qdd(t, y, &pose_of(y));
         State::new(y[3], y[4], y[5], a[0], a[1], a[2])
     }
 }
@@ -383,18 +365,9 @@ pub fn simulate_with(
             tr.angular_acceleration[i],
             tr.force[i][0],
         );
-        let trig = Trig::of(&y);
-        let (qdd, f) = sys.qdd_force(t, &y, &trig);
+        let pose = pose_of(&y);
+        let (qdd, f) = sys.qdd_force(t, &y, &pose);
         singular |= !qdd.iter().all(|v| v.is_finite());
-        let pose = Pose {
-            s_theta: trig.st,
-            c_theta: trig.ct,
-            s_phi: trig.sp,
-            c_phi: trig.cp,
-            s_psi: trig.sps,
-            c_psi: trig.cps,
-            x: y[2],
-        };
         let a = com_acceleration(anat, &y, &pose, &qdd.into());
         tr.angular_velocity[i] = y[3] + y[4];
         tr.angular_acceleration[i] = qdd[0] + qdd[1];
@@ -499,7 +472,7 @@ mod tests {
                     - g0
                     - coriolis(an, &pose, &qd);
                 let want = Ldl3::new(&mass_matrix(an, &pose)).unwrap().solve(&q);
-                let got = sys.qdd(t, &y, &Trig::of(&y));
+                let got = sys.qdd(t, &y, &pose_of(&y));
                 for k in 0..3 {
                     let scale = want.abs().max().max(1.0);
                     worst = worst.max((got[k] - want[k]).abs() / scale);

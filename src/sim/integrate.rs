@@ -242,11 +242,13 @@ fn fail<E: std::fmt::Debug>(t: f64, e: E) -> IntegrateError {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
+    //! The [`Integrator`] contract, checked on both engines.
     use super::*;
+    use crate::sim::dop853::Dop853;
 
     /// Undamped unit oscillator: closed form `x = cos t`.
-    struct Osc;
+    pub(crate) struct Osc;
     impl Rhs for Osc {
         fn rhs(&self, _t: f64, y: &State) -> State {
             let mut d = State::zeros();
@@ -256,23 +258,20 @@ mod tests {
         }
     }
 
-    #[test]
-    fn integrates_an_oscillator_to_tolerance_with_dense_output() {
+    /// The oscillator from `x = 1` over 10 s sampled every 10 ms: the
+    /// worst sample error, and the statistics. Every sample is emitted
+    /// once, in order.
+    pub(crate) fn oscillate(engine: &impl Integrator, breaks: &[f64]) -> (f64, Stats) {
         let mut y0 = State::zeros();
         y0[0] = 1.0;
         let times: Vec<f64> = (0..=1000).map(|i| i as f64 * 0.01).collect();
         let mut worst: f64 = 0.0;
         let mut seen = 0;
-        let tol = Tolerances {
-            rtol: 1e-10,
-            atol: 1e-12,
-            ..Tolerances::default()
-        };
-        let stats = Dopri5 { tol }
+        let stats = engine
             .integrate(
                 &Osc,
                 y0,
-                &[0.5, 3.3333, 7.0],
+                breaks,
                 &times,
                 &mut |i, y| {
                     assert_eq!(i, seen);
@@ -283,29 +282,51 @@ mod tests {
             )
             .unwrap();
         assert_eq!(seen, times.len());
-        // Dense output between steps of ~0.03 s: 4th-order accurate.
-        assert!(worst < 2e-8, "{worst}");
+        (worst, stats)
+    }
+
+    const TIGHT: Tolerances = Tolerances {
+        rtol: 1e-10,
+        atol: 1e-12,
+        max_steps: 200_000,
+    };
+
+    /// At rtol 1e-10 with breakpoints: DOPRI5's 4th-order continuous
+    /// extension within 2e-8, DOP853's 7th-order one within 1e-9 (the
+    /// crate's own DOP853 interpolant gave 7.5e-7 here).
+    #[test]
+    fn integrates_an_oscillator_to_tolerance_with_dense_output() {
+        let breaks = [0.5, 3.3333, 7.0];
+        let (worst, stats) = oscillate(&Dopri5 { tol: TIGHT }, &breaks);
+        assert!(worst < 2e-8, "DOPRI5 {worst:e}");
         assert_eq!(stats.pieces, 4);
+        let (worst, stats) = oscillate(&Dop853 { tol: TIGHT }, &breaks);
+        assert!(worst < 1e-9, "DOP853 {worst:e}");
+        assert_eq!(stats.pieces, 4);
+    }
+
+    fn limits_and_stop(limited: &impl Integrator, free: &impl Integrator) {
+        let mut y0 = State::zeros();
+        y0[0] = 1.0;
+        let times = [0.0, 1000.0];
+        let e = limited.integrate(&Osc, y0, &[], &times, &mut |_, _| {}, &|| None);
+        assert_eq!(e, Err(IntegrateError::TooManySteps(10)));
+        let e = free.integrate(&Osc, y0, &[], &times, &mut |_, _| {}, &|| Some("cancelled"));
+        assert_eq!(e, Err(IntegrateError::Stopped("cancelled")));
     }
 
     #[test]
     fn step_limit_and_stop_are_honoured() {
-        let mut y0 = State::zeros();
-        y0[0] = 1.0;
-        let times = [0.0, 1000.0];
         let tol = Tolerances {
             max_steps: 10,
             ..Tolerances::default()
         };
-        let e = Dopri5 { tol }.integrate(&Osc, y0, &[], &times, &mut |_, _| {}, &|| None);
-        assert_eq!(e, Err(IntegrateError::TooManySteps(10)));
-        let e = Dopri5::default()
-            .integrate(&Osc, y0, &[], &times, &mut |_, _| {}, &|| Some("cancelled"));
-        assert_eq!(e, Err(IntegrateError::Stopped("cancelled")));
+        limits_and_stop(&Dopri5 { tol }, &Dopri5::default());
+        limits_and_stop(&Dop853 { tol }, &Dop853::default());
     }
 
-    /// More than the engine's default 10 000 steps in one piece: only our
-    /// own bound applies.
+    /// More than the crate engine's default 10 000 steps in one piece:
+    /// only our own bound applies.
     #[test]
     fn long_pieces_are_not_cut_by_the_engine() {
         let mut y0 = State::zeros();
@@ -319,10 +340,10 @@ mod tests {
         assert!((last[0] - 3000f64.cos()).abs() < 1e-4, "{}", last[0]);
     }
 
-    /// As for DOP853: a load that jumps at the breakpoints is seen from
-    /// inside each piece (`x' = u`, `u = 1` on `[1, 2]`).
-    #[test]
-    fn jumps_at_breakpoints_are_seen_from_inside_each_piece() {
+    /// Worst error of `x' = u(t)`, `u = 1` on the closed `[1, 2]` (a
+    /// trace's jumps at its first and last samples), against
+    /// `x = clamp(t − 1, 0, 1)`, with breakpoints at the jumps.
+    fn step_input_error(engine: &impl Integrator) -> f64 {
         struct Step;
         impl Rhs for Step {
             fn rhs(&self, t: f64, _y: &State) -> State {
@@ -333,7 +354,7 @@ mod tests {
         }
         let times: Vec<f64> = (0..=3000).map(|i| i as f64 * 1e-3).collect();
         let mut worst: f64 = 0.0;
-        Dopri5::default()
+        let stats = engine
             .integrate(
                 &Step,
                 State::zeros(),
@@ -343,6 +364,20 @@ mod tests {
                 &|| None,
             )
             .unwrap();
-        assert!(worst < 1e-12, "{worst:e}");
+        assert_eq!(stats.pieces, 3);
+        worst
+    }
+
+    /// Each piece sees its own side of a jump, at its ends too (evaluated
+    /// at the breakpoint itself, the end of one piece took the next one's
+    /// load: 1.8e-7 and 1.7e-8 errors).
+    #[test]
+    fn jumps_at_breakpoints_are_seen_from_inside_each_piece() {
+        for (name, worst) in [
+            ("DOPRI5", step_input_error(&Dopri5::default())),
+            ("DOP853", step_input_error(&Dop853::default())),
+        ] {
+            assert!(worst < 1e-12, "{name}: {worst:e}");
+        }
     }
 }
