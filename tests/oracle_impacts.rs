@@ -11,8 +11,8 @@
 use headneck::{
     model::{Anatomy, AnatomyParams, Configuration, Direction, HeadPoint, JointParams, Torso},
     sim::{
-        Dopri5, ForceProfile, ImpactSpec, ImpactTrace, Preload, Tolerances, impact::sample_count,
-        simulate, simulate_with,
+        Dopri5, ForceProfile, ImpactSpec, ImpactTrace, Preload, Tolerances, sample_times, simulate,
+        simulate_with,
     },
 };
 use serde_json::Value;
@@ -89,7 +89,7 @@ fn spec(s: &Value) -> ImpactSpec {
     }
 }
 
-fn compare(name: &str, what: &str, ours: &[f64], theirs: &[f64]) -> f64 {
+fn compare(limit: f64, name: &str, what: &str, ours: &[f64], theirs: &[f64]) -> f64 {
     assert_eq!(ours.len(), theirs.len(), "{name} {what}: sample count");
     let peak = theirs.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     let err = ours
@@ -98,7 +98,7 @@ fn compare(name: &str, what: &str, ours: &[f64], theirs: &[f64]) -> f64 {
         .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
     let rel = if peak > 0.0 { err / peak } else { err };
     assert!(
-        rel <= TOL,
+        rel <= limit,
         "{name}: {what} differs by {rel:e} of its peak {peak}"
     );
     rel
@@ -118,20 +118,39 @@ fn impact_traces_match_mujoco_scipy() {
     // DOPRI5 that can be swapped in, each against the oracle.
     for engine in ["DOP853", "DOPRI5"] {
         let worst = match engine {
-            "DOP853" => compare_all(scenarios, |s| simulate(s, &|| false).unwrap()),
-            _ => compare_all(scenarios, |s| {
-                let times = (0..sample_count(s.duration, s.sample_rate) as usize)
-                    .map(|i| i as f64 / s.sample_rate)
-                    .collect();
+            "DOP853" => compare_all(scenarios, TOL, |s| simulate(s, &|| false).unwrap()),
+            _ => compare_all(scenarios, TOL, |s| {
                 let dopri = Dopri5 { tol: s.tolerances };
-                simulate_with(&dopri, s, times, &|| false).unwrap()
+                simulate_with(&dopri, s, sample_times(s), &|| false).unwrap()
             }),
         };
         println!("{engine}: worst difference from MuJoCo+SciPy: {worst:e} of peak");
     }
+    // For the record (not asserted): how the default DOP853 fares at
+    // looser tolerances, the figures quoted for `Tolerances::default`.
+    for rtol in [3e-9, 1e-8] {
+        let worst = compare_all(scenarios, f64::INFINITY, |s| {
+            let tolerances = Tolerances {
+                rtol,
+                atol: rtol / 100.0,
+                ..s.tolerances
+            };
+            simulate(
+                &ImpactSpec {
+                    tolerances,
+                    ..s.clone()
+                },
+                &|| false,
+            )
+            .unwrap()
+        });
+        println!("DOP853 at rtol {rtol:e}: worst difference {worst:e} of peak");
+    }
 }
 
-fn compare_all(scenarios: &[Value], run: impl Fn(&ImpactSpec) -> ImpactTrace) -> f64 {
+/// The worst difference over every trace of every scenario, each asserted
+/// within `limit` of its peak.
+fn compare_all(scenarios: &[Value], limit: f64, run: impl Fn(&ImpactSpec) -> ImpactTrace) -> f64 {
     let mut worst: f64 = 0.0;
     for s in scenarios {
         let name = s["name"].as_str().unwrap();
@@ -143,18 +162,20 @@ fn compare_all(scenarios: &[Value], run: impl Fn(&ImpactSpec) -> ImpactTrace) ->
         }
         let q: Vec<Vec<f64>> = s["q"].as_array().unwrap().iter().map(vecf).collect();
         let col = |k: usize| q.iter().map(|r| r[k]).collect::<Vec<_>>();
-        worst = worst.max(compare(name, "theta", &tr.theta, &col(0)));
-        worst = worst.max(compare(name, "phi", &tr.phi, &col(1)));
+        worst = worst.max(compare(limit, name, "theta", &tr.theta, &col(0)));
+        worst = worst.max(compare(limit, name, "phi", &tr.phi, &col(1)));
         if q[0].len() == 3 {
-            worst = worst.max(compare(name, "torso x", &tr.torso_x, &col(2)));
+            worst = worst.max(compare(limit, name, "torso x", &tr.torso_x, &col(2)));
         }
         worst = worst.max(compare(
+            limit,
             name,
             "angular velocity",
             &tr.angular_velocity,
             &vecf(&s["angular_velocity"]),
         ));
         worst = worst.max(compare(
+            limit,
             name,
             "angular acceleration",
             &tr.angular_acceleration,
@@ -169,7 +190,7 @@ fn compare_all(scenarios: &[Value], run: impl Fn(&ImpactSpec) -> ImpactTrace) ->
         for k in 0..2 {
             let ours: Vec<f64> = tr.linear_acceleration.iter().map(|a| a[k]).collect();
             let theirs: Vec<f64> = lin.iter().map(|a| a[k]).collect();
-            worst = worst.max(compare(name, "linear acceleration", &ours, &theirs));
+            worst = worst.max(compare(limit, name, "linear acceleration", &ours, &theirs));
         }
         let fs: Vec<Vec<f64>> = s["force_samples"]
             .as_array()
@@ -179,6 +200,7 @@ fn compare_all(scenarios: &[Value], run: impl Fn(&ImpactSpec) -> ImpactTrace) ->
             .collect();
         let ours: Vec<f64> = tr.force.iter().map(|a| a[0]).collect();
         compare(
+            limit,
             name,
             "force x",
             &ours,

@@ -21,7 +21,9 @@
 //! combined, `safe = 0.9`, step ratio within `[1/6, 3]`, no step growth
 //! right after a rejection, and the authors' initial-step heuristic.
 
-use super::integrate::{IntegrateError, Integrator, Rhs, State, Stats, Tolerances};
+use super::integrate::{
+    IntegrateError, Integrator, Piece, Rhs, State, Stats, Tolerances, emit_through, pieces,
+};
 
 /// Number of state components.
 const N: usize = 6;
@@ -256,20 +258,17 @@ fn comb<const M: usize>(k: &[V; 16], row: &[(usize, f64); M]) -> V {
     out
 }
 
-/// Counts the evaluations and keeps their times inside the current piece
-/// `[lo, hi]`: a load that jumps at a breakpoint (a trace's first and last
-/// sample) is evaluated on this piece's side of the jump, not the next
-/// one's, at the piece's ends too.
+/// Counts the evaluations and keeps their times inside the current
+/// [`Piece`].
 struct Evals {
     n: usize,
-    lo: f64,
-    hi: f64,
+    piece: Piece,
 }
 
 #[inline(always)]
 fn eval<F: Rhs>(f: &F, t: f64, y: &V, ev: &mut Evals) -> V {
     ev.n += 1;
-    f.rhs(t.max(ev.lo).min(ev.hi), &State::from(*y)).into()
+    f.rhs(ev.piece.inside(t), &State::from(*y)).into()
 }
 
 /// The dense output of one step: `y(t₀ + s h)` for `s ∈ [0, 1]`.
@@ -361,34 +360,19 @@ impl Integrator for Dop853 {
         };
         let (rtol, atol) = (self.tol.rtol, self.tol.atol);
         let mut stats = Stats::default();
-        let mut ev = Evals {
-            n: 0,
-            lo: 0.0,
-            hi: t_end,
-        };
         let mut y: V = y0.into();
         let mut next = 0;
-        while next < times.len() && times[next] <= 0.0 {
-            out(next, &State::from(y));
-            next += 1;
-        }
-        let mut a = 0.0;
-        // Piece ends: breakpoints strictly inside (0, t_end), then t_end
-        // (no allocation: walk `breaks`, which is sorted).
-        let mut bi = 0;
-        loop {
-            while bi < breaks.len() && !(breaks[bi] > a && breaks[bi] < t_end) {
-                bi += 1;
-            }
-            let b = if bi < breaks.len() { breaks[bi] } else { t_end };
-            if b <= a {
-                break;
-            }
+        emit_through(times, &mut next, 0.0, &State::from(y), out);
+        let mut pieces = pieces(breaks, t_end).peekable();
+        let Some(&first) = pieces.peek() else {
+            return Ok(stats);
+        };
+        let mut ev = Evals { n: 0, piece: first };
+        for piece in pieces {
+            let (a, b) = (piece.a, piece.b);
             stats.pieces += 1;
+            ev.piece = piece;
             let mut k = [[0.0; N]; 16];
-            // Breakpoints are approached from inside the piece.
-            ev.lo = if a > 0.0 { a.next_up() } else { a };
-            ev.hi = if b < t_end { b.next_down() } else { b };
             k[0] = eval(f, a, &y, &mut ev);
             let mut t = a;
             let mut h = self.initial_step(f, t, &y, &k[0], b - a, &mut ev);
@@ -409,15 +393,7 @@ impl Integrator for Dop853 {
                 if t + 1.01 * h >= b {
                     h = left;
                 }
-                stats.steps += 1;
-                if stats.steps > self.tol.max_steps {
-                    return Err(IntegrateError::TooManySteps(self.tol.max_steps));
-                }
-                if stats.steps % 64 == 0
-                    && let Some(reason) = stop()
-                {
-                    return Err(IntegrateError::Stopped(reason));
-                }
+                stats.count_step(&self.tol, stop)?;
                 k[1] = eval(f, t + C[1] * h, &stage(&y, h, &k, &A1), &mut ev);
                 k[2] = eval(f, t + C[2] * h, &stage(&y, h, &k, &A2), &mut ev);
                 k[3] = eval(f, t + C[3] * h, &stage(&y, h, &k, &A3), &mut ev);
@@ -471,8 +447,8 @@ impl Integrator for Dop853 {
                             reason: "the state became non-finite".into(),
                         });
                     }
-                    let wants = next < times.len() && times[next] < t_new && times[next] < b;
-                    if wants {
+                    // (`t_new ≤ b`, so these samples are inside the piece.)
+                    if next < times.len() && times[next] < t_new {
                         k[13] = eval(f, t + C[13] * h, &stage(&y, h, &k, &A13), &mut ev);
                         k[14] = eval(f, t + C[14] * h, &stage(&y, h, &k, &A14), &mut ev);
                         k[15] = eval(f, t + C[15] * h, &stage(&y, h, &k, &A15), &mut ev);
@@ -492,7 +468,7 @@ impl Integrator for Dop853 {
                             r[7][i] = h * d7[i];
                         }
                         let dense = Dense { t0: t, h, r };
-                        while next < times.len() && times[next] < t_new && times[next] < b {
+                        while next < times.len() && times[next] < t_new {
                             out(next, &State::from(dense.at(times[next])));
                             next += 1;
                         }
@@ -515,11 +491,7 @@ impl Integrator for Dop853 {
                     rejected = true;
                 }
             }
-            while next < times.len() && times[next] <= b {
-                out(next, &State::from(y));
-                next += 1;
-            }
-            a = b;
+            emit_through(times, &mut next, b, &State::from(y), out);
         }
         stats.evaluations = ev.n;
         Ok(stats)
@@ -594,5 +566,38 @@ mod tests {
         y0[0] = 1.0;
         let e = Dop853::default().integrate(&Blow, y0, &[], &[0.0, 2.0], &mut |_, _| {}, &|| None);
         assert!(matches!(e, Err(IntegrateError::Failed { .. })), "{e:?}");
+    }
+
+    /// A zero-ended pulse after rest: the initial-step heuristic proposes
+    /// the whole pulse, whose stages leave the region where the
+    /// right-hand side is defined (NaN there, as a mass matrix that stops
+    /// being positive definite gives). That trial step is rejected and
+    /// shrunk; the run still ends at `y = exp(−2KT/π)`.
+    #[test]
+    fn a_non_finite_trial_step_is_rejected_not_fatal() {
+        const K: f64 = 100.0;
+        const T: f64 = 0.1;
+        struct Pulse;
+        impl Rhs for Pulse {
+            fn rhs(&self, t: f64, y: &State) -> State {
+                let mut d = State::zeros();
+                d[0] = if y[0].abs() > 10.0 {
+                    f64::NAN
+                } else {
+                    1e-11 - K * (std::f64::consts::PI * t / T).sin() * y[0]
+                };
+                d
+            }
+        }
+        let mut y0 = State::zeros();
+        y0[0] = 1.0;
+        let mut last = 0.0;
+        Dop853::default()
+            .integrate(&Pulse, y0, &[], &[0.0, T], &mut |_, y| last = y[0], &|| {
+                None
+            })
+            .unwrap();
+        let exact = (-2.0 * K * T / std::f64::consts::PI).exp();
+        assert!((last - exact).abs() < 1e-9, "{last} vs {exact}");
     }
 }

@@ -279,9 +279,14 @@ pub fn sample_count(duration: f64, rate: f64) -> f64 {
 /// Run an impact simulation, sampled at `i / sample_rate`,
 /// `i = 0 … round(duration · sample_rate)`.
 pub fn simulate(spec: &ImpactSpec, cancel: &dyn Fn() -> bool) -> Result<ImpactTrace, SimError> {
+    simulate_at(spec, sample_times(spec), cancel)
+}
+
+/// The sample times of `spec`: `i / sample_rate`, `i = 0 …
+/// round(duration · sample_rate)`, s.
+pub fn sample_times(spec: &ImpactSpec) -> Vec<f64> {
     let n = sample_count(spec.duration, spec.sample_rate) as usize;
-    let times: Vec<f64> = (0..n).map(|i| i as f64 / spec.sample_rate).collect();
-    simulate_at(spec, times, cancel)
+    (0..n).map(|i| i as f64 / spec.sample_rate).collect()
 }
 
 /// Run an impact simulation sampled at given times (s, non-decreasing,
@@ -335,11 +340,12 @@ pub fn simulate_with(
     };
     // The integration only records the state at each sample; the
     // accelerations are computed afterwards in one pass whose iterations
-    // are independent, so the processor overlaps them (evaluated inside
-    // the integration, each waited on the previous one's latency). The
-    // velocities wait in the trace's own columns (`φ̇` in
-    // `angular_acceleration`, `ẋ` in `force`) so that no state buffer is
-    // allocated.
+    // are independent, so the processor overlaps them (computed inside the
+    // output callback instead, the 10 kHz lab impact took 293 µs against
+    // 272 µs, best of 5 × 4000). The velocities wait in the trace's own
+    // columns (`φ̇` in `angular_acceleration`, `ẋ` in `force`): a state
+    // buffer of its own (144 KB at 10 kHz) made the 10 kHz impact slower
+    // still, through page faults.
     let stats = engine.integrate(
         &sys,
         y0,
@@ -454,11 +460,7 @@ mod tests {
                     if slide { 3.0 * u(6) } else { 0.0 },
                 );
                 let t = 0.001 + 0.02 * (u(7) + 0.5);
-                let pose = Pose::new(&Configuration {
-                    theta: y[0],
-                    phi: y[1],
-                    x: y[2],
-                });
+                let pose = pose_of(&y);
                 let qd = Vector3::new(y[3], y[4], y[5]);
                 let j = &spec.joints;
                 let tau = Vector3::new(
@@ -472,7 +474,7 @@ mod tests {
                     - g0
                     - coriolis(an, &pose, &qd);
                 let want = Ldl3::new(&mass_matrix(an, &pose)).unwrap().solve(&q);
-                let got = sys.qdd(t, &y, &pose_of(&y));
+                let got = sys.qdd(t, &y, &pose);
                 for k in 0..3 {
                     let scale = want.abs().max().max(1.0);
                     worst = worst.max((got[k] - want[k]).abs() / scale);

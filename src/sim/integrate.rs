@@ -69,6 +69,44 @@ pub struct Stats {
     pub pieces: usize,
 }
 
+impl Stats {
+    /// Count one more step (accepted or rejected): an error past
+    /// `tol.max_steps`, or when `stop()` says so (polled every 64 steps).
+    #[inline]
+    pub(crate) fn count_step(
+        &mut self,
+        tol: &Tolerances,
+        stop: &dyn Fn() -> Option<&'static str>,
+    ) -> Result<(), IntegrateError> {
+        self.steps += 1;
+        if self.steps > tol.max_steps {
+            return Err(IntegrateError::TooManySteps(tol.max_steps));
+        }
+        if self.steps.is_multiple_of(64)
+            && let Some(reason) = stop()
+        {
+            return Err(IntegrateError::Stopped(reason));
+        }
+        Ok(())
+    }
+}
+
+/// Hand `y` to `out` for every sample from `*next` on whose time is at
+/// most `until`; `*next` moves past them.
+#[inline]
+pub(crate) fn emit_through(
+    times: &[f64],
+    next: &mut usize,
+    until: f64,
+    y: &State,
+    out: &mut dyn FnMut(usize, &State),
+) {
+    while *next < times.len() && times[*next] <= until {
+        out(*next, y);
+        *next += 1;
+    }
+}
+
 /// Why an integration stopped early.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum IntegrateError {
@@ -86,6 +124,52 @@ pub enum IntegrateError {
     /// Stopped by the caller (cancelled or out of time).
     #[error("stopped: {0}")]
     Stopped(&'static str),
+}
+
+/// One piece of an integration: from `a` to `b` with no breakpoint
+/// strictly inside, and the times `[lo, hi]` its right-hand side is
+/// evaluated at. The breakpoints are approached from inside the piece, so
+/// a load that jumps there (a trace's first and last samples) is seen on
+/// this piece's side of the jump, at the piece's ends too.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Piece {
+    pub a: f64,
+    pub b: f64,
+    lo: f64,
+    hi: f64,
+}
+
+impl Piece {
+    /// `t` moved inside `[lo, hi]`.
+    #[inline(always)]
+    pub fn inside(&self, t: f64) -> f64 {
+        t.max(self.lo).min(self.hi)
+    }
+}
+
+/// The pieces from 0 to `t_end` cut at the sorted `breaks` that lie
+/// strictly inside `(0, t_end)` (others, and repeats, are skipped). No
+/// allocation.
+pub(crate) fn pieces(breaks: &[f64], t_end: f64) -> impl Iterator<Item = Piece> + '_ {
+    let mut a = 0.0;
+    breaks
+        .iter()
+        .copied()
+        .filter(move |&b| b > 0.0 && b < t_end)
+        .chain(std::iter::once(t_end))
+        .filter_map(move |b| {
+            if b <= a {
+                return None;
+            }
+            let piece = Piece {
+                a,
+                b,
+                lo: if a > 0.0 { a.next_up() } else { a },
+                hi: if b < t_end { b.next_down() } else { b },
+            };
+            a = b;
+            Some(piece)
+        })
 }
 
 /// An ODE integrator.
@@ -118,19 +202,20 @@ pub struct Dopri5 {
 type Raw = [f64; 6];
 
 /// The right-hand side as the engine sees it: counts evaluations and
-/// keeps their times inside the current piece `[lo, hi]`, so a load that
-/// jumps at a breakpoint is evaluated on this piece's side of the jump.
+/// keeps their times inside the current [`Piece`].
 struct Adapter<'a, F: Rhs> {
     f: &'a F,
     evaluations: std::cell::Cell<usize>,
-    piece: std::cell::Cell<(f64, f64)>,
+    piece: std::cell::Cell<Piece>,
 }
 
 impl<F: Rhs> ODE<f64, Raw> for Adapter<'_, F> {
     fn diff(&self, t: f64, y: &Raw, dydt: &mut Raw) {
         self.evaluations.set(self.evaluations.get() + 1);
-        let (lo, hi) = self.piece.get();
-        *dydt = self.f.rhs(t.max(lo).min(hi), &State::from(*y)).into();
+        *dydt = self
+            .f
+            .rhs(self.piece.get().inside(t), &State::from(*y))
+            .into();
     }
 }
 
@@ -147,35 +232,23 @@ impl Integrator for Dopri5 {
         let Some(&t_end) = times.last() else {
             return Ok(Stats::default());
         };
-        let ode = Adapter {
-            f,
-            evaluations: std::cell::Cell::new(0),
-            piece: std::cell::Cell::new((0.0, t_end)),
-        };
         let mut stats = Stats::default();
         let mut y = y0;
         let mut next = 0; // next sample index
-        while next < times.len() && times[next] <= 0.0 {
-            out(next, &y);
-            next += 1;
-        }
-        // Piece boundaries: breakpoints strictly inside (0, t_end), then t_end.
-        let mut bounds: Vec<f64> = breaks
-            .iter()
-            .copied()
-            .filter(|&b| b > 0.0 && b < t_end)
-            .collect();
-        bounds.push(t_end);
-        let mut a = 0.0;
-        for &b in &bounds {
-            if b <= a {
-                continue;
-            }
+        emit_through(times, &mut next, 0.0, &y, out);
+        let mut pieces = pieces(breaks, t_end).peekable();
+        let Some(&first) = pieces.peek() else {
+            return Ok(stats);
+        };
+        let ode = Adapter {
+            f,
+            evaluations: std::cell::Cell::new(0),
+            piece: std::cell::Cell::new(first),
+        };
+        for piece in pieces {
+            let (a, b) = (piece.a, piece.b);
             stats.pieces += 1;
-            ode.piece.set((
-                if a > 0.0 { a.next_up() } else { a },
-                if b < t_end { b.next_down() } else { b },
-            ));
+            ode.piece.set(piece);
             // The engine's own step bound (10 000 per piece by default)
             // is lifted: `max_steps` above bounds the whole integration.
             let mut m = ExplicitRungeKutta::dopri5()
@@ -193,15 +266,7 @@ impl Integrator for Dopri5 {
                 if m.h() > left {
                     m.set_h(left);
                 }
-                stats.steps += 1;
-                if stats.steps > self.tol.max_steps {
-                    return Err(IntegrateError::TooManySteps(self.tol.max_steps));
-                }
-                if stats.steps % 64 == 0
-                    && let Some(reason) = stop()
-                {
-                    return Err(IntegrateError::Stopped(reason));
-                }
+                stats.count_step(&self.tol, stop)?;
                 m.step(&ode).map_err(|e| fail(m.t(), e))?;
                 let t_now = m.t();
                 if !m.y().iter().all(|v| v.is_finite()) {
@@ -224,11 +289,7 @@ impl Integrator for Dopri5 {
                 }
             }
             y = State::from(*m.y());
-            while next < times.len() && times[next] <= b {
-                out(next, &y);
-                next += 1;
-            }
-            a = b;
+            emit_through(times, &mut next, b, &y, out);
         }
         stats.evaluations = ode.evaluations.get();
         Ok(stats)
@@ -378,6 +439,42 @@ pub(crate) mod tests {
             ("DOP853", step_input_error(&Dop853::default())),
         ] {
             assert!(worst < 1e-12, "{name}: {worst:e}");
+        }
+    }
+
+    #[test]
+    fn pieces_skip_breakpoints_outside_or_repeated_and_look_inward() {
+        let ends: Vec<(f64, f64)> = pieces(&[-1.0, 0.0, 0.5, 0.5, 1.0, 2.0, 3.0], 2.0)
+            .map(|p| (p.a, p.b))
+            .collect();
+        assert_eq!(ends, [(0.0, 0.5), (0.5, 1.0), (1.0, 2.0)]);
+        let p: Vec<Piece> = pieces(&[0.5], 2.0).collect();
+        assert_eq!(p[0].inside(0.0), 0.0);
+        assert_eq!(p[0].inside(0.5), 0.5f64.next_down());
+        assert_eq!(p[1].inside(0.5), 0.5f64.next_up());
+        assert_eq!(p[1].inside(2.0), 2.0);
+        assert_eq!(p[1].inside(1.2), 1.2);
+        assert_eq!(pieces(&[1.0], 0.0).count(), 0);
+    }
+
+    /// Samples at and before 0 are the initial state, also when nothing
+    /// is left to integrate.
+    #[test]
+    fn samples_at_zero_alone_are_the_initial_state() {
+        let mut y0 = State::zeros();
+        y0[0] = 1.0;
+        for engine in ["DOPRI5", "DOP853"] {
+            let mut got = Vec::new();
+            let mut out = |i: usize, y: &State| got.push((i, y[0]));
+            let stats = match engine {
+                "DOPRI5" => {
+                    Dopri5::default().integrate(&Osc, y0, &[], &[0.0, 0.0], &mut out, &|| None)
+                }
+                _ => Dop853::default().integrate(&Osc, y0, &[], &[0.0, 0.0], &mut out, &|| None),
+            }
+            .unwrap();
+            assert_eq!(got, [(0, 1.0), (1, 1.0)], "{engine}");
+            assert_eq!(stats.steps, 0, "{engine}");
         }
     }
 }

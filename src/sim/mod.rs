@@ -10,7 +10,7 @@ pub mod metrics;
 pub use dop853::Dop853;
 pub use force::{ForceError, ForceProfile};
 pub use impact::{
-    ImpactSpec, ImpactTrace, Preload, SimError, simulate, simulate_at, simulate_with,
+    ImpactSpec, ImpactTrace, Preload, SimError, sample_times, simulate, simulate_at, simulate_with,
 };
 pub use integrate::{Dopri5, Integrator, Tolerances};
 pub use metrics::{Metrics, Peak, damage, hic, kinematic_metrics};
