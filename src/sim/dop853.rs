@@ -274,14 +274,15 @@ fn eval<F: Rhs>(f: &F, t: f64, y: &V, ev: &mut Evals) -> V {
 /// The dense output of one step: `y(t₀ + s h)` for `s ∈ [0, 1]`.
 struct Dense {
     t0: f64,
-    h: f64,
+    /// `1 / h`: one division per step instead of one per sample.
+    inv_h: f64,
     r: [V; 8],
 }
 
 impl Dense {
     #[inline]
     fn at(&self, t: f64) -> V {
-        let s = (t - self.t0) / self.h;
+        let s = (t - self.t0) * self.inv_h;
         let s1 = 1.0 - s;
         let r = &self.r;
         let mut y = [0.0; N];
@@ -348,7 +349,7 @@ impl Integrator for Dop853 {
         y0: State,
         breaks: &[f64],
         times: &[f64],
-        out: &mut dyn FnMut(usize, &State),
+        out: &mut impl FnMut(usize, &State),
         stop: &dyn Fn() -> Option<&'static str>,
     ) -> Result<Stats, IntegrateError> {
         const SAFE: f64 = 0.9;
@@ -467,7 +468,11 @@ impl Integrator for Dop853 {
                             r[6][i] = h * d6[i];
                             r[7][i] = h * d7[i];
                         }
-                        let dense = Dense { t0: t, h, r };
+                        let dense = Dense {
+                            t0: t,
+                            inv_h: 1.0 / h,
+                            r,
+                        };
                         while next < times.len() && times[next] < t_new {
                             out(next, &State::from(dense.at(times[next])));
                             next += 1;

@@ -4,13 +4,14 @@
 
 use std::time::{Duration, Instant};
 
-use nalgebra::{Vector2, Vector3};
+use nalgebra::Vector2;
 
 use super::{
     dop853::Dop853,
     force::ForceProfile,
     integrate::{IntegrateError, Integrator, Rhs, State, Stats, Tolerances},
     metrics::{Metrics, kinematic_metrics},
+    trig,
 };
 use crate::model::{
     Anatomy, Configuration, HeadPoint, JointParams, Pose, Torso, dynamics::gravity_force,
@@ -164,34 +165,34 @@ impl<'a> System<'a> {
     /// definite.
     #[inline]
     fn qdd(&self, t: f64, y: &State, tr: &Pose) -> [f64; 3] {
-        self.qdd_force(t, y, tr).0
+        self.qdd_under(y, tr, self.force.at(t))
     }
 
-    /// [`Self::qdd`] and the load `F(t)`, N.
-    #[inline]
-    fn qdd_force(&self, t: f64, y: &State, tr: &Pose) -> ([f64; 3], Vector2<f64>) {
+    /// [`Self::qdd`] under a given load `f`, N (world frame).
+    #[inline(always)]
+    fn qdd_under(&self, y: &State, tr: &Pose, f: Vector2<f64>) -> [f64; 3] {
         let j = &self.joints;
         let (td, pd) = (y[3], y[4]);
         let psid = td + pd;
-        let f = self.force.at(t);
         // Generalized force of the load, `J_vᵀ F` (offset `d` of the point
         // from OC, `r` from C7).
+        // The sums are ordered by when their terms become available, the
+        // state-only ones first and the load's (deepest in the posture's
+        // trigonometry) last, so a stage waits on as few operations as
+        // possible after its `sin_cos`.
+        let spring1 = self.preload[0] - j.k_c7 * (y[0] - self.rest.0) - j.b_c7 * td;
+        let spring2 = self.preload[1] - j.k_oc * (y[1] - self.rest.1) - j.b_oc * pd;
         let p = &self.point;
-        let dx = -self.h * tr.s_psi + tr.c_psi * p.x - tr.s_psi * p.y;
-        let dy = self.h * tr.c_psi + tr.s_psi * p.x + tr.c_psi * p.y;
+        let hy = self.h + p.y;
+        let dx = tr.c_psi * p.x - tr.s_psi * hy;
+        let dy = tr.s_psi * p.x + tr.c_psi * hy;
         let rx = dx - self.l * tr.s_theta;
         let ry = dy + self.l * tr.c_theta;
         let gh = self.g * self.fh * tr.s_psi;
         let k = self.b * tr.s_phi;
-        let r1 = -ry * f.x + rx * f.y - j.k_c7 * (y[0] - self.rest.0) - j.b_c7 * td
-            + self.g * self.e * tr.s_theta
-            + gh
-            + self.preload[0]
-            - k * (td * td - psid * psid);
-        let r2 = -dy * f.x + dx * f.y - j.k_oc * (y[1] - self.rest.1) - j.b_oc * pd
-            + gh
-            + self.preload[1]
-            - k * td * td;
+        let r1 = spring1 + (self.g * self.e * tr.s_theta + gh) - k * (td * td - psid * psid)
+            + (rx * f.y - ry * f.x);
+        let r2 = spring2 + gh - k * td * td + (dx * f.y - dy * f.x);
         let m11 = self.a + 2.0 * self.b * tr.c_phi;
         let m12 = self.c + self.b * tr.c_phi;
         let m22 = self.c;
@@ -211,32 +212,108 @@ impl<'a> System<'a> {
             let c33 = m11 * m22 - m12 * m12;
             let det = m11 * c11 + m12 * c12 + m13 * c13;
             // Positive definite (Sylvester): leading minors m11, c33, det.
-            let a = if m11 > 0.0 && c33 > 0.0 && det > 0.0 && det.is_finite() {
-                let inv = 1.0 / det;
-                [
-                    (c11 * r1 + c12 * r2 + c13 * r3) * inv,
-                    (c12 * r1 + c22 * r2 + c23 * r3) * inv,
-                    (c13 * r1 + c23 * r2 + c33 * r3) * inv,
-                ]
-            } else {
-                [f64::NAN; 3]
-            };
-            (a, f)
+            // (A select, not a branch: the output pass vectorises.)
+            let pd = m11 > 0.0 && c33 > 0.0 && det > 0.0 && det.is_finite();
+            let inv = if pd { 1.0 / det } else { f64::NAN };
+            [
+                (c11 * r1 + c12 * r2 + c13 * r3) * inv,
+                (c12 * r1 + c22 * r2 + c23 * r3) * inv,
+                (c13 * r1 + c23 * r2 + c33 * r3) * inv,
+            ]
         } else {
             let det = m11 * m22 - m12 * m12;
-            if m11 > 0.0 && det > 0.0 && det.is_finite() {
-                let inv = 1.0 / det;
-                let a = [
-                    (m22 * r1 - m12 * r2) * inv,
-                    (m11 * r2 - m12 * r1) * inv,
-                    0.0,
-                ];
-                (a, f)
-            } else {
-                ([f64::NAN; 3], f)
-            }
+            let pd = m11 > 0.0 && det > 0.0 && det.is_finite();
+            let inv = if pd { 1.0 / det } else { f64::NAN };
+            [
+                (m22 * r1 - m12 * r2) * inv,
+                (m11 * r2 - m12 * r1) * inv,
+                0.0,
+            ]
         }
     }
+
+    /// Kinematic acceleration of the head CoM from `q, q̇, q̈`, m/s²:
+    /// `r̈ = J q̈ + J̇ q̇` in closed form; `pose` is the trigonometry of
+    /// `y`'s posture.
+    #[inline(always)]
+    fn com_acceleration(&self, y: &State, pose: &Pose, qdd: &[f64; 3]) -> [f64; 2] {
+        let (l, h) = (self.l, self.h);
+        let (st, ct, sp, cp) = (pose.s_theta, pose.c_theta, pose.s_psi, pose.c_psi);
+        let (td, pd) = (y[3], y[3] + y[4]);
+        let (tdd, pdd) = (qdd[0], qdd[0] + qdd[1]);
+        let xdd = if self.slide { qdd[2] } else { 0.0 };
+        [
+            xdd - l * ct * tdd + l * st * td * td - h * cp * pdd + h * sp * pd * pd,
+            -l * st * tdd - l * ct * td * td - h * sp * pdd - h * cp * pd * pd,
+        ]
+    }
+
+    /// The output columns at every sample from the recorded states and the
+    /// load (see [`Columns`]). `sin_cos` is the trigonometry to use; with
+    /// [`trig::sin_cos`] the loop has no call and no branch, so it
+    /// vectorises. Returns whether `M` was singular at some sample.
+    #[inline(always)]
+    fn outputs(&self, sin_cos: impl Fn(f64) -> (f64, f64), c: Columns) -> bool {
+        let n = c.theta.len();
+        let (theta, phi, x, force) = (c.theta, &c.phi[..n], &c.x[..n], &c.force[..n]);
+        let (omega, alpha, lin) = (&mut c.omega[..n], &mut c.alpha[..n], &mut c.lin[..n]);
+        let mut singular = false;
+        for i in 0..n {
+            let y = State::new(theta[i], phi[i], x[i], omega[i], alpha[i], lin[i][0]);
+            let (st, ct) = sin_cos(y[0]);
+            let (sp, cp) = sin_cos(y[1]);
+            let pose = Pose {
+                x: y[2],
+                ..Pose::from_trig(st, ct, sp, cp)
+            };
+            let qdd = self.qdd_under(&y, &pose, Vector2::new(force[i][0], force[i][1]));
+            singular |= !(qdd[0] + qdd[1] + qdd[2]).is_finite();
+            omega[i] = y[3] + y[4];
+            alpha[i] = qdd[0] + qdd[1];
+            lin[i] = self.com_acceleration(&y, &pose, &qdd);
+        }
+        singular
+    }
+
+    /// [`Self::outputs`] with the branch-free `sin_cos` where every angle
+    /// is within its range (libm otherwise), in 256-bit vectors where the
+    /// processor has AVX2. Without FMA contraction (Rust never contracts)
+    /// the vector lanes round exactly as the scalar code: the results are
+    /// bit for bit the same either way (tested).
+    fn outputs_fast(&self, c: Columns) -> bool {
+        let in_range = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs())) <= trig::LIMIT;
+        if !(in_range(c.theta) && in_range(c.phi)) {
+            // (A posture wound round more than 10⁵ turns.)
+            return self.outputs(f64::sin_cos, c);
+        }
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: `outputs_avx2` only needs AVX2, which the processor
+            // has (checked just above).
+            return unsafe { self.outputs_avx2(c) };
+        }
+        self.outputs(trig::sin_cos, c)
+    }
+
+    /// [`Self::outputs`] compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn outputs_avx2(&self, c: Columns) -> bool {
+        self.outputs(trig::sin_cos, c)
+    }
+}
+
+/// The trace's columns for [`System::outputs`]: `θ`, `φ`, `x` and the load
+/// as recorded; `θ̇` in `omega`, `φ̇` parked in `alpha` and `ẋ` in
+/// `lin[i][0]`, replaced by `θ̇ + φ̇`, `θ̈ + φ̈` and the CoM acceleration.
+struct Columns<'c> {
+    theta: &'c [f64],
+    phi: &'c [f64],
+    x: &'c [f64],
+    force: &'c [[f64; 2]],
+    omega: &'c mut [f64],
+    alpha: &'c mut [f64],
+    lin: &'c mut [[f64; 2]],
 }
 
 impl Rhs for System<'_> {
@@ -245,30 +322,6 @@ impl Rhs for System<'_> {
         let a = self.qdd(t, y, &pose_of(y));
         State::new(y[3], y[4], y[5], a[0], a[1], a[2])
     }
-}
-
-/// Kinematic acceleration of the head CoM from `q, q̇, q̈`, m/s²:
-/// `r̈ = J q̈ + J̇ q̇` in closed form; `pose` is the trigonometry of `y`'s
-/// posture.
-pub fn com_acceleration(
-    anat: &Anatomy,
-    y: &State,
-    pose: &Pose,
-    qdd: &Vector3<f64>,
-) -> Vector2<f64> {
-    let (l, h) = (anat.l(), anat.h());
-    let (st, ct, sp, cp) = (pose.s_theta, pose.c_theta, pose.s_psi, pose.c_psi);
-    let (td, pd) = (y[3], y[3] + y[4]);
-    let (tdd, pdd) = (qdd[0], qdd[0] + qdd[1]);
-    let xdd = if anat.torso() == Torso::Sliding {
-        qdd[2]
-    } else {
-        0.0
-    };
-    Vector2::new(
-        xdd - l * ct * tdd + l * st * td * td - h * cp * pdd + h * sp * pd * pd,
-        -l * st * tdd - l * ct * td * td - h * sp * pdd - h * cp * pd * pd,
-    )
 }
 
 /// Number of samples of a simulation: `round(duration · rate) + 1`.
@@ -311,7 +364,6 @@ pub fn simulate_with(
     times: Vec<f64>,
     cancel: &dyn Fn() -> bool,
 ) -> Result<ImpactTrace, SimError> {
-    let anat = &spec.anatomy;
     let q0 = spec.initial;
     let sys = System::new(spec);
     let n = times.len();
@@ -342,10 +394,11 @@ pub fn simulate_with(
     // accelerations are computed afterwards in one pass whose iterations
     // are independent, so the processor overlaps them (computed inside the
     // output callback instead, the 10 kHz lab impact took 293 µs against
-    // 272 µs, best of 5 × 4000). The velocities wait in the trace's own
-    // columns (`φ̇` in `angular_acceleration`, `ẋ` in `force`): a state
-    // buffer of its own (144 KB at 10 kHz) made the 10 kHz impact slower
-    // still, through page faults.
+    // 272 µs, best of 5 × 4000), and, with the branch-free `sin_cos`, the
+    // compiler vectorises it. The velocities wait in the trace's own
+    // columns (`φ̇` in `angular_acceleration`, `ẋ` in
+    // `linear_acceleration`): a state buffer of its own (144 KB at 10 kHz)
+    // made the 10 kHz impact slower still, through page faults.
     let stats = engine.integrate(
         &sys,
         y0,
@@ -357,29 +410,23 @@ pub fn simulate_with(
             tr.torso_x[i] = y[2];
             tr.angular_velocity[i] = y[3];
             tr.angular_acceleration[i] = y[4];
-            tr.force[i][0] = y[5];
+            tr.linear_acceleration[i][0] = y[5];
         },
         &stop,
     )?;
-    let mut singular = false;
-    for (i, &t) in times.iter().enumerate() {
-        let y = State::new(
-            tr.theta[i],
-            tr.phi[i],
-            tr.torso_x[i],
-            tr.angular_velocity[i],
-            tr.angular_acceleration[i],
-            tr.force[i][0],
-        );
-        let pose = pose_of(&y);
-        let (qdd, f) = sys.qdd_force(t, &y, &pose);
-        singular |= !qdd.iter().all(|v| v.is_finite());
-        let a = com_acceleration(anat, &y, &pose, &qdd.into());
-        tr.angular_velocity[i] = y[3] + y[4];
-        tr.angular_acceleration[i] = qdd[0] + qdd[1];
-        tr.linear_acceleration[i] = [a.x, a.y];
-        tr.force[i] = [f.x, f.y];
+    for (f, &t) in tr.force.iter_mut().zip(&times) {
+        let v = spec.force.at(t);
+        *f = [v.x, v.y];
     }
+    let singular = sys.outputs_fast(Columns {
+        theta: &tr.theta,
+        phi: &tr.phi,
+        x: &tr.torso_x,
+        force: &tr.force,
+        omega: &mut tr.angular_velocity,
+        alpha: &mut tr.angular_acceleration,
+        lin: &mut tr.linear_acceleration,
+    });
     if singular {
         return Err(SimError::Singular);
     }
@@ -414,6 +461,7 @@ mod tests {
         Direction, Subject,
         dynamics::{Ldl3, coriolis, mass_matrix},
     };
+    use nalgebra::Vector3;
 
     /// The folded right-hand side equals the model's own terms
     /// (`M`, `C`, `G`, `J_vᵀ F`, springs, preload) solved by the LDLᵀ
@@ -482,5 +530,98 @@ mod tests {
             }
         }
         assert!(worst < 1e-13, "{worst}");
+    }
+
+    /// Columns of scattered states for the output pass; `wound` puts one
+    /// angle beyond the branch-free `sin_cos`'s range.
+    fn columns(n: usize, wound: bool) -> [Vec<f64>; 8] {
+        let u = |i: usize, k: usize| ((i * 7 + k * 13) as f64 * 0.618_034).fract() - 0.5;
+        let mut c: [Vec<f64>; 8] = Default::default();
+        for i in 0..n {
+            for (k, (col, scale)) in c
+                .iter_mut()
+                .zip([2.0, 2.0, 0.1, 40.0, 40.0, 3.0, 300.0, 300.0])
+                .enumerate()
+            {
+                col.push(scale * u(i, k));
+            }
+        }
+        if wound {
+            c[1][n / 2] = 2.0 * trig::LIMIT;
+        }
+        c
+    }
+
+    /// Runs one output pass over `columns`: `(ω, α, a_CoM, singular)`.
+    fn run(
+        sys: &System,
+        c: &[Vec<f64>; 8],
+        pass: &str,
+    ) -> (Vec<f64>, Vec<f64>, Vec<[f64; 2]>, bool) {
+        let force: Vec<[f64; 2]> = c[6].iter().zip(&c[7]).map(|(a, b)| [*a, *b]).collect();
+        let mut omega = c[3].clone();
+        let mut alpha = c[4].clone();
+        let mut lin: Vec<[f64; 2]> = c[5].iter().map(|v| [*v, 0.0]).collect();
+        let cols = Columns {
+            theta: &c[0],
+            phi: &c[1],
+            x: &c[2],
+            force: &force,
+            omega: &mut omega,
+            alpha: &mut alpha,
+            lin: &mut lin,
+        };
+        let singular = match pass {
+            "fast" => sys.outputs_fast(cols),
+            "branch-free" => sys.outputs(trig::sin_cos, cols),
+            _ => sys.outputs(f64::sin_cos, cols),
+        };
+        (omega, alpha, lin, singular)
+    }
+
+    /// The vectorised output pass gives the scalar code's results bit for
+    /// bit (AVX2 or not), and libm's to rounding; beyond the branch-free
+    /// range it is libm's exactly.
+    #[test]
+    fn the_vector_output_pass_equals_the_scalar_one() {
+        for anatomy in [Anatomy::human(), Anatomy::woodpecker()] {
+            let spec = ImpactSpec {
+                anatomy,
+                joints: Subject::get(3).unwrap().tensed,
+                initial: Configuration::default(),
+                rest: (0.05, -0.1),
+                preload: Preload::Gravity,
+                point: HeadPoint { x: 0.07, y: -0.04 },
+                force: ForceProfile::half_sine(300.0, 0.02, 0.0, Direction::BACKWARD).unwrap(),
+                duration: 0.1,
+                sample_rate: 1000.0,
+                tolerances: Tolerances::default(),
+                time_limit: None,
+            };
+            let sys = System::new(&spec);
+            // An odd length: the vector loop's remainder runs too.
+            let c = columns(1001, false);
+            let fast = run(&sys, &c, "fast");
+            assert!(!fast.3);
+            assert_eq!(fast, run(&sys, &c, "branch-free"));
+            let libm = run(&sys, &c, "libm");
+            // Within 1e-12 of each column's largest magnitude (a sum like
+            // `θ̈ + φ̈` can cancel, so not of each value).
+            let max = |v: &mut dyn Iterator<Item = f64>| v.fold(0.0f64, |m, x| m.max(x.abs()));
+            let alpha_max = max(&mut libm.1.iter().copied());
+            let lin_max = max(&mut libm.2.iter().flatten().copied());
+            for i in 0..c[0].len() {
+                assert_eq!(fast.0[i], libm.0[i]);
+                assert!((fast.1[i] - libm.1[i]).abs() <= 1e-12 * alpha_max, "α {i}");
+                for k in 0..2 {
+                    assert!(
+                        (fast.2[i][k] - libm.2[i][k]).abs() <= 1e-12 * lin_max,
+                        "a {i}"
+                    );
+                }
+            }
+            let c = columns(101, true);
+            assert_eq!(run(&sys, &c, "fast"), run(&sys, &c, "libm"));
+        }
     }
 }

@@ -99,7 +99,7 @@ pub(crate) fn emit_through(
     next: &mut usize,
     until: f64,
     y: &State,
-    out: &mut dyn FnMut(usize, &State),
+    out: &mut impl FnMut(usize, &State),
 ) {
     while *next < times.len() && times[*next] <= until {
         out(*next, y);
@@ -185,7 +185,7 @@ pub trait Integrator {
         y0: State,
         breaks: &[f64],
         times: &[f64],
-        out: &mut dyn FnMut(usize, &State),
+        out: &mut impl FnMut(usize, &State),
         stop: &dyn Fn() -> Option<&'static str>,
     ) -> Result<Stats, IntegrateError>;
 }
@@ -226,7 +226,7 @@ impl Integrator for Dopri5 {
         y0: State,
         breaks: &[f64],
         times: &[f64],
-        out: &mut dyn FnMut(usize, &State),
+        out: &mut impl FnMut(usize, &State),
         stop: &dyn Fn() -> Option<&'static str>,
     ) -> Result<Stats, IntegrateError> {
         let Some(&t_end) = times.last() else {
