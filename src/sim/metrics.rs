@@ -97,26 +97,17 @@ pub fn hic(t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
         }
         *slot = e;
     }
-    // amax[i]: max of a over [i, end[i]) (sliding-window maximum). The mean
-    // over any window from i is at most amax[i], so `span·amax^2.5` bounds
-    // every HIC candidate starting at i and lets most starts be skipped
-    // exactly (no candidate is dropped that could exceed the best).
-    let mut amax = vec![0.0; n];
-    let mut dq: std::collections::VecDeque<usize> = std::collections::VecDeque::new();
-    let mut pushed = 0;
-    for i in 0..n {
-        while pushed < end[i] {
-            while dq.back().is_some_and(|&b| a_g[b] <= a_g[pushed]) {
-                dq.pop_back();
-            }
-            dq.push_back(pushed);
-            pushed += 1;
-        }
-        while dq.front().is_some_and(|&f| f < i) {
-            dq.pop_front();
-        }
-        amax[i] = dq.front().map_or(0.0, |&f| a_g[f].max(0.0));
-    }
+    // amax[i]: max of a over [i, end[i]) (at least 0), smax[i]: max of the
+    // integral s there. For any end j of a window from i, with
+    // `ds = s_j − s_i ≤ dt · amax`, the candidate `ds^2.5 / dt^1.5` is at
+    // most `span · amax^2.5` and at most `ds · amax^1.5 ≤ (smax − s_i) ·
+    // amax^1.5`; the smaller bound lets most starts be skipped exactly (no
+    // candidate is dropped that could exceed the best).
+    let amax: Vec<f64> = sliding_max(a_g, &end)
+        .into_iter()
+        .map(|v| v.max(0.0))
+        .collect();
+    let smax = sliding_max(&s, &end);
     let mut best = Hic::default();
     let scan = |i: usize, best: &mut Hic| {
         let (si, ti) = (s[i], t[i]);
@@ -125,8 +116,20 @@ pub fn hic(t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
             let dt = t[j] - ti;
             ds * ds * ds.sqrt() / (dt * dt.sqrt())
         };
+        // `ds^2.5 / dt^1.5 > best` ⟺ `ds⁵ > best² dt³` (both sides ≥ 0):
+        // a filter of multiplications only, with a slack far above its
+        // rounding; a candidate that passes is judged on its exact value,
+        // so the result is the same as testing every value.
+        let b2 = best.value * best.value * (1.0 - 1e-9);
+        let filter = b2.is_finite();
         #[allow(clippy::needless_range_loop)]
         for j in i + 1..end[i] {
+            let ds = s[j] - si;
+            let dt = t[j] - ti;
+            let (ds2, dt2) = (ds * ds, dt * dt);
+            if filter && ds > 0.0 && ds2 * ds2 * ds <= b2 * dt2 * dt {
+                continue;
+            }
             let v = value(j);
             if v > best.value {
                 *best = Hic {
@@ -137,19 +140,45 @@ pub fn hic(t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
             }
         }
     };
-    // Seed with the starts whose window holds the largest sample.
+    // Seed with the starts whose window holds the largest sample (they are
+    // scanned once: the pass below skips them).
     let peak = (0..n).fold(0, |b, k| if a_g[k] > a_g[b] { k } else { b });
+    let mut seeded = peak + 1;
     for i in (0..=peak).rev().take_while(|&i| end[i] > peak) {
         scan(i, &mut best);
+        seeded = i;
     }
-    for i in 0..n {
+    for i in (0..seeded).chain(peak + 1..n) {
         let span = t[end[i] - 1] - t[i];
-        let bound = span * amax[i] * amax[i] * amax[i].sqrt();
+        let a15 = amax[i] * amax[i].sqrt();
+        let bound = (span * amax[i] * a15).min((smax[i] - s[i]).max(0.0) * a15);
         if bound > best.value {
             scan(i, &mut best);
         }
     }
     Some(best)
+}
+
+/// `out[i] = max v[i .. end[i]]` for non-decreasing `end` with
+/// `end[i] > i` (a monotone deque: O(n)).
+fn sliding_max(v: &[f64], end: &[usize]) -> Vec<f64> {
+    let mut out = vec![0.0; end.len()];
+    let mut dq: std::collections::VecDeque<usize> = std::collections::VecDeque::new();
+    let mut pushed = 0;
+    for (i, slot) in out.iter_mut().enumerate() {
+        while pushed < end[i] {
+            while dq.back().is_some_and(|&b| v[b] <= v[pushed]) {
+                dq.pop_back();
+            }
+            dq.push_back(pushed);
+            pushed += 1;
+        }
+        while dq.front().is_some_and(|&f| f < i) {
+            dq.pop_front();
+        }
+        *slot = dq.front().map_or(f64::NEG_INFINITY, |&f| v[f]);
+    }
+    out
 }
 
 /// DAMAGE along one axis: `δ̈ + c δ̇ + k δ = α(t)` from rest, integrated by
@@ -278,6 +307,58 @@ mod tests {
                 "{} vs {best}",
                 h.value
             );
+        }
+    }
+
+    /// The pruned search against brute force on rough signals (two pulses,
+    /// noise, negative samples, uneven sampling), where a bound that is
+    /// not a true bound would skip the best start.
+    #[test]
+    fn hic_pruning_loses_nothing_on_rough_signals() {
+        for seed in 1..=12u64 {
+            let mut x = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+            let mut u = || {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                (x >> 11) as f64 / (1u64 << 53) as f64
+            };
+            let mut t = vec![0.0];
+            for _ in 1..400 {
+                let last = *t.last().unwrap();
+                t.push(last + 1e-4 * (0.5 + u()));
+            }
+            let a: Vec<f64> = t
+                .iter()
+                .map(|&s| {
+                    let bump = |c: f64, w: f64, h: f64| h * (-((s - c) / w).powi(2)).exp();
+                    bump(0.01, 0.003, 90.0)
+                        + bump(0.025, 0.001, 60.0 + 40.0 * u())
+                        + 30.0 * (u() - 0.4)
+                })
+                .collect();
+            for w in [0.015, 0.036] {
+                let h = hic(&t, &a, w).unwrap();
+                let mut best: f64 = 0.0;
+                for i in 0..t.len() {
+                    let mut integral = 0.0;
+                    for j in i + 1..t.len() {
+                        integral += 0.5 * (a[j - 1] + a[j]) * (t[j] - t[j - 1]);
+                        let d = t[j] - t[i];
+                        if d > w * (1.0 + 1e-12) {
+                            break;
+                        }
+                        if integral > 0.0 {
+                            best = best.max(d * (integral / d).powf(2.5));
+                        }
+                    }
+                }
+                assert!(
+                    (h.value - best).abs() <= 1e-9 * best,
+                    "seed {seed}, window {w}: {} vs {best}",
+                    h.value
+                );
+            }
         }
     }
 
