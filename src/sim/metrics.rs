@@ -111,11 +111,6 @@ pub fn hic(t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
     let mut best = Hic::default();
     let scan = |i: usize, best: &mut Hic| {
         let (si, ti) = (s[i], t[i]);
-        let value = |j: usize| {
-            let ds = (s[j] - si).max(0.0);
-            let dt = t[j] - ti;
-            ds * ds * ds.sqrt() / (dt * dt.sqrt())
-        };
         // `ds^2.5 / dt^1.5 > best` ⟺ `ds⁵ > best² dt³` (both sides ≥ 0):
         // a filter of multiplications only, with a slack far above its
         // rounding; a candidate that passes is judged on its exact value,
@@ -130,7 +125,8 @@ pub fn hic(t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
             if filter && ds > 0.0 && ds2 * ds2 * ds <= b2 * dt2 * dt {
                 continue;
             }
-            let v = value(j);
+            let ds = ds.max(0.0);
+            let v = ds * ds * ds.sqrt() / (dt * dt.sqrt());
             if v > best.value {
                 *best = Hic {
                     value: v,
