@@ -1,6 +1,11 @@
 //! Speed of one admittance evaluation (mass matrix, Cholesky, Jacobians,
 //! Gram products) at varying postures.
 
+/// The service's allocator (see `src/main.rs`), so the figures are the
+/// service's.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use criterion::{Criterion, criterion_group, criterion_main};
 use headneck::model::{Anatomy, Configuration, Direction, HeadPoint, admittance};
 use std::hint::black_box;

@@ -3,6 +3,11 @@
 //! records at 2 kHz, default optimiser budget (DE population 32 × up to 60
 //! generations, then Levenberg–Marquardt), all cores.
 
+/// The service's allocator (see `src/main.rs`), so the figures are the
+/// service's.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use criterion::{Criterion, criterion_group, criterion_main};
 use headneck::{
     fit::{DEFAULT_BOUNDS, FitOptions, FitProblem, Trial, fit},

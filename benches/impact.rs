@@ -4,6 +4,11 @@
 //! Compare with `python3 tools/peer/impact_peers.py` (SciPy DOP853 and
 //! MuJoCo RK4 on the same impact).
 
+/// The service's allocator (see `src/main.rs`), so the figures are the
+/// service's.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use criterion::{Criterion, criterion_group, criterion_main};
 use headneck::{
     model::{Anatomy, Configuration, Direction, HeadPoint, Subject},

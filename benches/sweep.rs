@@ -3,6 +3,11 @@
 //! default rayon pool (all cores). Compare with the NumPy peer:
 //! `python3 tools/peer/sweep_numpy.py` (same grid, same closed form).
 
+/// The service's allocator (see `src/main.rs`), so the figures are the
+/// service's.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use headneck::{
     model::{Anatomy, BuiltinProfile, Direction, HeadPoint},

@@ -1,6 +1,16 @@
 //! The `headneck` binary: parse configuration, build the app, serve.
 
 use clap::Parser;
+
+/// mimalloc, not the system allocator: glibc's malloc hands a freed
+/// trace's pages back to the kernel and faults them in again on the next
+/// simulation, as often as the heap's layout happens to make it. The
+/// 10 kHz lab impact (`cargo bench --bench impact`, which uses this
+/// allocator too; three alternating runs of each build under `perf stat -e
+/// page-faults`): 224–244 µs with 526k–638k page faults on glibc, 163–171 µs
+/// with at most 2.5k on mimalloc; the 2 kHz one 104–110 µs on both.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 use headneck::{
     config::{Cli, Command},
     http,
