@@ -210,7 +210,8 @@ fn at_one_percent_of_peak_the_optimum_holds_and_relaxed_stiffness_is_flagged() {
         7,
         None,
     );
-    // Reported, not asserted: b_oc +11 % on this realisation.
+    // Not held to the 10 % criterion at this reading (b_oc is +11 % on
+    // this realisation), only to 25 %, so a gross regression still fails.
     assert!(dev.iter().all(|d| d.abs() <= 0.25), "{dev:?}");
     let (r, _) = recover(
         "subject 2 relaxed",
