@@ -187,7 +187,23 @@ impl ForceProfile {
             ForceProfile::HalfSine {
                 duration, start, ..
             } => vec![*start, start + duration],
-            ForceProfile::Trace { t, .. } => t.clone(),
+            // The first and last samples (the load jumps from and to zero
+            // outside) and every kink; a sample inside a run of equal
+            // values (a zero lead-in or tail, a plateau) is not one, and
+            // integrating across it is exact.
+            ForceProfile::Trace { t, fx, fy } => {
+                let n = t.len();
+                let flat = |k: usize| {
+                    fx[k - 1] == fx[k]
+                        && fx[k] == fx[k + 1]
+                        && fy[k - 1] == fy[k]
+                        && fy[k] == fy[k + 1]
+                };
+                (0..n)
+                    .filter(|&k| k == 0 || k == n - 1 || !flat(k))
+                    .map(|k| t[k])
+                    .collect()
+            }
         }
     }
 
@@ -205,6 +221,17 @@ impl ForceProfile {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_traces_breakpoints_are_its_ends_and_kinks() {
+        let t: Vec<f64> = (0..9).map(f64::from).collect();
+        let fx = vec![0.0, 0.0, 0.0, 1.0, 2.0, 2.0, 2.0, 0.0, 0.0];
+        let fy = vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0];
+        let f = ForceProfile::trace(t, fx, fy).unwrap();
+        // 1 and 5–6 sit in flat runs of fx, but fy kinks at 5 and 6;
+        // 3 is where the ramp is straight, kept: only equal values merge.
+        assert_eq!(f.breakpoints(), [0.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0]);
+    }
 
     #[test]
     fn impulse_fixes_the_peak() {

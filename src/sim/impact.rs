@@ -624,4 +624,75 @@ mod tests {
             assert_eq!(run(&sys, &c, "fast"), run(&sys, &c, "libm"));
         }
     }
+
+    /// A trace's samples inside a run of equal values are not breakpoints
+    /// (`ForceProfile::breakpoints`): integrating across them gives the
+    /// trace of restarting at every sample to the integrator's accuracy.
+    /// The reference makes every sample a kink by nudging the values
+    /// alternately by ±(1e-300 N + 1e-15 of the value), which no state
+    /// can feel.
+    #[test]
+    fn integrating_across_a_traces_flat_runs_loses_nothing() {
+        let rate = 2000.0;
+        let t: Vec<f64> = (0..=600).map(|i| i as f64 / rate).collect();
+        // Zero lead-in, a 60 ms pulse with a 20 ms plateau, zero tail.
+        let shape = |s: f64| {
+            let u = ((s - 0.01) / 0.06).clamp(0.0, 1.0);
+            200.0 * (3.0 * (std::f64::consts::PI * u).sin()).min(1.0)
+        };
+        let fx: Vec<f64> = t.iter().map(|&s| -shape(s)).collect();
+        let fy: Vec<f64> = t.iter().map(|&s| 0.3 * shape(s)).collect();
+        let nudge = |v: &[f64]| -> Vec<f64> {
+            v.iter()
+                .enumerate()
+                .map(|(k, x)| {
+                    let d = 1e-300 + 1e-15 * x.abs();
+                    x + if k % 2 == 0 { d } else { -d }
+                })
+                .collect()
+        };
+        let spec = |force: ForceProfile| ImpactSpec {
+            anatomy: Anatomy::human(),
+            joints: Subject::get(2).unwrap().tensed,
+            initial: Configuration::default(),
+            rest: (0.0, 0.0),
+            preload: Preload::Gravity,
+            point: HeadPoint { x: 0.05, y: 0.02 },
+            force,
+            duration: 0.3,
+            sample_rate: 10_000.0,
+            tolerances: Tolerances::default(),
+            time_limit: None,
+        };
+        let flat = ForceProfile::trace(t.clone(), fx.clone(), fy.clone()).unwrap();
+        let kinked = ForceProfile::trace(t.clone(), nudge(&fx), nudge(&fy)).unwrap();
+        let nb = flat.breakpoints().len();
+        assert!(nb < 200, "{nb} breakpoints");
+        assert_eq!(kinked.breakpoints().len(), t.len());
+        let a = simulate(&spec(flat), &|| false).unwrap();
+        let b = simulate(&spec(kinked), &|| false).unwrap();
+        assert!(
+            a.stats.pieces < b.stats.pieces / 3,
+            "{:?} {:?}",
+            a.stats,
+            b.stats
+        );
+        // α, which kinks with the load, is held to 5e-8 (8.4e-9 here).
+        for (name, x, y, bound) in [
+            ("ω", &a.angular_velocity, &b.angular_velocity, 1e-8),
+            ("α", &a.angular_acceleration, &b.angular_acceleration, 5e-8),
+            ("θ", &a.theta, &b.theta, 1e-8),
+        ] {
+            let peak = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let worst = x
+                .iter()
+                .zip(y.iter())
+                .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+            eprintln!("{name}: {:.2e} of peak", worst / peak);
+            // The oracle's bound is 1e-6 of peak; two runs of the same
+            // integrator at rtol 1e-9 agree far closer (ω 7e-10, θ 3e-11).
+            // Dropping the kinks too puts ω off by 1.9e-8: this fails.
+            assert!(worst <= bound * peak, "{name}: {worst:e} of {peak:e}");
+        }
+    }
 }
