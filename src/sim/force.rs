@@ -228,8 +228,9 @@ mod tests {
         let fx = vec![0.0, 0.0, 0.0, 1.0, 2.0, 2.0, 2.0, 0.0, 0.0];
         let fy = vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0];
         let f = ForceProfile::trace(t, fx, fy).unwrap();
-        // 1 and 5–6 sit in flat runs of fx, but fy kinks at 5 and 6;
-        // 3 is where the ramp is straight, kept: only equal values merge.
+        // 1 sits in a flat run of both components and goes; 5 only in
+        // one of fx (fy kinks at 5) and stays; 3, where the ramp is
+        // straight, stays too: only equal values merge.
         assert_eq!(f.breakpoints(), [0.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0]);
     }
 
