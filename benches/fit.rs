@@ -12,9 +12,10 @@ static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use headneck::{
-    fit::{DEFAULT_BOUNDS, FitOptions, FitProblem, Trial, fit},
-    model::{Anatomy, Configuration, Direction, HeadPoint, Subject},
-    sim::{ForceProfile, Preload, Tolerances},
+    fit::{FitOptions, FitProblem, fit},
+    model::Subject,
+    sim::ForceProfile,
+    testkit::{Xorshift, lab_fit_problem},
 };
 use std::hint::black_box;
 
@@ -23,18 +24,12 @@ use std::hint::black_box;
 /// a tension sensor's noise of `noise` N RMS (deterministic), which makes
 /// every sample a kink and so a breakpoint.
 fn as_traces(mut p: FitProblem, noise: f64) -> FitProblem {
-    let mut s: u64 = 0x9E37_79B9_7F4A_7C15;
-    let mut u = move || {
-        s ^= s << 13;
-        s ^= s >> 7;
-        s ^= s << 17;
-        ((s >> 11) as f64 + 0.5) / (1u64 << 53) as f64 - 0.5
-    };
+    let mut rng = Xorshift::new(1);
     for trial in &mut p.trials {
         let fx: Vec<f64> = trial
             .t
             .iter()
-            .map(|&t| trial.force.at(t).x + noise * 12f64.sqrt() * u())
+            .map(|&t| trial.force.at(t).x + noise * 12f64.sqrt() * (rng.uniform() - 0.5))
             .collect();
         let fy = vec![0.0; fx.len()];
         trial.force = ForceProfile::trace(trial.t.clone(), fx, fy).unwrap();
@@ -42,34 +37,9 @@ fn as_traces(mut p: FitProblem, noise: f64) -> FitProblem {
     p
 }
 
+/// The three half-sine trials of subject 2 tensed.
 fn problem() -> FitProblem {
-    let t: Vec<f64> = (0..=1000).map(|i| i as f64 / 2000.0).collect();
-    let mut p = FitProblem {
-        anatomy: Anatomy::human(),
-        initial: Configuration::default(),
-        point: HeadPoint::COM,
-        preload: Preload::Gravity,
-        trials: Vec::new(),
-        lower: DEFAULT_BOUNDS.0,
-        upper: DEFAULT_BOUNDS.1,
-        tolerances: Tolerances::default(),
-    };
-    let s = Subject::get(2).unwrap().tensed;
-    for (k, (peak, dur)) in [(150.0, 0.06), (175.0, 0.07), (200.0, 0.08)]
-        .into_iter()
-        .enumerate()
-    {
-        let force = ForceProfile::half_sine(peak, dur, 0.0, Direction::BACKWARD).unwrap();
-        p.trials.push(Trial {
-            force,
-            t: t.clone(),
-            omega: vec![0.0; t.len()],
-        });
-        p.trials[k].omega = p
-            .simulate_trial(k, &[s.k_c7, s.k_oc, s.b_c7, s.b_oc])
-            .unwrap();
-    }
-    p
+    lab_fit_problem(&Subject::get(2).unwrap().tensed)
 }
 
 fn bench(c: &mut Criterion) {
@@ -100,6 +70,15 @@ fn bench(c: &mut Criterion) {
         "one_objective_evaluation, loads as CSV traces, 0.5 N noise",
         |b| b.iter(|| black_box(noisy.cost(&[20.0, 30.0, 2.8, 3.0]))),
     );
+    g.bench_function("three_trials_2kHz, loads as CSV traces, 0.5 N noise", |b| {
+        b.iter(|| {
+            black_box(
+                fit(&noisy, FitOptions::default(), &mut |_| true)
+                    .unwrap()
+                    .cost,
+            )
+        })
+    });
     g.finish();
 }
 

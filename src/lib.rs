@@ -37,3 +37,5 @@ pub mod render;
 pub mod reproduce;
 pub mod sim;
 pub mod study;
+#[doc(hidden)]
+pub mod testkit;

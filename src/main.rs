@@ -1,6 +1,10 @@
 //! The `headneck` binary: parse configuration, build the app, serve.
 
 use clap::Parser;
+use headneck::{
+    config::{Cli, Command},
+    http,
+};
 
 /// mimalloc, not the system allocator: glibc's malloc hands a freed
 /// trace's pages back to the kernel and faults them in again on the next
@@ -11,10 +15,6 @@ use clap::Parser;
 /// with at most 2.5k on mimalloc; the 2 kHz one 104–110 µs on both.
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
-use headneck::{
-    config::{Cli, Command},
-    http,
-};
 
 #[tokio::main]
 async fn main() -> std::process::ExitCode {

@@ -23,9 +23,9 @@
 //!   others (the ignored survey below).
 
 use headneck::{
-    fit::{DEFAULT_BOUNDS, FitOptions, FitProblem, Trial, fit, vaf},
-    model::{Anatomy, Configuration, Direction, HeadPoint, JointParams, Subject},
-    sim::{ForceProfile, Preload, Tolerances},
+    fit::{FitOptions, FitProblem, fit, vaf},
+    model::{JointParams, Subject},
+    testkit::{Xorshift, lab_fit_problem},
 };
 
 /// What the 1 % noise level is 1 % of.
@@ -42,16 +42,8 @@ enum Level {
 /// low-passes at 2 kHz sampling), scaled to an RMS of 1 % of the clean
 /// trace's RMS or peak.
 fn noisy(clean: &[f64], level: Level, seed: u64) -> Vec<f64> {
-    let mut s = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
-    let mut u = || {
-        s ^= s << 13;
-        s ^= s >> 7;
-        s ^= s << 17;
-        ((s >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    };
-    let white: Vec<f64> = (0..clean.len() + 8)
-        .map(|_| (-2.0 * u().ln()).sqrt() * (2.0 * std::f64::consts::PI * u()).cos())
-        .collect();
+    let mut rng = Xorshift::new(seed);
+    let white: Vec<f64> = (0..clean.len() + 8).map(|_| rng.normal()).collect();
     let a = 1.0 - (-2.0 * std::f64::consts::PI * 300.0 / 2000.0).exp();
     let (mut y1, mut y2) = (0.0, 0.0);
     let band: Vec<f64> = white
@@ -76,29 +68,9 @@ fn noisy(clean: &[f64], level: Level, seed: u64) -> Vec<f64> {
 }
 
 fn problem(truth: &JointParams, level: Level, seed: u64) -> FitProblem {
-    let t: Vec<f64> = (0..=1000).map(|i| i as f64 / 2000.0).collect();
-    let mut p = FitProblem {
-        anatomy: Anatomy::human(),
-        initial: Configuration::default(),
-        point: HeadPoint::COM,
-        preload: Preload::Gravity,
-        trials: Vec::new(),
-        lower: DEFAULT_BOUNDS.0,
-        upper: DEFAULT_BOUNDS.1,
-        tolerances: Tolerances::default(),
-    };
-    let loads = [(150.0, 0.060), (175.0, 0.070), (200.0, 0.080)];
-    for (k, (peak, dur)) in loads.iter().enumerate() {
-        let force = ForceProfile::half_sine(*peak, *dur, 0.0, Direction::BACKWARD).unwrap();
-        p.trials.push(Trial {
-            force,
-            t: t.clone(),
-            omega: vec![0.0; t.len()],
-        });
-        let clean = p
-            .simulate_trial(k, &[truth.k_c7, truth.k_oc, truth.b_c7, truth.b_oc])
-            .unwrap();
-        p.trials[k].omega = noisy(&clean, level, seed + k as u64);
+    let mut p = lab_fit_problem(truth);
+    for (k, trial) in p.trials.iter_mut().enumerate() {
+        trial.omega = noisy(&trial.omega, level, seed + k as u64);
     }
     p
 }

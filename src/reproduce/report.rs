@@ -71,7 +71,7 @@ the same bits on every run and thread count.
 Model: the human preset (paper Table I, 50th-percentile male), the
 subjects of Table II, upright posture, horizontal force pushing backward,
 springs at rest in the initial posture and a preload holding it against
-gravity, DOP853 at rtol 1e-9 (traces within 8.1e-8 of an independent
+gravity, DOP853 at rtol 1e-9 (traces within 8.8e-8 of an independent
 MuJoCo/SciPy oracle). The woodpecker preset uses the paper's Table III.
 
 ## The paper's numbers beside the model's

@@ -6,7 +6,7 @@
 //! Why our own engine: the `differential-equations` crate's DOPRI5 needs
 //! 2291 evaluations of the right-hand side for a 300 ms laboratory impact
 //! at rtol 1e-9, and each evaluation is a latency chain the processor
-//! cannot overlap; its DOP853 takes 95 steps but its dense output is only
+//! cannot overlap; its DOP853 takes 95 steps (ours 94) but its dense output is only
 //! ~4th-order accurate (see `integrate.rs`). This engine keeps DOP853's
 //! steps and error control and gives the interpolant of the method's
 //! authors, with no heap allocation: every stage lives on the stack. The
@@ -20,9 +20,21 @@
 //! Step control as in DOP853: the 5th- and 3rd-order error estimates
 //! combined, `safe = 0.9`, step ratio within `[1/6, 3]`, no step growth
 //! right after a rejection, and the authors' initial-step heuristic.
+//!
+//! Restarts at breakpoints: cold (a fresh derivative and the initial-step
+//! heuristic) where the load jumps; warm where it only kinks (every
+//! interior sample of a trace, a half-sine's ends), keeping the last
+//! derivative, which the continuous load leaves valid, and the step the
+//! controller wanted: the authors' code returns that step ("predicted step
+//! size of the last accepted step") for a caller to pass back on the next
+//! call. A noisy 2 kHz trace is a kink at every sample:
+//! there a cold start cost two extra evaluations and a short first step
+//! per sample (`dop853_restarts_warm_at_kinks`: 3212 evaluations cold,
+//! 1529 warm, on 100 pieces of an oscillator).
 
 use super::integrate::{
-    IntegrateError, Integrator, Piece, Rhs, State, Stats, Tolerances, emit_through, pieces,
+    Breakpoint, IntegrateError, Integrator, Piece, Rhs, State, Stats, Tolerances, emit_through,
+    pieces,
 };
 
 /// Number of state components.
@@ -347,7 +359,7 @@ impl Integrator for Dop853 {
         &self,
         f: &F,
         y0: State,
-        breaks: &[f64],
+        breaks: &[Breakpoint],
         times: &[f64],
         out: &mut impl FnMut(usize, &State),
         stop: &dyn Fn() -> Option<&'static str>,
@@ -369,15 +381,31 @@ impl Integrator for Dop853 {
             return Ok(stats);
         };
         let mut ev = Evals { n: 0, piece: first };
+        let mut k = [[0.0; N]; 16];
+        // The controller's step at the end of the previous piece, had it
+        // not been cut short by the piece's end.
+        let mut carried: Option<f64> = None;
         for piece in pieces {
             let (a, b) = (piece.a, piece.b);
             stats.pieces += 1;
             ev.piece = piece;
-            let mut k = [[0.0; N]; 16];
-            k[0] = eval(f, a, &y, &mut ev);
             let mut t = a;
-            let mut h = self.initial_step(f, t, &y, &k[0], b - a, &mut ev);
+            // Where the load is continuous (a kink: every interior sample
+            // of a trace, a half-sine's ends) the derivative just computed
+            // at the previous piece's end (`k[0]`) and the controller's
+            // step still hold, so the piece continues warm: two
+            // evaluations fewer than a cold start's derivative and initial
+            // step heuristic, which count at every sample of a noisy
+            // trace. Where the load jumps, the piece starts cold.
+            let mut h = match carried {
+                Some(h) if piece.warm => h,
+                _ => {
+                    k[0] = eval(f, a, &y, &mut ev);
+                    self.initial_step(f, t, &y, &k[0], b - a, &mut ev)
+                }
+            };
             let mut rejected = false;
+            let mut cut_from = 0.0;
             loop {
                 let left = b - t;
                 if left <= 8.0 * f64::EPSILON * b.abs() {
@@ -391,6 +419,7 @@ impl Integrator for Dop853 {
                         reason: "the step size became too small".into(),
                     });
                 }
+                let wanted = h;
                 if t + 1.01 * h >= b {
                     h = left;
                 }
@@ -490,12 +519,16 @@ impl Integrator for Dop853 {
                     y = y_new;
                     t = t_new;
                     h /= fac;
+                    // A step cut to close the piece says nothing against
+                    // the longer one the controller wanted.
+                    cut_from = if wanted < left { 0.0 } else { wanted };
                     rejected = false;
                 } else {
                     h /= FAC_SHRINK.min(fac11 / SAFE);
                     rejected = true;
                 }
             }
+            carried = Some(h.max(cut_from));
             emit_through(times, &mut next, b, &State::from(y), out);
         }
         stats.evaluations = ev.n;

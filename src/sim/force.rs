@@ -2,8 +2,11 @@
 //! an impulse over a duration) or a sampled trace, applied at a point fixed
 //! on the head with a direction fixed in the world.
 
+use std::cell::Cell;
+
 use nalgebra::Vector2;
 
+use super::integrate::Breakpoint;
 use crate::model::Direction;
 
 /// Most samples in a force trace.
@@ -160,37 +163,60 @@ impl ForceProfile {
                     Vector2::zeros()
                 }
             }
-            ForceProfile::Trace { t: ts, fx, fy } => {
-                let n = ts.len();
-                if t < ts[0] || t > ts[n - 1] {
-                    return Vector2::zeros();
-                }
-                // first index with ts[k] > t
-                let k = ts.partition_point(|&x| x <= t);
-                if k >= n {
-                    return Vector2::new(fx[n - 1], fy[n - 1]);
-                }
-                let (t0, t1) = (ts[k - 1], ts[k]);
-                let w = (t - t0) / (t1 - t0);
-                Vector2::new(
-                    fx[k - 1] + w * (fx[k] - fx[k - 1]),
-                    fy[k - 1] + w * (fy[k] - fy[k - 1]),
-                )
-            }
+            ForceProfile::Trace { .. } => self.at_near(t, &Cell::new(0)),
         }
     }
 
-    /// Times where the force or its derivative is discontinuous: the
-    /// integrator restarts there (MODEL.md §5).
-    pub fn breakpoints(&self) -> Vec<f64> {
+    /// [`Self::at`], the same value to the bit, for a caller whose times
+    /// mostly stay in or move to the next segment of a trace (an
+    /// integrator, a pass over sample times): `cursor` remembers the
+    /// segment last used and is checked, with its successor, before a
+    /// binary search. Without it every evaluation under a 1000-sample trace
+    /// searched ten levels deep.
+    #[inline]
+    pub fn at_near(&self, t: f64, cursor: &Cell<usize>) -> Vector2<f64> {
+        let ForceProfile::Trace { t: ts, fx, fy } = self else {
+            return self.at(t);
+        };
+        let n = ts.len();
+        if t < ts[0] || t > ts[n - 1] {
+            return Vector2::zeros();
+        }
+        // k: the first index with ts[k] > t (n past the last sample).
+        let within = |k: usize| k >= 1 && k < n && ts[k - 1] <= t && t < ts[k];
+        let c = cursor.get();
+        let k = if within(c) {
+            c
+        } else if within(c + 1) {
+            c + 1
+        } else {
+            ts.partition_point(|&x| x <= t)
+        };
+        if k >= n {
+            return Vector2::new(fx[n - 1], fy[n - 1]);
+        }
+        cursor.set(k);
+        let (t0, t1) = (ts[k - 1], ts[k]);
+        let w = (t - t0) / (t1 - t0);
+        Vector2::new(
+            fx[k - 1] + w * (fx[k] - fx[k - 1]),
+            fy[k - 1] + w * (fy[k] - fy[k - 1]),
+        )
+    }
+
+    /// Times where the force or its derivative is discontinuous, in
+    /// order, each marked with whether the force itself jumps there: the
+    /// integrator restarts at each (MODEL.md §5).
+    pub fn breakpoints(&self) -> Vec<Breakpoint> {
         match self {
+            // A half-sine is zero at both ends: it kinks there.
             ForceProfile::HalfSine {
                 duration, start, ..
-            } => vec![*start, start + duration],
+            } => vec![Breakpoint::kink(*start), Breakpoint::kink(start + duration)],
             // The first and last samples (the load jumps from and to zero
-            // outside) and every kink; a sample inside a run of equal
-            // values (a zero lead-in or tail, a plateau) is not one, and
-            // integrating across it is exact.
+            // outside, unless the sample is zero) and every kink; a sample
+            // inside a run of equal values (a zero lead-in or tail, a
+            // plateau) is not one, and integrating across it is exact.
             ForceProfile::Trace { t, fx, fy } => {
                 let n = t.len();
                 let flat = |k: usize| {
@@ -199,9 +225,20 @@ impl ForceProfile {
                         && fy[k - 1] == fy[k]
                         && fy[k] == fy[k + 1]
                 };
+                let end = |k: usize| Breakpoint {
+                    t: t[k],
+                    jump: fx[k] != 0.0 || fy[k] != 0.0,
+                };
                 (0..n)
-                    .filter(|&k| k == 0 || k == n - 1 || !flat(k))
-                    .map(|k| t[k])
+                    .filter_map(|k| {
+                        if k == 0 || k == n - 1 {
+                            Some(end(k))
+                        } else if flat(k) {
+                            None
+                        } else {
+                            Some(Breakpoint::kink(t[k]))
+                        }
+                    })
                     .collect()
             }
         }
@@ -231,7 +268,75 @@ mod tests {
         // 1 sits in a flat run of both components and goes; 5 only in
         // one of fx (fy kinks at 5) and stays; 3, where the ramp is
         // straight, stays too: only equal values merge.
-        assert_eq!(f.breakpoints(), [0.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0]);
+        // The ends are zero, so the load only kinks there.
+        let kinks: Vec<Breakpoint> = [0.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0]
+            .map(Breakpoint::kink)
+            .to_vec();
+        assert_eq!(f.breakpoints(), kinks);
+        // A trace that starts or ends off zero jumps there; its interior
+        // samples only kink.
+        let f = ForceProfile::trace(
+            vec![1.0, 2.0, 3.0],
+            vec![0.0, 1.0, 0.0],
+            vec![2.0, 0.0, 0.0],
+        )
+        .unwrap();
+        let jumps = [
+            Breakpoint::jump(1.0),
+            Breakpoint::kink(2.0),
+            Breakpoint::kink(3.0),
+        ];
+        assert_eq!(f.breakpoints(), jumps);
+        let f = ForceProfile::trace(vec![1.0, 2.0], vec![0.0, -1.0], vec![0.0, 0.0]).unwrap();
+        assert_eq!(
+            f.breakpoints(),
+            [Breakpoint::kink(1.0), Breakpoint::jump(2.0)]
+        );
+    }
+
+    /// The cursor only saves the search: forward, backward and scattered
+    /// times, repeated ones, sample times themselves and times outside,
+    /// all give the value of a plain linear search bit for bit.
+    #[test]
+    fn a_cursor_changes_no_value() {
+        let t: Vec<f64> = (0..50)
+            .map(|k| 0.01 * k as f64 + 1e-3 * (k % 3) as f64)
+            .collect();
+        let fx: Vec<f64> = (0..50).map(|k| ((k * 37) % 11) as f64 - 5.0).collect();
+        let fy: Vec<f64> = (0..50).map(|k| ((k * 13) % 7) as f64).collect();
+        let f = ForceProfile::trace(t.clone(), fx.clone(), fy.clone()).unwrap();
+        let reference = |s: f64| {
+            if s < t[0] || s > t[49] {
+                return Vector2::zeros();
+            }
+            if s == t[49] {
+                return Vector2::new(fx[49], fy[49]);
+            }
+            let k = (1..50).find(|&k| t[k] > s).unwrap();
+            let w = (s - t[k - 1]) / (t[k] - t[k - 1]);
+            Vector2::new(
+                fx[k - 1] + w * (fx[k] - fx[k - 1]),
+                fy[k - 1] + w * (fy[k] - fy[k - 1]),
+            )
+        };
+        let mut times: Vec<f64> = (0..600).map(|i| -0.01 + 0.0009 * i as f64).collect();
+        times.extend(times.clone().iter().rev());
+        times.extend((0..300).map(|i| ((i * 7919) % 557) as f64 * 1e-3 - 0.02));
+        times.extend(t.iter().chain(t.iter().rev()));
+        let cursor = Cell::new(0);
+        for &s in &times {
+            assert_eq!(f.at_near(s, &cursor), reference(s), "t = {s}");
+            assert_eq!(f.at(s), reference(s), "t = {s}");
+        }
+    }
+
+    #[test]
+    fn a_half_sine_kinks_at_its_ends() {
+        let f = ForceProfile::half_sine(10.0, 0.02, 0.01, Direction::BACKWARD).unwrap();
+        assert_eq!(
+            f.breakpoints(),
+            [Breakpoint::kink(0.01), Breakpoint::kink(0.03)]
+        );
     }
 
     #[test]

@@ -2,7 +2,10 @@
 //! spring-dampers, gravity and the pre-impact preload, under a force at a
 //! point fixed on the head (MODEL.md §5).
 
-use std::time::{Duration, Instant};
+use std::{
+    cell::Cell,
+    time::{Duration, Instant},
+};
 
 use nalgebra::Vector2;
 
@@ -162,10 +165,10 @@ impl<'a> System<'a> {
 
     /// Generalized accelerations `q̈ = M⁻¹ (Q − C)` at time `t` and state
     /// `y` whose trigonometry is `tr`; NaN where `M` is not positive
-    /// definite.
+    /// definite. `cursor`: see [`ForceProfile::at_near`].
     #[inline]
-    fn qdd(&self, t: f64, y: &State, tr: &Pose) -> [f64; 3] {
-        self.qdd_under(y, tr, self.force.at(t))
+    fn qdd(&self, t: f64, y: &State, tr: &Pose, cursor: &Cell<usize>) -> [f64; 3] {
+        self.qdd_under(y, tr, self.force.at_near(t, cursor))
     }
 
     /// [`Self::qdd`] under a given load `f`, N (world frame).
@@ -316,10 +319,20 @@ struct Columns<'c> {
     lin: &'c mut [[f64; 2]],
 }
 
-impl Rhs for System<'_> {
+/// The system as the integrator sees it, with the trace segment its load
+/// was last read from. The cursor lives here, not in [`System`]: with a
+/// `Cell` in `System` the output pass's stores might alias `&System`, its
+/// constants were reloaded at every sample and the pass was no longer
+/// vectorised (10 kHz lab impact 325 → 495 µs, best of alternating runs).
+struct Loaded<'s, 'a> {
+    sys: &'s System<'a>,
+    cursor: Cell<usize>,
+}
+
+impl Rhs for Loaded<'_, '_> {
     #[inline]
     fn rhs(&self, t: f64, y: &State) -> State {
-        let a = self.qdd(t, y, &pose_of(y));
+        let a = self.sys.qdd(t, y, &pose_of(y), &self.cursor);
         State::new(y[3], y[4], y[5], a[0], a[1], a[2])
     }
 }
@@ -400,7 +413,10 @@ pub fn simulate_with(
     // `linear_acceleration`): a state buffer of its own (144 KB at 10 kHz)
     // made the 10 kHz impact slower still, through page faults.
     let stats = engine.integrate(
-        &sys,
+        &Loaded {
+            sys: &sys,
+            cursor: Cell::new(0),
+        },
         y0,
         &spec.force.breakpoints(),
         &times,
@@ -414,8 +430,9 @@ pub fn simulate_with(
         },
         &stop,
     )?;
+    let cursor = Cell::new(0);
     for (f, &t) in tr.force.iter_mut().zip(&times) {
-        let v = spec.force.at(t);
+        let v = spec.force.at_near(t, &cursor);
         *f = [v.x, v.y];
     }
     let singular = sys.outputs_fast(Columns {
@@ -522,7 +539,7 @@ mod tests {
                     - g0
                     - coriolis(an, &pose, &qd);
                 let want = Ldl3::new(&mass_matrix(an, &pose)).unwrap().solve(&q);
-                let got = sys.qdd(t, &y, &pose);
+                let got = sys.qdd(t, &y, &pose, &Cell::new(0));
                 for k in 0..3 {
                     let scale = want.abs().max().max(1.0);
                     worst = worst.max((got[k] - want[k]).abs() / scale);

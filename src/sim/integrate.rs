@@ -45,10 +45,10 @@ pub struct Tolerances {
 
 impl Default for Tolerances {
     /// `rtol = 1e-9`, `atol = 1e-11`: with the default DOP853 every trace
-    /// of the MuJoCo/SciPy oracle is within 8.1e-8 of its peak (the target
-    /// is 1e-6; rtol 3e-9 gives 4.4e-7, rtol 1e-8 misses at 1.6e-6), in 95
-    /// steps for a 300 ms laboratory impact. (The crate's DOPRI5 at these
-    /// tolerances: 4.9e-7 in 327 steps.)
+    /// of the MuJoCo/SciPy oracle is within 8.8e-8 of its peak (the target
+    /// is 1e-6; rtol 3e-9 gives 3.9e-7, rtol 1e-8 7.7e-7, too close to
+    /// it), in 94 steps for a 300 ms laboratory impact. (The crate's
+    /// DOPRI5 at these tolerances: 4.9e-7 in 327 steps.)
     fn default() -> Self {
         Tolerances {
             rtol: 1e-9,
@@ -135,8 +135,35 @@ pub enum IntegrateError {
 pub(crate) struct Piece {
     pub a: f64,
     pub b: f64,
+    /// The load is continuous at `a` (only its derivative may jump there),
+    /// and `a > 0`: the previous piece's last derivative and step size
+    /// are valid here, so an engine may continue with them instead of
+    /// starting cold.
+    pub warm: bool,
     lo: f64,
     hi: f64,
+}
+
+/// A time where the integration restarts: the load or its derivative is
+/// discontinuous there (MODEL.md §5).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Breakpoint {
+    /// Time, s.
+    pub t: f64,
+    /// Whether the load's value jumps here (not only its derivative).
+    pub jump: bool,
+}
+
+impl Breakpoint {
+    /// A breakpoint where the load's value jumps.
+    pub fn jump(t: f64) -> Breakpoint {
+        Breakpoint { t, jump: true }
+    }
+
+    /// A breakpoint where only the load's derivative jumps (a kink).
+    pub fn kink(t: f64) -> Breakpoint {
+        Breakpoint { t, jump: false }
+    }
 }
 
 impl Piece {
@@ -148,28 +175,42 @@ impl Piece {
 }
 
 /// The pieces from 0 to `t_end` cut at the sorted `breaks` that lie
-/// strictly inside `(0, t_end)` (others, and repeats, are skipped). No
-/// allocation.
-pub(crate) fn pieces(breaks: &[f64], t_end: f64) -> impl Iterator<Item = Piece> + '_ {
-    let mut a = 0.0;
-    breaks
+/// strictly inside `(0, t_end)` (others, and repeats, are skipped; a
+/// repeat that jumps makes its time a jump). No allocation.
+pub(crate) fn pieces(breaks: &[Breakpoint], t_end: f64) -> impl Iterator<Item = Piece> + '_ {
+    let (mut a, mut warm) = (0.0, false);
+    let mut inner = breaks
         .iter()
         .copied()
-        .filter(move |&b| b > 0.0 && b < t_end)
-        .chain(std::iter::once(t_end))
-        .filter_map(move |b| {
-            if b <= a {
-                return None;
+        .filter(move |b| b.t > 0.0 && b.t < t_end)
+        .peekable();
+    std::iter::from_fn(move || {
+        if a >= t_end {
+            return None;
+        }
+        let b = loop {
+            match inner.next() {
+                Some(p) if p.t <= a => warm &= !p.jump,
+                Some(p) => {
+                    let mut jump = p.jump;
+                    while let Some(q) = inner.next_if(|q| q.t == p.t) {
+                        jump |= q.jump;
+                    }
+                    break Breakpoint { t: p.t, jump };
+                }
+                None => break Breakpoint::jump(t_end),
             }
-            let piece = Piece {
-                a,
-                b,
-                lo: if a > 0.0 { a.next_up() } else { a },
-                hi: if b < t_end { b.next_down() } else { b },
-            };
-            a = b;
-            Some(piece)
-        })
+        };
+        let piece = Piece {
+            a,
+            b: b.t,
+            warm,
+            lo: if a > 0.0 { a.next_up() } else { a },
+            hi: if b.t < t_end { b.t.next_down() } else { b.t },
+        };
+        (a, warm) = (b.t, !b.jump);
+        Some(piece)
+    })
 }
 
 /// An ODE integrator.
@@ -183,7 +224,7 @@ pub trait Integrator {
         &self,
         f: &F,
         y0: State,
-        breaks: &[f64],
+        breaks: &[Breakpoint],
         times: &[f64],
         out: &mut impl FnMut(usize, &State),
         stop: &dyn Fn() -> Option<&'static str>,
@@ -224,7 +265,7 @@ impl Integrator for Dopri5 {
         &self,
         f: &F,
         y0: State,
-        breaks: &[f64],
+        breaks: &[Breakpoint],
         times: &[f64],
         out: &mut impl FnMut(usize, &State),
         stop: &dyn Fn() -> Option<&'static str>,
@@ -322,7 +363,7 @@ pub(crate) mod tests {
     /// The oscillator from `x = 1` over 10 s sampled every 10 ms: the
     /// worst sample error, and the statistics. Every sample is emitted
     /// once, in order.
-    pub(crate) fn oscillate(engine: &impl Integrator, breaks: &[f64]) -> (f64, Stats) {
+    pub(crate) fn oscillate(engine: &impl Integrator, breaks: &[Breakpoint]) -> (f64, Stats) {
         let mut y0 = State::zeros();
         y0[0] = 1.0;
         let times: Vec<f64> = (0..=1000).map(|i| i as f64 * 0.01).collect();
@@ -357,13 +398,50 @@ pub(crate) mod tests {
     /// crate's own DOP853 interpolant gave 7.5e-7 here).
     #[test]
     fn integrates_an_oscillator_to_tolerance_with_dense_output() {
-        let breaks = [0.5, 3.3333, 7.0];
+        let breaks = [0.5, 3.3333, 7.0].map(Breakpoint::jump);
         let (worst, stats) = oscillate(&Dopri5 { tol: TIGHT }, &breaks);
         assert!(worst < 2e-8, "DOPRI5 {worst:e}");
         assert_eq!(stats.pieces, 4);
         let (worst, stats) = oscillate(&Dop853 { tol: TIGHT }, &breaks);
         assert!(worst < 1e-9, "DOP853 {worst:e}");
         assert_eq!(stats.pieces, 4);
+    }
+
+    /// Restarting warm at a kink (the last derivative and the controller's
+    /// step carried over) is as accurate as a cold start and cheaper: two
+    /// evaluations fewer per restart, and no steps lost to the initial
+    /// step heuristic's guess.
+    #[test]
+    fn dop853_restarts_warm_at_kinks() {
+        let at: Vec<f64> = (1..100).map(|i| i as f64 * 0.1).collect();
+        let (cold_err, cold) = oscillate(
+            &Dop853 { tol: TIGHT },
+            &at.iter().map(|&t| Breakpoint::jump(t)).collect::<Vec<_>>(),
+        );
+        let (warm_err, warm) = oscillate(
+            &Dop853 { tol: TIGHT },
+            &at.iter().map(|&t| Breakpoint::kink(t)).collect::<Vec<_>>(),
+        );
+        eprintln!("cold {cold:?} {cold_err:e}, warm {warm:?} {warm_err:e}");
+        assert_eq!((cold.pieces, warm.pieces), (100, 100));
+        assert!(
+            warm_err < 1e-9 && cold_err < 1e-9,
+            "{warm_err:e} {cold_err:e}"
+        );
+        assert!(
+            warm.evaluations + 2 * 99 <= cold.evaluations,
+            "{warm:?} vs {cold:?}"
+        );
+        // DOPRI5 restarts cold either way.
+        let (_, d_cold) = oscillate(
+            &Dopri5 { tol: TIGHT },
+            &at.iter().map(|&t| Breakpoint::jump(t)).collect::<Vec<_>>(),
+        );
+        let (_, d_warm) = oscillate(
+            &Dopri5 { tol: TIGHT },
+            &at.iter().map(|&t| Breakpoint::kink(t)).collect::<Vec<_>>(),
+        );
+        assert_eq!(d_cold, d_warm);
     }
 
     fn limits_and_stop(limited: &impl Integrator, free: &impl Integrator) {
@@ -419,7 +497,7 @@ pub(crate) mod tests {
             .integrate(
                 &Step,
                 State::zeros(),
-                &[1.0, 2.0],
+                &[Breakpoint::jump(1.0), Breakpoint::jump(2.0)],
                 &times,
                 &mut |i, y| worst = worst.max((y[0] - (times[i] - 1.0).clamp(0.0, 1.0)).abs()),
                 &|| None,
@@ -444,17 +522,30 @@ pub(crate) mod tests {
 
     #[test]
     fn pieces_skip_breakpoints_outside_or_repeated_and_look_inward() {
-        let ends: Vec<(f64, f64)> = pieces(&[-1.0, 0.0, 0.5, 0.5, 1.0, 2.0, 3.0], 2.0)
-            .map(|p| (p.a, p.b))
-            .collect();
-        assert_eq!(ends, [(0.0, 0.5), (0.5, 1.0), (1.0, 2.0)]);
-        let p: Vec<Piece> = pieces(&[0.5], 2.0).collect();
+        let breaks = [
+            Breakpoint::kink(-1.0),
+            Breakpoint::kink(0.0),
+            Breakpoint::kink(0.5),
+            Breakpoint::jump(0.5),
+            Breakpoint::kink(1.0),
+            Breakpoint::kink(2.0),
+            Breakpoint::kink(3.0),
+        ];
+        let ends: Vec<(f64, f64, bool)> =
+            pieces(&breaks, 2.0).map(|p| (p.a, p.b, p.warm)).collect();
+        // The first piece starts cold; a repeated time that jumps once
+        // is a jump.
+        assert_eq!(
+            ends,
+            [(0.0, 0.5, false), (0.5, 1.0, false), (1.0, 2.0, true)]
+        );
+        let p: Vec<Piece> = pieces(&[Breakpoint::kink(0.5)], 2.0).collect();
         assert_eq!(p[0].inside(0.0), 0.0);
         assert_eq!(p[0].inside(0.5), 0.5f64.next_down());
         assert_eq!(p[1].inside(0.5), 0.5f64.next_up());
         assert_eq!(p[1].inside(2.0), 2.0);
         assert_eq!(p[1].inside(1.2), 1.2);
-        assert_eq!(pieces(&[1.0], 0.0).count(), 0);
+        assert_eq!(pieces(&[Breakpoint::jump(1.0)], 0.0).count(), 0);
     }
 
     /// Samples at and before 0 are the initial state, also when nothing

@@ -103,10 +103,10 @@ pub fn hic(t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
     // most `span · amax^2.5` and at most `ds · amax^1.5 ≤ (smax − s_i) ·
     // amax^1.5`; the smaller bound lets most starts be skipped exactly (no
     // candidate is dropped that could exceed the best).
-    let amax: Vec<f64> = sliding_max(a_g, &end)
-        .into_iter()
-        .map(|v| v.max(0.0))
-        .collect();
+    let mut amax = sliding_max(a_g, &end);
+    for v in &mut amax {
+        *v = v.max(0.0);
+    }
     let smax = sliding_max(&s, &end);
     let mut best = Hic::default();
     let scan = |i: usize, best: &mut Hic| {
@@ -312,13 +312,8 @@ mod tests {
     #[test]
     fn hic_pruning_loses_nothing_on_rough_signals() {
         for seed in 1..=12u64 {
-            let mut x = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
-            let mut u = || {
-                x ^= x << 13;
-                x ^= x >> 7;
-                x ^= x << 17;
-                (x >> 11) as f64 / (1u64 << 53) as f64
-            };
+            let mut rng = crate::testkit::Xorshift::new(seed);
+            let mut u = || rng.uniform();
             let mut t = vec![0.0];
             for _ in 1..400 {
                 let last = *t.last().unwrap();

@@ -13,5 +13,5 @@ pub use force::{ForceError, ForceProfile};
 pub use impact::{
     ImpactSpec, ImpactTrace, Preload, SimError, sample_times, simulate, simulate_at, simulate_with,
 };
-pub use integrate::{Dopri5, Integrator, Tolerances};
+pub use integrate::{Breakpoint, Dopri5, Integrator, Tolerances};
 pub use metrics::{Metrics, Peak, damage, hic, kinematic_metrics};

@@ -1,0 +1,74 @@
+//! Deterministic synthetic data shared by the tests and the benchmarks, so
+//! each draws its noise and builds the laboratory protocol the same way.
+//! Not part of the library's API (hidden from its documentation).
+
+use crate::{
+    fit::{DEFAULT_BOUNDS, FitProblem, Trial},
+    model::{Anatomy, Configuration, Direction, HeadPoint, JointParams},
+    sim::{ForceProfile, Preload, Tolerances},
+};
+
+/// Marsaglia's xorshift64 generator: reproducible, no dependency, good
+/// enough for test noise (not for anything cryptographic or statistical
+/// beyond that).
+#[derive(Debug, Clone)]
+pub struct Xorshift(u64);
+
+impl Xorshift {
+    /// A generator for `seed` (any value: it is scrambled, and made odd so
+    /// the state is never zero).
+    pub fn new(seed: u64) -> Xorshift {
+        Xorshift(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
+    }
+
+    /// The next uniform draw in the open interval `(0, 1)` (53 bits).
+    pub fn uniform(&mut self) -> f64 {
+        let s = &mut self.0;
+        *s ^= *s << 13;
+        *s ^= *s >> 7;
+        *s ^= *s << 17;
+        ((*s >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+
+    /// The next standard normal draw (Box–Muller, cosine branch).
+    pub fn normal(&mut self) -> f64 {
+        let (u, v) = (self.uniform(), self.uniform());
+        (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
+    }
+}
+
+/// The laboratory protocol of paper §II.B–C as the fit tests and
+/// benchmarks use it: three horizontal half-sines at the head CoM of an
+/// upright subject (150 N over 60 ms, 175 N over 70 ms, 200 N over
+/// 80 ms), 0.5 s records at 2 kHz, gravity with preload, default bounds
+/// and tolerances; the measured angular velocity is `truth`'s simulated
+/// one, noise-free.
+pub fn lab_fit_problem(truth: &JointParams) -> FitProblem {
+    let t: Vec<f64> = (0..=1000).map(|i| i as f64 / 2000.0).collect();
+    let mut p = FitProblem {
+        anatomy: Anatomy::human(),
+        initial: Configuration::default(),
+        point: HeadPoint::COM,
+        preload: Preload::Gravity,
+        trials: Vec::new(),
+        lower: DEFAULT_BOUNDS.0,
+        upper: DEFAULT_BOUNDS.1,
+        tolerances: Tolerances::default(),
+    };
+    for (peak, dur) in [(150.0, 0.060), (175.0, 0.070), (200.0, 0.080)] {
+        let force = ForceProfile::half_sine(peak, dur, 0.0, Direction::BACKWARD)
+            .expect("the protocol's pulses are valid");
+        p.trials.push(Trial {
+            force,
+            t: t.clone(),
+            omega: vec![0.0; t.len()],
+        });
+    }
+    let truth = [truth.k_c7, truth.k_oc, truth.b_c7, truth.b_oc];
+    for k in 0..p.trials.len() {
+        p.trials[k].omega = p
+            .simulate_trial(k, &truth)
+            .expect("the protocol simulates for Table II's subjects");
+    }
+    p
+}
