@@ -52,33 +52,19 @@ fn bench(c: &mut Criterion) {
     g.bench_function("one_objective_evaluation", |b| {
         b.iter(|| black_box(p.cost(&[20.0, 30.0, 2.8, 3.0])))
     });
-    let clean = as_traces(problem(), 0.0);
-    let noisy = as_traces(problem(), 0.5);
-    g.bench_function("three_trials_2kHz, loads as CSV traces", |b| {
-        b.iter(|| {
-            black_box(
-                fit(&clean, FitOptions::default(), &mut |_| true)
-                    .unwrap()
-                    .cost,
-            )
-        })
-    });
-    g.bench_function("one_objective_evaluation, loads as CSV traces", |b| {
-        b.iter(|| black_box(clean.cost(&[20.0, 30.0, 2.8, 3.0])))
-    });
-    g.bench_function(
-        "one_objective_evaluation, loads as CSV traces, 0.5 N noise",
-        |b| b.iter(|| black_box(noisy.cost(&[20.0, 30.0, 2.8, 3.0]))),
-    );
-    g.bench_function("three_trials_2kHz, loads as CSV traces, 0.5 N noise", |b| {
-        b.iter(|| {
-            black_box(
-                fit(&noisy, FitOptions::default(), &mut |_| true)
-                    .unwrap()
-                    .cost,
-            )
-        })
-    });
+    // The same two rows for the loads as traces: exact, then noisy (the
+    // row names are the ones the README quotes).
+    for (suffix, noise) in [("", 0.0), (", 0.5 N noise", 0.5)] {
+        let q = as_traces(problem(), noise);
+        g.bench_function(
+            format!("three_trials_2kHz, loads as CSV traces{suffix}"),
+            |b| b.iter(|| black_box(fit(&q, FitOptions::default(), &mut |_| true).unwrap().cost)),
+        );
+        g.bench_function(
+            format!("one_objective_evaluation, loads as CSV traces{suffix}"),
+            |b| b.iter(|| black_box(q.cost(&[20.0, 30.0, 2.8, 3.0]))),
+        );
+    }
     g.finish();
 }
 

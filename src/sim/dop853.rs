@@ -383,8 +383,9 @@ impl Integrator for Dop853 {
         let mut ev = Evals { n: 0, piece: first };
         let mut k = [[0.0; N]; 16];
         // The controller's step at the end of the previous piece, had it
-        // not been cut short by the piece's end.
-        let mut carried: Option<f64> = None;
+        // not been cut short by the piece's end (the first piece is never
+        // warm, so it is set before it is used).
+        let mut carried = 0.0;
         for piece in pieces {
             let (a, b) = (piece.a, piece.b);
             stats.pieces += 1;
@@ -397,12 +398,11 @@ impl Integrator for Dop853 {
             // evaluations fewer than a cold start's derivative and initial
             // step heuristic, which count at every sample of a noisy
             // trace. Where the load jumps, the piece starts cold.
-            let mut h = match carried {
-                Some(h) if piece.warm => h,
-                _ => {
-                    k[0] = eval(f, a, &y, &mut ev);
-                    self.initial_step(f, t, &y, &k[0], b - a, &mut ev)
-                }
+            let mut h = if piece.warm {
+                carried
+            } else {
+                k[0] = eval(f, a, &y, &mut ev);
+                self.initial_step(f, t, &y, &k[0], b - a, &mut ev)
             };
             let mut rejected = false;
             let mut cut_from = 0.0;
@@ -528,7 +528,7 @@ impl Integrator for Dop853 {
                     rejected = true;
                 }
             }
-            carried = Some(h.max(cut_from));
+            carried = h.max(cut_from);
             emit_through(times, &mut next, b, &State::from(y), out);
         }
         stats.evaluations = ev.n;

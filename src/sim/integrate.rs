@@ -190,7 +190,9 @@ pub(crate) fn pieces(breaks: &[Breakpoint], t_end: f64) -> impl Iterator<Item = 
         }
         let b = loop {
             match inner.next() {
-                Some(p) if p.t <= a => warm &= !p.jump,
+                // (Only out-of-order input gets here: repeats of a time
+                // were merged when it was reached.)
+                Some(p) if p.t <= a => {}
                 Some(p) => {
                     let mut jump = p.jump;
                     while let Some(q) = inner.next_if(|q| q.t == p.t) {
@@ -413,15 +415,11 @@ pub(crate) mod tests {
     /// step heuristic's guess.
     #[test]
     fn dop853_restarts_warm_at_kinks() {
-        let at: Vec<f64> = (1..100).map(|i| i as f64 * 0.1).collect();
-        let (cold_err, cold) = oscillate(
-            &Dop853 { tol: TIGHT },
-            &at.iter().map(|&t| Breakpoint::jump(t)).collect::<Vec<_>>(),
-        );
-        let (warm_err, warm) = oscillate(
-            &Dop853 { tol: TIGHT },
-            &at.iter().map(|&t| Breakpoint::kink(t)).collect::<Vec<_>>(),
-        );
+        let at = (1..100).map(|i| i as f64 * 0.1);
+        let jumps: Vec<Breakpoint> = at.clone().map(Breakpoint::jump).collect();
+        let kinks: Vec<Breakpoint> = at.map(Breakpoint::kink).collect();
+        let (cold_err, cold) = oscillate(&Dop853 { tol: TIGHT }, &jumps);
+        let (warm_err, warm) = oscillate(&Dop853 { tol: TIGHT }, &kinks);
         eprintln!("cold {cold:?} {cold_err:e}, warm {warm:?} {warm_err:e}");
         assert_eq!((cold.pieces, warm.pieces), (100, 100));
         assert!(
@@ -433,14 +431,8 @@ pub(crate) mod tests {
             "{warm:?} vs {cold:?}"
         );
         // DOPRI5 restarts cold either way.
-        let (_, d_cold) = oscillate(
-            &Dopri5 { tol: TIGHT },
-            &at.iter().map(|&t| Breakpoint::jump(t)).collect::<Vec<_>>(),
-        );
-        let (_, d_warm) = oscillate(
-            &Dopri5 { tol: TIGHT },
-            &at.iter().map(|&t| Breakpoint::kink(t)).collect::<Vec<_>>(),
-        );
+        let (_, d_cold) = oscillate(&Dopri5 { tol: TIGHT }, &jumps);
+        let (_, d_warm) = oscillate(&Dopri5 { tol: TIGHT }, &kinks);
         assert_eq!(d_cold, d_warm);
     }
 
