@@ -33,8 +33,8 @@
 //! 1529 warm, on 100 pieces of an oscillator).
 
 use super::integrate::{
-    Breakpoint, IntegrateError, Integrator, Piece, Rhs, State, Stats, Tolerances, emit_through,
-    pieces,
+    Breakpoint, IntegrateError, Integrator, Piece, Rhs, Sink, State, Stats, Tolerances,
+    emit_through, pieces,
 };
 
 /// Number of state components.
@@ -291,8 +291,13 @@ struct Dense {
     r: [V; 8],
 }
 
+/// Most samples [`Dense::fill`] evaluates at once.
+const BLOCK: usize = 64;
+
 impl Dense {
-    #[inline]
+    /// `y` at one time within the step (the reference for
+    /// [`Self::fill`]).
+    #[cfg(test)]
     fn at(&self, t: f64) -> V {
         let s = (t - self.t0) * self.inv_h;
         let s1 = 1.0 - s;
@@ -303,6 +308,28 @@ impl Dense {
             y[i] = r[0][i] + s * (r[1][i] + s1 * (r[2][i] + s * (r[3][i] + s1 * conpar)));
         }
         y
+    }
+
+    /// `y` at the times `ts` (within the step, at most [`BLOCK`]),
+    /// column-wise into `cols[c][..ts.len()]`, the same values to the bit
+    /// as [`Self::at`]'s. The inner loops run over the samples, so they
+    /// vectorise; sample by sample, with the six components inside, the
+    /// dense output was most of the per-sample cost at 10 kHz.
+    #[inline(always)]
+    fn fill(&self, ts: &[f64], cols: &mut [[f64; BLOCK]; N]) {
+        let ts = &ts[..ts.len().min(BLOCK)];
+        let (t0, inv_h) = (self.t0, self.inv_h);
+        let r = &self.r;
+        for (i, col) in cols.iter_mut().enumerate() {
+            let (r0, r1, r2, r3) = (r[0][i], r[1][i], r[2][i], r[3][i]);
+            let (r4, r5, r6, r7) = (r[4][i], r[5][i], r[6][i], r[7][i]);
+            for (y, &t) in col.iter_mut().zip(ts) {
+                let s = (t - t0) * inv_h;
+                let s1 = 1.0 - s;
+                let conpar = r4 + s * (r5 + s1 * (r6 + s * r7));
+                *y = r0 + s * (r1 + s1 * (r2 + s * (r3 + s1 * conpar)));
+            }
+        }
     }
 }
 
@@ -355,13 +382,14 @@ impl Dop853 {
 }
 
 impl Integrator for Dop853 {
+    #[inline(always)]
     fn integrate<F: Rhs>(
         &self,
         f: &F,
         y0: State,
         breaks: &[Breakpoint],
         times: &[f64],
-        out: &mut impl FnMut(usize, &State),
+        out: &mut impl Sink,
         stop: &dyn Fn() -> Option<&'static str>,
     ) -> Result<Stats, IntegrateError> {
         const SAFE: f64 = 0.9;
@@ -382,6 +410,8 @@ impl Integrator for Dop853 {
         };
         let mut ev = Evals { n: 0, piece: first };
         let mut k = [[0.0; N]; 16];
+        // The dense output's samples, column-wise (3 KB).
+        let mut cols = [[0.0; BLOCK]; N];
         // The controller's step at the end of the previous piece, had it
         // not been cut short by the piece's end (the first piece is never
         // warm, so it is set before it is used).
@@ -502,13 +532,19 @@ impl Integrator for Dop853 {
                             inv_h: 1.0 / h,
                             r,
                         };
-                        while next < times.len() && times[next] < t_new {
-                            out(next, &State::from(dense.at(times[next])));
-                            next += 1;
+                        let mut end = next;
+                        while end < times.len() && times[end] < t_new {
+                            end += 1;
                         }
+                        for first in (next..end).step_by(BLOCK) {
+                            let ts = &times[first..end.min(first + BLOCK)];
+                            dense.fill(ts, &mut cols);
+                            out.put_columns(first, std::array::from_fn(|c| &cols[c][..ts.len()]));
+                        }
+                        next = end;
                     }
                     while next < times.len() && times[next] == t_new && t_new < b {
-                        out(next, &State::from(y_new));
+                        out.put(next, &State::from(y_new));
                         next += 1;
                     }
                     let mut fac = (fac11 / SAFE).clamp(FAC_GROW, FAC_SHRINK);
@@ -573,6 +609,29 @@ mod tests {
         }
     }
 
+    /// The block evaluation gives the sample-by-sample values to the bit,
+    /// for a full block, a partial one and a single sample.
+    #[test]
+    fn the_block_dense_output_equals_the_pointwise_one() {
+        let u = |k: usize| ((k * 7 + 3) as f64 * 0.618_034).fract() - 0.5;
+        let dense = Dense {
+            t0: 0.25,
+            inv_h: 1.0 / 0.003,
+            r: std::array::from_fn(|a| std::array::from_fn(|i| 10.0 * u(8 * a + i))),
+        };
+        let mut cols = [[f64::NAN; BLOCK]; N];
+        for m in [BLOCK, 37, 1] {
+            let ts: Vec<f64> = (0..m).map(|j| 0.25 + 0.003 * j as f64 / m as f64).collect();
+            dense.fill(&ts, &mut cols);
+            for (j, &t) in ts.iter().enumerate() {
+                let want = dense.at(t);
+                for c in 0..N {
+                    assert_eq!(cols[c][j].to_bits(), want[c].to_bits(), "{m}: {j}, {c}");
+                }
+            }
+        }
+    }
+
     /// The interpolant converges with the tolerance: 10× tighter
     /// tolerances, more than 10× smaller sample errors (3.2e-10 at rtol
     /// 1e-10, 3.2e-12 at rtol 1e-12).
@@ -602,7 +661,14 @@ mod tests {
         }
         let mut y0 = State::zeros();
         y0[0] = 1.0;
-        let e = Dop853::default().integrate(&Blow, y0, &[], &[0.0, 2.0], &mut |_, _| {}, &|| None);
+        let e = Dop853::default().integrate(
+            &Blow,
+            y0,
+            &[],
+            &[0.0, 2.0],
+            &mut |_: usize, _: &State| {},
+            &|| None,
+        );
         assert!(matches!(e, Err(IntegrateError::Failed { .. })), "{e:?}");
     }
 
@@ -631,9 +697,14 @@ mod tests {
         y0[0] = 1.0;
         let mut last = 0.0;
         Dop853::default()
-            .integrate(&Pulse, y0, &[], &[0.0, T], &mut |_, y| last = y[0], &|| {
-                None
-            })
+            .integrate(
+                &Pulse,
+                y0,
+                &[],
+                &[0.0, T],
+                &mut |_: usize, y: &State| last = y[0],
+                &|| None,
+            )
             .unwrap();
         let exact = (-2.0 * K * T / std::f64::consts::PI).exp();
         assert!((last - exact).abs() < 1e-9, "{last} vs {exact}");

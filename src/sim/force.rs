@@ -6,7 +6,7 @@ use std::cell::Cell;
 
 use nalgebra::Vector2;
 
-use super::integrate::Breakpoint;
+use super::{integrate::Breakpoint, trig};
 use crate::model::Direction;
 
 /// Most samples in a force trace.
@@ -147,7 +147,7 @@ impl ForceProfile {
     }
 
     /// Force at time `t`, N.
-    #[inline]
+    #[inline(always)]
     pub fn at(&self, t: f64) -> Vector2<f64> {
         match self {
             ForceProfile::HalfSine {
@@ -158,7 +158,8 @@ impl ForceProfile {
             } => {
                 let s = t - start;
                 if (0.0..=*duration).contains(&s) {
-                    direction.unit() * (peak * (std::f64::consts::PI * s / duration).sin())
+                    direction.unit()
+                        * (peak * trig::sin_cos_any(std::f64::consts::PI * s / duration).0)
                 } else {
                     Vector2::zeros()
                 }
@@ -173,7 +174,7 @@ impl ForceProfile {
     /// segment last used and is checked, with its successor, before a
     /// binary search. Without it every evaluation under a 1000-sample trace
     /// searched ten levels deep.
-    #[inline]
+    #[inline(always)]
     pub fn at_near(&self, t: f64, cursor: &Cell<usize>) -> Vector2<f64> {
         let ForceProfile::Trace { t: ts, fx, fy } = self else {
             return self.at(t);

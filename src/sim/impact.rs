@@ -12,7 +12,7 @@ use nalgebra::Vector2;
 use super::{
     dop853::Dop853,
     force::ForceProfile,
-    integrate::{IntegrateError, Integrator, Rhs, State, Stats, Tolerances},
+    integrate::{Breakpoint, IntegrateError, Integrator, Rhs, Sink, State, Stats, Tolerances},
     metrics::{Metrics, kinematic_metrics},
     trig,
 };
@@ -123,14 +123,16 @@ struct System<'a> {
     slide: bool,
 }
 
-/// The trigonometry of a state's posture (its torso position too).
-#[inline]
+/// The trigonometry of a state's posture (its torso position too), by
+/// [`trig::sin_cos_any`].
+#[inline(always)]
 fn pose_of(y: &State) -> Pose {
-    Pose::new(&Configuration {
-        theta: y[0],
-        phi: y[1],
+    let (st, ct) = trig::sin_cos_any(y[0]);
+    let (sp, cp) = trig::sin_cos_any(y[1]);
+    Pose {
         x: y[2],
-    })
+        ..Pose::from_trig(st, ct, sp, cp)
+    }
 }
 
 impl<'a> System<'a> {
@@ -166,14 +168,24 @@ impl<'a> System<'a> {
     /// Generalized accelerations `q̈ = M⁻¹ (Q − C)` at time `t` and state
     /// `y` whose trigonometry is `tr`; NaN where `M` is not positive
     /// definite. `cursor`: see [`ForceProfile::at_near`].
-    #[inline]
-    fn qdd(&self, t: f64, y: &State, tr: &Pose, cursor: &Cell<usize>) -> [f64; 3] {
-        self.qdd_under(y, tr, self.force.at_near(t, cursor))
+    #[inline(always)]
+    fn qdd<const SLIDE: bool>(
+        &self,
+        t: f64,
+        y: &State,
+        tr: &Pose,
+        cursor: &Cell<usize>,
+    ) -> [f64; 3] {
+        self.qdd_under::<SLIDE>(y, tr, self.force.at_near(t, cursor))
     }
 
     /// [`Self::qdd`] under a given load `f`, N (world frame).
     #[inline(always)]
-    fn qdd_under(&self, y: &State, tr: &Pose, f: Vector2<f64>) -> [f64; 3] {
+    ///
+    /// `SLIDE`: whether the torso slides (`self.slide`, as a constant: a
+    /// run-time flag left both cases' arithmetic in the compiled
+    /// right-hand side, selected after the fact).
+    fn qdd_under<const SLIDE: bool>(&self, y: &State, tr: &Pose, f: Vector2<f64>) -> [f64; 3] {
         let j = &self.joints;
         let (td, pd) = (y[3], y[4]);
         let psid = td + pd;
@@ -199,7 +211,7 @@ impl<'a> System<'a> {
         let m11 = self.a + 2.0 * self.b * tr.c_phi;
         let m12 = self.c + self.b * tr.c_phi;
         let m22 = self.c;
-        if self.slide {
+        if SLIDE {
             let m13 = -(self.e * tr.c_theta + self.fh * tr.c_psi);
             let m23 = -self.fh * tr.c_psi;
             let r3 = f.x - (self.e * tr.s_theta * td * td + self.fh * tr.s_psi * psid * psid);
@@ -239,12 +251,17 @@ impl<'a> System<'a> {
     /// `r̈ = J q̈ + J̇ q̇` in closed form; `pose` is the trigonometry of
     /// `y`'s posture.
     #[inline(always)]
-    fn com_acceleration(&self, y: &State, pose: &Pose, qdd: &[f64; 3]) -> [f64; 2] {
+    fn com_acceleration<const SLIDE: bool>(
+        &self,
+        y: &State,
+        pose: &Pose,
+        qdd: &[f64; 3],
+    ) -> [f64; 2] {
         let (l, h) = (self.l, self.h);
         let (st, ct, sp, cp) = (pose.s_theta, pose.c_theta, pose.s_psi, pose.c_psi);
         let (td, pd) = (y[3], y[3] + y[4]);
         let (tdd, pdd) = (qdd[0], qdd[0] + qdd[1]);
-        let xdd = if self.slide { qdd[2] } else { 0.0 };
+        let xdd = if SLIDE { qdd[2] } else { 0.0 };
         [
             xdd - l * ct * tdd + l * st * td * td - h * cp * pdd + h * sp * pd * pd,
             -l * st * tdd - l * ct * td * td - h * sp * pdd - h * cp * pd * pd,
@@ -256,7 +273,7 @@ impl<'a> System<'a> {
     /// [`trig::sin_cos`] the loop has no call and no branch, so it
     /// vectorises. Returns whether `M` was singular at some sample.
     #[inline(always)]
-    fn outputs(&self, sin_cos: impl Fn(f64) -> (f64, f64), c: Columns) -> bool {
+    fn outputs<const SLIDE: bool>(&self, sin_cos: impl Fn(f64) -> (f64, f64), c: Columns) -> bool {
         let n = c.theta.len();
         let (theta, phi, x, force) = (c.theta, &c.phi[..n], &c.x[..n], &c.force[..n]);
         let (omega, alpha, lin) = (&mut c.omega[..n], &mut c.alpha[..n], &mut c.lin[..n]);
@@ -269,11 +286,11 @@ impl<'a> System<'a> {
                 x: y[2],
                 ..Pose::from_trig(st, ct, sp, cp)
             };
-            let qdd = self.qdd_under(&y, &pose, Vector2::new(force[i][0], force[i][1]));
+            let qdd = self.qdd_under::<SLIDE>(&y, &pose, Vector2::new(force[i][0], force[i][1]));
             singular |= !(qdd[0] + qdd[1] + qdd[2]).is_finite();
             omega[i] = y[3] + y[4];
             alpha[i] = qdd[0] + qdd[1];
-            lin[i] = self.com_acceleration(&y, &pose, &qdd);
+            lin[i] = self.com_acceleration::<SLIDE>(&y, &pose, &qdd);
         }
         singular
     }
@@ -284,25 +301,45 @@ impl<'a> System<'a> {
     /// the vector lanes round exactly as the scalar code: the results are
     /// bit for bit the same either way (tested).
     fn outputs_fast(&self, c: Columns) -> bool {
-        let in_range = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs())) <= trig::LIMIT;
+        if self.slide {
+            self.outputs_fast_as::<true>(c)
+        } else {
+            self.outputs_fast_as::<false>(c)
+        }
+    }
+
+    /// [`Self::outputs_fast`] for a torso that slides or not.
+    fn outputs_fast_as<const SLIDE: bool>(&self, c: Columns) -> bool {
+        // (A fold with `&`, not `all`, so it vectorises.)
+        let in_range = |v: &[f64]| v.iter().fold(true, |ok, x| ok & (x.abs() <= trig::LIMIT));
         if !(in_range(c.theta) && in_range(c.phi)) {
             // (A posture wound round more than 10⁵ turns.)
-            return self.outputs(f64::sin_cos, c);
+            return self.outputs::<SLIDE>(f64::sin_cos, c);
         }
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: `outputs_avx2` only needs AVX2, which the processor
             // has (checked just above).
-            return unsafe { self.outputs_avx2(c) };
+            return unsafe { self.outputs_avx2::<SLIDE>(c) };
         }
-        self.outputs(trig::sin_cos, c)
+        self.outputs::<SLIDE>(trig::sin_cos, c)
     }
 
     /// [`Self::outputs`] compiled for AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn outputs_avx2(&self, c: Columns) -> bool {
-        self.outputs(trig::sin_cos, c)
+    fn outputs_avx2<const SLIDE: bool>(&self, c: Columns) -> bool {
+        self.outputs::<SLIDE>(trig::sin_cos, c)
+    }
+
+    /// [`Self::qdd`] with the torso mode looked up (for tests).
+    #[cfg(test)]
+    fn qdd_dyn(&self, t: f64, y: &State, tr: &Pose, cursor: &Cell<usize>) -> [f64; 3] {
+        if self.slide {
+            self.qdd::<true>(t, y, tr, cursor)
+        } else {
+            self.qdd::<false>(t, y, tr, cursor)
+        }
     }
 }
 
@@ -324,17 +361,90 @@ struct Columns<'c> {
 /// `Cell` in `System` the output pass's stores might alias `&System`, its
 /// constants were reloaded at every sample and the pass was no longer
 /// vectorised (10 kHz lab impact 325 → 495 µs, best of alternating runs).
-struct Loaded<'s, 'a> {
+struct Loaded<'s, 'a, const SLIDE: bool> {
     sys: &'s System<'a>,
     cursor: Cell<usize>,
 }
 
-impl Rhs for Loaded<'_, '_> {
+/// Where the integration records the states, in sample order: the
+/// trace's own columns, `φ̇` parked in `angular_acceleration` and `ẋ` in
+/// `linear_acceleration[i][0]` until the output pass (see [`Columns`]).
+struct Record<'c> {
+    theta: &'c mut Vec<f64>,
+    phi: &'c mut Vec<f64>,
+    x: &'c mut Vec<f64>,
+    theta_d: &'c mut Vec<f64>,
+    phi_d: &'c mut Vec<f64>,
+    lin: &'c mut Vec<[f64; 2]>,
+}
+
+impl Sink for Record<'_> {
     #[inline]
+    fn put(&mut self, i: usize, y: &State) {
+        debug_assert_eq!(i, self.theta.len());
+        self.theta.push(y[0]);
+        self.phi.push(y[1]);
+        self.x.push(y[2]);
+        self.theta_d.push(y[3]);
+        self.phi_d.push(y[4]);
+        self.lin.push([y[5], 0.0]);
+    }
+
+    #[inline]
+    fn put_columns(&mut self, first: usize, cols: [&[f64]; 6]) {
+        debug_assert_eq!(first, self.theta.len());
+        self.theta.extend_from_slice(cols[0]);
+        self.phi.extend_from_slice(cols[1]);
+        self.x.extend_from_slice(cols[2]);
+        self.theta_d.extend_from_slice(cols[3]);
+        self.phi_d.extend_from_slice(cols[4]);
+        self.lin.extend(cols[5].iter().map(|&v| [v, 0.0]));
+    }
+}
+
+impl<const SLIDE: bool> Rhs for Loaded<'_, '_, SLIDE> {
+    #[inline(always)]
     fn rhs(&self, t: f64, y: &State) -> State {
-        let a = self.sys.qdd(t, y, &pose_of(y), &self.cursor);
+        let a = self.sys.qdd::<SLIDE>(t, y, &pose_of(y), &self.cursor);
         State::new(y[3], y[4], y[5], a[0], a[1], a[2])
     }
+}
+
+/// `engine.integrate(…)` compiled for AVX2 where the processor has it
+/// (the engine and the right-hand side are inlined into it). Without FMA
+/// contraction (Rust never contracts) wider vectors round as the narrow
+/// ones: the trace is the same to the bit either way.
+#[inline(always)]
+fn integrate_fast<E: Integrator, F: Rhs>(
+    engine: &E,
+    f: &F,
+    y0: State,
+    breaks: &[Breakpoint],
+    times: &[f64],
+    out: &mut impl Sink,
+    stop: &dyn Fn() -> Option<&'static str>,
+) -> Result<Stats, IntegrateError> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has AVX2 (checked just above).
+        return unsafe { integrate_avx2(engine, f, y0, breaks, times, out, stop) };
+    }
+    engine.integrate(f, y0, breaks, times, out, stop)
+}
+
+/// [`integrate_fast`]'s AVX2 build.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn integrate_avx2<E: Integrator, F: Rhs>(
+    engine: &E,
+    f: &F,
+    y0: State,
+    breaks: &[Breakpoint],
+    times: &[f64],
+    out: &mut impl Sink,
+    stop: &dyn Fn() -> Option<&'static str>,
+) -> Result<Stats, IntegrateError> {
+    engine.integrate(f, y0, breaks, times, out, stop)
 }
 
 /// Number of samples of a simulation: `round(duration · rate) + 1`.
@@ -382,13 +492,15 @@ pub fn simulate_with(
     let n = times.len();
     let mut tr = ImpactTrace {
         t: Vec::new(),
-        theta: vec![0.0; n],
-        phi: vec![0.0; n],
-        torso_x: vec![0.0; n],
-        angular_velocity: vec![0.0; n],
-        angular_acceleration: vec![0.0; n],
-        linear_acceleration: vec![[0.0; 2]; n],
-        force: vec![[0.0; 2]; n],
+        // Filled in sample order by the integration (not zeroed first:
+        // that was 240 KB of stores per 10 kHz simulation).
+        theta: Vec::with_capacity(n),
+        phi: Vec::with_capacity(n),
+        torso_x: Vec::with_capacity(n),
+        angular_velocity: Vec::with_capacity(n),
+        angular_acceleration: Vec::with_capacity(n),
+        linear_acceleration: Vec::with_capacity(n),
+        force: Vec::with_capacity(n),
         stats: Stats::default(),
     };
     let y0 = State::new(q0.theta, q0.phi, 0.0, 0.0, 0.0, 0.0);
@@ -412,29 +524,41 @@ pub fn simulate_with(
     // columns (`φ̇` in `angular_acceleration`, `ẋ` in
     // `linear_acceleration`): a state buffer of its own (144 KB at 10 kHz)
     // made the 10 kHz impact slower still, through page faults.
-    let stats = engine.integrate(
-        &Loaded {
+    let mut record = Record {
+        theta: &mut tr.theta,
+        phi: &mut tr.phi,
+        x: &mut tr.torso_x,
+        theta_d: &mut tr.angular_velocity,
+        phi_d: &mut tr.angular_acceleration,
+        lin: &mut tr.linear_acceleration,
+    };
+    let breaks = spec.force.breakpoints();
+    let stats = if sys.slide {
+        let f = Loaded::<true> {
             sys: &sys,
             cursor: Cell::new(0),
-        },
-        y0,
-        &spec.force.breakpoints(),
-        &times,
-        &mut |i, y| {
-            tr.theta[i] = y[0];
-            tr.phi[i] = y[1];
-            tr.torso_x[i] = y[2];
-            tr.angular_velocity[i] = y[3];
-            tr.angular_acceleration[i] = y[4];
-            tr.linear_acceleration[i][0] = y[5];
-        },
-        &stop,
-    )?;
-    let cursor = Cell::new(0);
-    for (f, &t) in tr.force.iter_mut().zip(&times) {
-        let v = spec.force.at_near(t, &cursor);
-        *f = [v.x, v.y];
+        };
+        integrate_fast(engine, &f, y0, &breaks, &times, &mut record, &stop)
+    } else {
+        let f = Loaded::<false> {
+            sys: &sys,
+            cursor: Cell::new(0),
+        };
+        integrate_fast(engine, &f, y0, &breaks, &times, &mut record, &stop)
+    }?;
+    if tr.theta.len() != n {
+        // (The integrators hand over every sample; this is a guard, not
+        // a path.)
+        return Err(SimError::Integrate(IntegrateError::Failed {
+            t: times.last().copied().unwrap_or(0.0),
+            reason: "not every sample was recorded".into(),
+        }));
     }
+    let cursor = Cell::new(0);
+    tr.force.extend(times.iter().map(|&t| {
+        let v = spec.force.at_near(t, &cursor);
+        [v.x, v.y]
+    }));
     let singular = sys.outputs_fast(Columns {
         theta: &tr.theta,
         phi: &tr.phi,
@@ -539,7 +663,7 @@ mod tests {
                     - g0
                     - coriolis(an, &pose, &qd);
                 let want = Ldl3::new(&mass_matrix(an, &pose)).unwrap().solve(&q);
-                let got = sys.qdd(t, &y, &pose, &Cell::new(0));
+                let got = sys.qdd_dyn(t, &y, &pose, &Cell::new(0));
                 for k in 0..3 {
                     let scale = want.abs().max().max(1.0);
                     worst = worst.max((got[k] - want[k]).abs() / scale);
@@ -590,8 +714,10 @@ mod tests {
         };
         let singular = match pass {
             "fast" => sys.outputs_fast(cols),
-            "branch-free" => sys.outputs(trig::sin_cos, cols),
-            _ => sys.outputs(f64::sin_cos, cols),
+            "branch-free" if sys.slide => sys.outputs::<true>(trig::sin_cos, cols),
+            "branch-free" => sys.outputs::<false>(trig::sin_cos, cols),
+            _ if sys.slide => sys.outputs::<true>(f64::sin_cos, cols),
+            _ => sys.outputs::<false>(f64::sin_cos, cols),
         };
         (omega, alpha, lin, singular)
     }

@@ -91,6 +91,34 @@ impl Stats {
     }
 }
 
+/// Where an integrator hands the state at each sample time.
+pub trait Sink {
+    /// The state at `times[i]`.
+    fn put(&mut self, i: usize, y: &State);
+
+    /// The states at `times[first..first + m]`, column-wise: `cols[c][j]`
+    /// is component `c` at sample `first + j`, `m = cols[0].len()` (the
+    /// same for every column). An engine whose dense output runs over the
+    /// samples of a step at once (vectorised) hands them over so.
+    #[inline]
+    fn put_columns(&mut self, first: usize, cols: [&[f64]; 6]) {
+        for (j, &y0) in cols[0].iter().enumerate() {
+            let y = State::new(
+                y0, cols[1][j], cols[2][j], cols[3][j], cols[4][j], cols[5][j],
+            );
+            self.put(first + j, &y);
+        }
+    }
+}
+
+/// A closure `out(i, y)` is a sink.
+impl<F: FnMut(usize, &State)> Sink for F {
+    #[inline]
+    fn put(&mut self, i: usize, y: &State) {
+        self(i, y)
+    }
+}
+
 /// Hand `y` to `out` for every sample from `*next` on whose time is at
 /// most `until`; `*next` moves past them.
 #[inline]
@@ -99,10 +127,10 @@ pub(crate) fn emit_through(
     next: &mut usize,
     until: f64,
     y: &State,
-    out: &mut impl FnMut(usize, &State),
+    out: &mut impl Sink,
 ) {
     while *next < times.len() && times[*next] <= until {
-        out(*next, y);
+        out.put(*next, y);
         *next += 1;
     }
 }
@@ -218,8 +246,8 @@ pub(crate) fn pieces(breaks: &[Breakpoint], t_end: f64) -> impl Iterator<Item = 
 /// An ODE integrator.
 pub trait Integrator {
     /// Integrate `y' = f(t, y)` from `(0, y0)` to `times.last()`,
-    /// restarting at each of `breaks` (sorted), and call `out(i, y)` at
-    /// every `times[i]` (sorted, starting at or after 0) in order.
+    /// restarting at each of `breaks` (sorted), and hand `out` the state
+    /// at every `times[i]` (sorted, starting at or after 0) in order.
     /// `stop()` is polled every few steps; returning `Some(reason)` ends
     /// the integration.
     fn integrate<F: Rhs>(
@@ -228,7 +256,7 @@ pub trait Integrator {
         y0: State,
         breaks: &[Breakpoint],
         times: &[f64],
-        out: &mut impl FnMut(usize, &State),
+        out: &mut impl Sink,
         stop: &dyn Fn() -> Option<&'static str>,
     ) -> Result<Stats, IntegrateError>;
 }
@@ -269,7 +297,7 @@ impl Integrator for Dopri5 {
         y0: State,
         breaks: &[Breakpoint],
         times: &[f64],
-        out: &mut impl FnMut(usize, &State),
+        out: &mut impl Sink,
         stop: &dyn Fn() -> Option<&'static str>,
     ) -> Result<Stats, IntegrateError> {
         let Some(&t_end) = times.last() else {
@@ -327,7 +355,7 @@ impl Integrator for Dopri5 {
                     } else {
                         m.interpolate(ts).map_err(|e| fail(ts, e))?
                     };
-                    out(next, &State::from(ys));
+                    out.put(next, &State::from(ys));
                     next += 1;
                 }
             }
@@ -377,7 +405,7 @@ pub(crate) mod tests {
                 y0,
                 breaks,
                 &times,
-                &mut |i, y| {
+                &mut |i: usize, y: &State| {
                     assert_eq!(i, seen);
                     seen += 1;
                     worst = worst.max((y[0] - times[i].cos()).abs());
@@ -440,9 +468,23 @@ pub(crate) mod tests {
         let mut y0 = State::zeros();
         y0[0] = 1.0;
         let times = [0.0, 1000.0];
-        let e = limited.integrate(&Osc, y0, &[], &times, &mut |_, _| {}, &|| None);
+        let e = limited.integrate(
+            &Osc,
+            y0,
+            &[],
+            &times,
+            &mut |_: usize, _: &State| {},
+            &|| None,
+        );
         assert_eq!(e, Err(IntegrateError::TooManySteps(10)));
-        let e = free.integrate(&Osc, y0, &[], &times, &mut |_, _| {}, &|| Some("cancelled"));
+        let e = free.integrate(
+            &Osc,
+            y0,
+            &[],
+            &times,
+            &mut |_: usize, _: &State| {},
+            &|| Some("cancelled"),
+        );
         assert_eq!(e, Err(IntegrateError::Stopped("cancelled")));
     }
 
@@ -465,7 +507,14 @@ pub(crate) mod tests {
         let times = [0.0, 3000.0];
         let mut last = State::zeros();
         let stats = Dopri5::default()
-            .integrate(&Osc, y0, &[], &times, &mut |_, y| last = *y, &|| None)
+            .integrate(
+                &Osc,
+                y0,
+                &[],
+                &times,
+                &mut |_: usize, y: &State| last = *y,
+                &|| None,
+            )
             .unwrap();
         assert!(stats.steps > 10_000, "{}", stats.steps);
         assert!((last[0] - 3000f64.cos()).abs() < 1e-4, "{}", last[0]);
@@ -491,7 +540,9 @@ pub(crate) mod tests {
                 State::zeros(),
                 &[Breakpoint::jump(1.0), Breakpoint::jump(2.0)],
                 &times,
-                &mut |i, y| worst = worst.max((y[0] - (times[i] - 1.0).clamp(0.0, 1.0)).abs()),
+                &mut |i: usize, y: &State| {
+                    worst = worst.max((y[0] - (times[i] - 1.0).clamp(0.0, 1.0)).abs())
+                },
                 &|| None,
             )
             .unwrap();

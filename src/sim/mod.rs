@@ -6,7 +6,7 @@ pub mod force;
 pub mod impact;
 pub mod integrate;
 pub mod metrics;
-mod trig;
+pub(crate) mod trig;
 
 pub use dop853::Dop853;
 pub use force::{ForceError, ForceProfile};

@@ -9,7 +9,7 @@
 //! to 80 digits: `0x1.921fb544p+0`, `0x1.0b4611a6p-34`,
 //! `0x1.3198a2e037073p-69`), so `n · part` is exact for `|n| < 2²⁰`;
 //! then Taylor polynomials on `|r| ≤ π/4` (to `r¹⁵` for sine, `r¹⁶` for
-//! cosine: truncation below 7e-17 relative, exact rational coefficients,
+//! cosine, by Estrin's scheme: truncation below 7e-17 relative, exact rational coefficients,
 //! nothing to mistype) and the quadrant `n mod 4` applied by swapping and
 //! sign bits. Valid for `|x| ≤` [`LIMIT`]; the test bounds its error
 //! against libm.
@@ -35,6 +35,55 @@ const fn inv_fact(n: u32) -> f64 {
     1.0 / f
 }
 
+/// `(sin r, cos r)` for `|r| ≤ π/4`: the Taylor polynomials in `z = r²`
+/// by Estrin's scheme (powers `z², z⁴` alongside pairs of coefficients),
+/// three multiply-add levels deep where Horner's rule is six: a
+/// right-hand side evaluation waits on this, and the integrator chains
+/// them.
+#[inline(always)]
+fn kernel(r: f64) -> (f64, f64) {
+    // `a₀ + a₁ z + … + a₆ z⁶`.
+    #[inline(always)]
+    fn estrin(z: f64, z2: f64, z4: f64, a: [f64; 7]) -> f64 {
+        let p01 = a[0] + z * a[1];
+        let p23 = a[2] + z * a[3];
+        let p45 = a[4] + z * a[5];
+        (p01 + z2 * p23) + z4 * (p45 + z2 * a[6])
+    }
+    let z = r * r;
+    let z2 = z * z;
+    let z4 = z2 * z2;
+    let ps = estrin(
+        z,
+        z2,
+        z4,
+        [
+            -inv_fact(3),
+            inv_fact(5),
+            -inv_fact(7),
+            inv_fact(9),
+            -inv_fact(11),
+            inv_fact(13),
+            -inv_fact(15),
+        ],
+    );
+    let pc = estrin(
+        z,
+        z2,
+        z4,
+        [
+            inv_fact(4),
+            -inv_fact(6),
+            inv_fact(8),
+            -inv_fact(10),
+            inv_fact(12),
+            -inv_fact(14),
+            inv_fact(16),
+        ],
+    );
+    (r + r * z * ps, 1.0 - 0.5 * z + z2 * pc)
+}
+
 /// `(sin x, cos x)` for `|x| ≤` [`LIMIT`] (beyond it the result is
 /// inaccurate: callers check the range first).
 #[inline(always)]
@@ -43,21 +92,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     let q = k.to_bits();
     let n = k - ROUNDER;
     let r = ((x - n * P1) - n * P2) - n * P3;
-    let r2 = r * r;
-    let s = r + r
-        * r2
-        * (-inv_fact(3)
-            + r2 * (inv_fact(5)
-                + r2 * (-inv_fact(7)
-                    + r2 * (inv_fact(9)
-                        + r2 * (-inv_fact(11) + r2 * (inv_fact(13) - r2 * inv_fact(15)))))));
-    let c = 1.0 - 0.5 * r2
-        + r2 * r2
-            * (inv_fact(4)
-                + r2 * (-inv_fact(6)
-                    + r2 * (inv_fact(8)
-                        + r2 * (-inv_fact(10)
-                            + r2 * (inv_fact(12) + r2 * (-inv_fact(14) + r2 * inv_fact(16)))))));
+    let (s, c) = kernel(r);
     // Quadrant n mod 4 (the low bits of the rounded sum): odd swaps sine
     // and cosine; sin is negated in quadrants 2, 3 and cos in 1, 2.
     let swap = q & 1 != 0;
@@ -68,6 +103,27 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
         f64::from_bits(s.to_bits() ^ s_sign),
         f64::from_bits(c.to_bits() ^ c_sign),
     )
+}
+
+/// [`sin_cos`] where it is accurate, libm's beyond [`LIMIT`] (and for
+/// NaN): for scalar code such as the integrator's right-hand side, where
+/// the inlined polynomial overlaps with the work around it and libm's
+/// `sincos` is an opaque call (about a sixth of a 10 kHz lab impact's
+/// time went to libm's `sincos` and `sin`).
+///
+/// Within `±π/4` (where a neck's angles mostly stay) it goes straight to
+/// the polynomials: the same values as [`sin_cos`]'s (its reduction is
+/// exact there, `n = 0`, `r = x`), without the reduction's latency, which
+/// a predicted branch takes off the chain.
+#[inline(always)]
+pub fn sin_cos_any(x: f64) -> (f64, f64) {
+    if x.abs() <= std::f64::consts::FRAC_PI_4 {
+        kernel(x)
+    } else if x.abs() <= LIMIT {
+        sin_cos(x)
+    } else {
+        x.sin_cos()
+    }
 }
 
 #[cfg(test)]
@@ -112,6 +168,25 @@ mod tests {
         eprintln!("worst {worst} ulps");
         assert!(worst <= 2.0, "{worst} ulps");
         assert_eq!(sin_cos(0.0), (0.0, 1.0));
+    }
+
+    /// The shortcut within ±π/4 changes no value; beyond the limit (and
+    /// for NaN) it is libm's.
+    #[test]
+    fn the_scalar_entry_is_the_same_function() {
+        let q = std::f64::consts::FRAC_PI_4;
+        let bits = |(s, c): (f64, f64)| (s.to_bits(), c.to_bits());
+        for i in -100_000..=100_000 {
+            let x = i as f64 * 2e-5;
+            assert_eq!(bits(sin_cos_any(x)), bits(sin_cos(x)), "{x}");
+        }
+        for x in [q, -q, q.next_up(), q.next_down(), -0.0, 0.0, LIMIT, -LIMIT] {
+            assert_eq!(bits(sin_cos_any(x)), bits(sin_cos(x)), "{x}");
+        }
+        for x in [LIMIT.next_up(), -3e6, 1e300] {
+            assert_eq!(bits(sin_cos_any(x)), bits(x.sin_cos()), "{x}");
+        }
+        assert!(sin_cos_any(f64::NAN).0.is_nan() && sin_cos_any(f64::NAN).1.is_nan());
     }
 
     /// The quadrant logic, one case each (a wrong sign or a missing swap
