@@ -673,6 +673,89 @@ mod tests {
         assert!(worst < 1e-13, "{worst}");
     }
 
+    /// The integration compiled for AVX2 ([`integrate_fast`]) records
+    /// the states of the plain build to the bit, for both torso modes and
+    /// a trace load (on a processor without AVX2 both are the plain one).
+    #[test]
+    fn the_avx2_integration_equals_the_plain_one() {
+        let t: Vec<f64> = (0..=200).map(|i| i as f64 * 5e-4).collect();
+        let fx: Vec<f64> = t
+            .iter()
+            .map(|s| -150.0 * (30.0 * s).sin().max(0.0))
+            .collect();
+        let fy: Vec<f64> = fx.iter().map(|v| 0.2 * v).collect();
+        let trace = ForceProfile::trace(t, fx, fy).unwrap();
+        let half = ForceProfile::half_sine(180.0, 0.07, 0.01, Direction::BACKWARD).unwrap();
+        for (anatomy, force) in [
+            (Anatomy::human(), half.clone()),
+            (Anatomy::human(), trace),
+            (Anatomy::woodpecker(), half),
+        ] {
+            let spec = ImpactSpec {
+                anatomy,
+                joints: Subject::get(2).unwrap().tensed,
+                initial: Configuration::default(),
+                rest: (0.0, 0.0),
+                preload: Preload::Gravity,
+                point: HeadPoint { x: 0.05, y: -0.02 },
+                force,
+                duration: 0.2,
+                sample_rate: 10_000.0,
+                tolerances: Tolerances::default(),
+                time_limit: None,
+            };
+            let sys = System::new(&spec);
+            let times = sample_times(&spec);
+            let breaks = spec.force.breakpoints();
+            let engine = Dop853::default();
+            let run = |fast: bool| {
+                let mut c: [Vec<f64>; 5] = Default::default();
+                let mut lin = Vec::new();
+                let [theta, phi, x, theta_d, phi_d] = &mut c;
+                let mut record = Record {
+                    theta,
+                    phi,
+                    x,
+                    theta_d,
+                    phi_d,
+                    lin: &mut lin,
+                };
+                let f = Loaded::<false> {
+                    sys: &sys,
+                    cursor: Cell::new(0),
+                };
+                let g = Loaded::<true> {
+                    sys: &sys,
+                    cursor: Cell::new(0),
+                };
+                let y0 = State::zeros();
+                let stats = match (fast, sys.slide) {
+                    (true, false) => {
+                        integrate_fast(&engine, &f, y0, &breaks, &times, &mut record, &|| None)
+                    }
+                    (true, true) => {
+                        integrate_fast(&engine, &g, y0, &breaks, &times, &mut record, &|| None)
+                    }
+                    (false, false) => {
+                        engine.integrate(&f, y0, &breaks, &times, &mut record, &|| None)
+                    }
+                    (false, true) => {
+                        engine.integrate(&g, y0, &breaks, &times, &mut record, &|| None)
+                    }
+                }
+                .unwrap();
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
+                let mut all: Vec<Vec<u64>> = c.iter().map(|v| bits(v)).collect();
+                all.push(bits(&lin.iter().map(|l| l[0]).collect::<Vec<f64>>()));
+                (stats, all)
+            };
+            let (fast, plain) = (run(true), run(false));
+            assert_eq!(fast.1[0].len(), times.len());
+            assert!(fast.0.steps > 10);
+            assert_eq!(fast, plain);
+        }
+    }
+
     /// Columns of scattered states for the output pass; `wound` puts one
     /// angle beyond the branch-free `sin_cos`'s range.
     fn columns(n: usize, wound: bool) -> [Vec<f64>; 8] {
