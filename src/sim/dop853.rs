@@ -295,9 +295,8 @@ struct Dense {
 const BLOCK: usize = 64;
 
 impl Dense {
-    /// `y` at one time within the step (the reference for
-    /// [`Self::fill`]).
-    #[cfg(test)]
+    /// `y` at one time within the step.
+    #[inline(always)]
     fn at(&self, t: f64) -> V {
         let s = (t - self.t0) * self.inv_h;
         let s1 = 1.0 - s;
@@ -313,8 +312,7 @@ impl Dense {
     /// `y` at the times `ts` (within the step, at most [`BLOCK`]),
     /// column-wise into `cols[c][..ts.len()]`, the same values to the bit
     /// as [`Self::at`]'s. The inner loops run over the samples, so they
-    /// vectorise; sample by sample, with the six components inside, the
-    /// dense output was most of the per-sample cost at 10 kHz.
+    /// vectorise.
     #[inline(always)]
     fn fill(&self, ts: &[f64], cols: &mut [[f64; BLOCK]; N]) {
         let ts = &ts[..ts.len().min(BLOCK)];
@@ -536,10 +534,26 @@ impl Integrator for Dop853 {
                         while end < times.len() && times[end] < t_new {
                             end += 1;
                         }
-                        for first in (next..end).step_by(BLOCK) {
-                            let ts = &times[first..end.min(first + BLOCK)];
-                            dense.fill(ts, &mut cols);
-                            out.put_columns(first, std::array::from_fn(|c| &cols[c][..ts.len()]));
+                        // A few samples (2 kHz: about 6 a step) one by
+                        // one; more (10 kHz: about 30) a block at a time,
+                        // vectorised over the samples. Blocks for a few
+                        // samples made the 2 kHz impact ~10 % slower (six
+                        // short copies a step), one by one for many made
+                        // the 10 kHz one ~13 % slower (paired runs on the
+                        // two cores). Both give the same values (tested).
+                        if end - next < 16 {
+                            for (i, &ts) in times.iter().enumerate().take(end).skip(next) {
+                                out.put(i, &State::from(dense.at(ts)));
+                            }
+                        } else {
+                            for first in (next..end).step_by(BLOCK) {
+                                let ts = &times[first..end.min(first + BLOCK)];
+                                dense.fill(ts, &mut cols);
+                                out.put_columns(
+                                    first,
+                                    std::array::from_fn(|c| &cols[c][..ts.len()]),
+                                );
+                            }
                         }
                         next = end;
                     }
