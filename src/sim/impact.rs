@@ -13,6 +13,7 @@ use super::{
     dop853::Dop853,
     force::ForceProfile,
     integrate::{Breakpoint, IntegrateError, Integrator, Rhs, Sink, State, Stats, Tolerances},
+    isa::Isa,
     metrics::{Metrics, kinematic_metrics},
     trig,
 };
@@ -296,20 +297,19 @@ impl<'a> System<'a> {
     }
 
     /// [`Self::outputs`] with the branch-free `sin_cos` where every angle
-    /// is within its range (libm otherwise), in 256-bit vectors where the
-    /// processor has AVX2. Without FMA contraction (Rust never contracts)
-    /// the vector lanes round exactly as the scalar code: the results are
-    /// bit for bit the same either way (tested).
-    fn outputs_fast(&self, c: Columns) -> bool {
+    /// is within its range (libm otherwise), compiled for `isa` if the
+    /// processor has it: vectors as wide as it has, and the same results
+    /// to the bit as the plain build (see [`Isa`]).
+    fn outputs_on(&self, isa: Isa, c: Columns) -> bool {
         if self.slide {
-            self.outputs_fast_as::<true>(c)
+            self.outputs_on_as::<true>(isa, c)
         } else {
-            self.outputs_fast_as::<false>(c)
+            self.outputs_on_as::<false>(isa, c)
         }
     }
 
-    /// [`Self::outputs_fast`] for a torso that slides or not.
-    fn outputs_fast_as<const SLIDE: bool>(&self, c: Columns) -> bool {
+    /// [`Self::outputs_on`] for a torso that slides or not.
+    fn outputs_on_as<const SLIDE: bool>(&self, isa: Isa, c: Columns) -> bool {
         // (A fold with `&`, not `all`, so it vectorises.)
         let in_range = |v: &[f64]| v.iter().fold(true, |ok, x| ok & (x.abs() <= trig::LIMIT));
         if !(in_range(c.theta) && in_range(c.phi)) {
@@ -317,10 +317,14 @@ impl<'a> System<'a> {
             return self.outputs::<SLIDE>(f64::sin_cos, c);
         }
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: `outputs_avx2` only needs AVX2, which the processor
-            // has (checked just above).
-            return unsafe { self.outputs_avx2::<SLIDE>(c) };
+        if isa.available() {
+            match isa {
+                // SAFETY: the processor has the level (checked just above).
+                Isa::Avx512 => return unsafe { self.outputs_avx512::<SLIDE>(c) },
+                // SAFETY: as above.
+                Isa::Avx2 => return unsafe { self.outputs_avx2::<SLIDE>(c) },
+                Isa::Plain => {}
+            }
         }
         self.outputs::<SLIDE>(trig::sin_cos, c)
     }
@@ -329,6 +333,13 @@ impl<'a> System<'a> {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn outputs_avx2<const SLIDE: bool>(&self, c: Columns) -> bool {
+        self.outputs::<SLIDE>(trig::sin_cos, c)
+    }
+
+    /// [`Self::outputs`] compiled for AVX-512.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512vl,avx512dq")]
+    fn outputs_avx512<const SLIDE: bool>(&self, c: Columns) -> bool {
         self.outputs::<SLIDE>(trig::sin_cos, c)
     }
 
@@ -410,41 +421,64 @@ impl<const SLIDE: bool> Rhs for Loaded<'_, '_, SLIDE> {
     }
 }
 
-/// `engine.integrate(…)` compiled for AVX2 where the processor has it
-/// (the engine and the right-hand side are inlined into it). Without FMA
-/// contraction (Rust never contracts) wider vectors round as the narrow
-/// ones: the trace is the same to the bit either way.
-#[inline(always)]
-fn integrate_fast<E: Integrator, F: Rhs>(
-    engine: &E,
-    f: &F,
+/// One integration, its arguments bundled so that the builds for each
+/// instruction set ([`Isa`]) are one-line wrappers of [`Self::run`].
+struct Job<'j, E, F, S> {
+    engine: &'j E,
+    f: &'j F,
     y0: State,
-    breaks: &[Breakpoint],
-    times: &[f64],
-    out: &mut impl Sink,
-    stop: &dyn Fn() -> Option<&'static str>,
-) -> Result<Stats, IntegrateError> {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the processor has AVX2 (checked just above).
-        return unsafe { integrate_avx2(engine, f, y0, breaks, times, out, stop) };
-    }
-    engine.integrate(f, y0, breaks, times, out, stop)
+    breaks: &'j [Breakpoint],
+    times: &'j [f64],
+    out: &'j mut S,
+    stop: &'j dyn Fn() -> Option<&'static str>,
 }
 
-/// [`integrate_fast`]'s AVX2 build.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn integrate_avx2<E: Integrator, F: Rhs>(
-    engine: &E,
-    f: &F,
-    y0: State,
-    breaks: &[Breakpoint],
-    times: &[f64],
-    out: &mut impl Sink,
-    stop: &dyn Fn() -> Option<&'static str>,
-) -> Result<Stats, IntegrateError> {
-    engine.integrate(f, y0, breaks, times, out, stop)
+impl<E: Integrator, F: Rhs, S: Sink> Job<'_, E, F, S> {
+    /// `engine.integrate(…)`.
+    #[inline(always)]
+    fn run(self) -> Result<Stats, IntegrateError> {
+        self.engine.integrate(
+            self.f,
+            self.y0,
+            self.breaks,
+            self.times,
+            self.out,
+            self.stop,
+        )
+    }
+
+    /// [`Self::run`] compiled for `isa` if the processor has it (the
+    /// engine and the right-hand side are inlined into it), the plain
+    /// build otherwise: the same trace to the bit either way (see
+    /// [`Isa`]).
+    #[inline(always)]
+    fn run_on(self, isa: Isa) -> Result<Stats, IntegrateError> {
+        #[cfg(target_arch = "x86_64")]
+        if isa.available() {
+            match isa {
+                // SAFETY: the processor has the level (checked just above).
+                Isa::Avx512 => return unsafe { self.run_avx512() },
+                // SAFETY: as above.
+                Isa::Avx2 => return unsafe { self.run_avx2() },
+                Isa::Plain => {}
+            }
+        }
+        self.run()
+    }
+
+    /// [`Self::run`] compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn run_avx2(self) -> Result<Stats, IntegrateError> {
+        self.run()
+    }
+
+    /// [`Self::run`] compiled for AVX-512.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512vl,avx512dq")]
+    fn run_avx512(self) -> Result<Stats, IntegrateError> {
+        self.run()
+    }
 }
 
 /// Number of samples of a simulation: `round(duration · rate) + 1`.
@@ -533,18 +567,37 @@ pub fn simulate_with(
         lin: &mut tr.linear_acceleration,
     };
     let breaks = spec.force.breakpoints();
+    let isa = Isa::best();
     let stats = if sys.slide {
         let f = Loaded::<true> {
             sys: &sys,
             cursor: Cell::new(0),
         };
-        integrate_fast(engine, &f, y0, &breaks, &times, &mut record, &stop)
+        Job {
+            engine,
+            f: &f,
+            y0,
+            breaks: &breaks,
+            times: &times,
+            out: &mut record,
+            stop: &stop,
+        }
+        .run_on(isa)
     } else {
         let f = Loaded::<false> {
             sys: &sys,
             cursor: Cell::new(0),
         };
-        integrate_fast(engine, &f, y0, &breaks, &times, &mut record, &stop)
+        Job {
+            engine,
+            f: &f,
+            y0,
+            breaks: &breaks,
+            times: &times,
+            out: &mut record,
+            stop: &stop,
+        }
+        .run_on(isa)
     }?;
     if tr.theta.len() != n {
         // (The integrators hand over every sample; this is a guard, not
@@ -559,15 +612,18 @@ pub fn simulate_with(
         let v = spec.force.at_near(t, &cursor);
         [v.x, v.y]
     }));
-    let singular = sys.outputs_fast(Columns {
-        theta: &tr.theta,
-        phi: &tr.phi,
-        x: &tr.torso_x,
-        force: &tr.force,
-        omega: &mut tr.angular_velocity,
-        alpha: &mut tr.angular_acceleration,
-        lin: &mut tr.linear_acceleration,
-    });
+    let singular = sys.outputs_on(
+        isa,
+        Columns {
+            theta: &tr.theta,
+            phi: &tr.phi,
+            x: &tr.torso_x,
+            force: &tr.force,
+            omega: &mut tr.angular_velocity,
+            alpha: &mut tr.angular_acceleration,
+            lin: &mut tr.linear_acceleration,
+        },
+    );
     if singular {
         return Err(SimError::Singular);
     }
@@ -673,11 +729,12 @@ mod tests {
         assert!(worst < 1e-13, "{worst}");
     }
 
-    /// The integration compiled for AVX2 ([`integrate_fast`]) records
-    /// the states of the plain build to the bit, for both torso modes and
-    /// a trace load (on a processor without AVX2 both are the plain one).
+    /// The integration compiled for each instruction set the processor
+    /// has ([`Job::run_on`]) records the states of the plain build to the
+    /// bit, for both torso modes and a trace load (a level the processor
+    /// lacks is skipped and said so).
     #[test]
-    fn the_avx2_integration_equals_the_plain_one() {
+    fn every_instruction_set_integrates_to_the_plain_builds_bits() {
         let t: Vec<f64> = (0..=200).map(|i| i as f64 * 5e-4).collect();
         let fx: Vec<f64> = t
             .iter()
@@ -708,7 +765,7 @@ mod tests {
             let times = sample_times(&spec);
             let breaks = spec.force.breakpoints();
             let engine = Dop853::default();
-            let run = |fast: bool| {
+            let run = |isa: Isa| {
                 let mut c: [Vec<f64>; 5] = Default::default();
                 let mut lin = Vec::new();
                 let [theta, phi, x, theta_d, phi_d] = &mut c;
@@ -729,19 +786,28 @@ mod tests {
                     cursor: Cell::new(0),
                 };
                 let y0 = State::zeros();
-                let stats = match (fast, sys.slide) {
-                    (true, false) => {
-                        integrate_fast(&engine, &f, y0, &breaks, &times, &mut record, &|| None)
+                let stats = if sys.slide {
+                    Job {
+                        engine: &engine,
+                        f: &g,
+                        y0,
+                        breaks: &breaks,
+                        times: &times,
+                        out: &mut record,
+                        stop: &|| None,
                     }
-                    (true, true) => {
-                        integrate_fast(&engine, &g, y0, &breaks, &times, &mut record, &|| None)
+                    .run_on(isa)
+                } else {
+                    Job {
+                        engine: &engine,
+                        f: &f,
+                        y0,
+                        breaks: &breaks,
+                        times: &times,
+                        out: &mut record,
+                        stop: &|| None,
                     }
-                    (false, false) => {
-                        engine.integrate(&f, y0, &breaks, &times, &mut record, &|| None)
-                    }
-                    (false, true) => {
-                        engine.integrate(&g, y0, &breaks, &times, &mut record, &|| None)
-                    }
+                    .run_on(isa)
                 }
                 .unwrap();
                 let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
@@ -749,10 +815,16 @@ mod tests {
                 all.push(bits(&lin.iter().map(|l| l[0]).collect::<Vec<f64>>()));
                 (stats, all)
             };
-            let (fast, plain) = (run(true), run(false));
-            assert_eq!(fast.1[0].len(), times.len());
-            assert!(fast.0.steps > 10);
-            assert_eq!(fast, plain);
+            let plain = run(Isa::Plain);
+            assert_eq!(plain.1[0].len(), times.len());
+            assert!(plain.0.steps > 10);
+            for isa in Isa::ALL {
+                if isa.available() {
+                    assert_eq!(run(isa), plain, "{isa:?}");
+                } else {
+                    eprintln!("{isa:?}: not on this processor, not tested");
+                }
+            }
         }
     }
 
@@ -776,11 +848,22 @@ mod tests {
         c
     }
 
+    /// An output pass to run.
+    #[derive(Clone, Copy)]
+    enum Pass {
+        /// [`System::outputs_on`] for a level.
+        On(Isa),
+        /// The scalar code with the branch-free `sin_cos`.
+        BranchFree,
+        /// The scalar code with libm's `sin_cos`.
+        Libm,
+    }
+
     /// Runs one output pass over `columns`: `(ω, α, a_CoM, singular)`.
     fn run(
         sys: &System,
         c: &[Vec<f64>; 8],
-        pass: &str,
+        pass: Pass,
     ) -> (Vec<f64>, Vec<f64>, Vec<[f64; 2]>, bool) {
         let force: Vec<[f64; 2]> = c[6].iter().zip(&c[7]).map(|(a, b)| [*a, *b]).collect();
         let mut omega = c[3].clone();
@@ -796,18 +879,18 @@ mod tests {
             lin: &mut lin,
         };
         let singular = match pass {
-            "fast" => sys.outputs_fast(cols),
-            "branch-free" if sys.slide => sys.outputs::<true>(trig::sin_cos, cols),
-            "branch-free" => sys.outputs::<false>(trig::sin_cos, cols),
-            _ if sys.slide => sys.outputs::<true>(f64::sin_cos, cols),
-            _ => sys.outputs::<false>(f64::sin_cos, cols),
+            Pass::On(isa) => sys.outputs_on(isa, cols),
+            Pass::BranchFree if sys.slide => sys.outputs::<true>(trig::sin_cos, cols),
+            Pass::BranchFree => sys.outputs::<false>(trig::sin_cos, cols),
+            Pass::Libm if sys.slide => sys.outputs::<true>(f64::sin_cos, cols),
+            Pass::Libm => sys.outputs::<false>(f64::sin_cos, cols),
         };
         (omega, alpha, lin, singular)
     }
 
     /// The vectorised output pass gives the scalar code's results bit for
-    /// bit (AVX2 or not), and libm's to rounding; beyond the branch-free
-    /// range it is libm's exactly.
+    /// bit (for each instruction set the processor has), and libm's to
+    /// rounding; beyond the branch-free range it is libm's exactly.
     #[test]
     fn the_vector_output_pass_equals_the_scalar_one() {
         for anatomy in [Anatomy::human(), Anatomy::woodpecker()] {
@@ -827,10 +910,13 @@ mod tests {
             let sys = System::new(&spec);
             // An odd length: the vector loop's remainder runs too.
             let c = columns(1001, false);
-            let fast = run(&sys, &c, "fast");
+            let fast = run(&sys, &c, Pass::On(Isa::best()));
             assert!(!fast.3);
-            assert_eq!(fast, run(&sys, &c, "branch-free"));
-            let libm = run(&sys, &c, "libm");
+            let scalar = run(&sys, &c, Pass::BranchFree);
+            for isa in Isa::ALL.into_iter().filter(|l| l.available()) {
+                assert_eq!(run(&sys, &c, Pass::On(isa)), scalar, "{isa:?}");
+            }
+            let libm = run(&sys, &c, Pass::Libm);
             // Within 1e-12 of each column's largest magnitude (a sum like
             // `θ̈ + φ̈` can cancel, so not of each value).
             let max = |v: &mut dyn Iterator<Item = f64>| v.fold(0.0f64, |m, x| m.max(x.abs()));
@@ -847,7 +933,10 @@ mod tests {
                 }
             }
             let c = columns(101, true);
-            assert_eq!(run(&sys, &c, "fast"), run(&sys, &c, "libm"));
+            assert_eq!(
+                run(&sys, &c, Pass::On(Isa::best())),
+                run(&sys, &c, Pass::Libm)
+            );
         }
     }
 

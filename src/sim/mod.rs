@@ -5,6 +5,7 @@ pub mod dop853;
 pub mod force;
 pub mod impact;
 pub mod integrate;
+pub(crate) mod isa;
 pub mod metrics;
 pub(crate) mod trig;
 
