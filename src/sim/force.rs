@@ -6,7 +6,7 @@ use std::cell::Cell;
 
 use nalgebra::Vector2;
 
-use super::{integrate::Breakpoint, trig};
+use super::{integrate::Breakpoint, isa::Kernel, trig};
 use crate::model::Direction;
 
 /// Most samples in a force trace.
@@ -256,9 +256,105 @@ impl ForceProfile {
     }
 }
 
+/// The load at each of `times` (s, non-decreasing), appended to `out` as
+/// `[F_x, F_y]`, N: [`ForceProfile::at`]'s values to the bit, for a pass
+/// over many samples ([`Isa::run`](super::isa::Isa::run) compiles it for
+/// the widest vectors the processor has). One at a time, a half-sine's
+/// samples were about 4 % of a 10 kHz laboratory impact's instructions.
+pub(crate) struct Samples<'f> {
+    pub(crate) force: &'f ForceProfile,
+    pub(crate) times: &'f [f64],
+    pub(crate) out: &'f mut Vec<[f64; 2]>,
+}
+
+impl Kernel for Samples<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run(self) {
+        match *self.force {
+            ForceProfile::HalfSine {
+                peak,
+                duration,
+                start,
+                direction,
+            } => {
+                let u = direction.unit();
+                let ts = self.times;
+                let first = self.out.len();
+                self.out.resize(first + ts.len(), [0.0; 2]);
+                // The samples inside the pulse, `0 ≤ t − start ≤ duration`,
+                // are one run of the (non-decreasing, as every caller's)
+                // times; the rest stay zero. Inside, a loop with no branch
+                // and no call, so it vectorises (written in place: `extend`
+                // went through an iterator fold compiled apart).
+                let lo = ts.partition_point(|&t| t - start < 0.0);
+                let hi = lo + ts[lo..].partition_point(|&t| t - start <= duration);
+                let out = &mut self.out[first + lo..first + hi];
+                for (o, &t) in out.iter_mut().zip(&ts[lo..hi]) {
+                    let s = t - start;
+                    // `at`'s argument, within [0, π], where `sin_cos` is
+                    // `sin_cos_any` (tested).
+                    let v = peak * trig::sin_cos(std::f64::consts::PI * s / duration).0;
+                    *o = [u.x * v, u.y * v];
+                }
+            }
+            ForceProfile::Trace { .. } => {
+                let cursor = Cell::new(0);
+                self.out.extend(self.times.iter().map(|&t| {
+                    let v = self.force.at_near(t, &cursor);
+                    [v.x, v.y]
+                }));
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sim::isa::Isa;
+
+    /// [`Samples`] gives [`ForceProfile::at`]'s values to the bit on every
+    /// instruction set the processor has: before, at the ends of, inside
+    /// and after a half-sine (both signs of direction components, so a
+    /// `−0` would show), and along a trace.
+    #[test]
+    fn sampling_many_times_equals_sampling_each() {
+        let times: Vec<f64> = (0..=3001).map(|i| i as f64 * 1e-4 - 0.01).collect();
+        let pulses = [
+            ForceProfile::half_sine(180.0, 0.07, 0.02, Direction::BACKWARD).unwrap(),
+            ForceProfile::half_sine(3.0, 1e-4, 0.05, Direction::new(-0.94, -0.34).unwrap())
+                .unwrap(),
+            ForceProfile::half_sine(1e4, 0.3, 0.0, Direction::new(0.87, -0.5).unwrap()).unwrap(),
+            ForceProfile::trace(
+                vec![0.0, 0.1, 0.25],
+                vec![0.0, -5.0, 1.0],
+                vec![2.0, 0.0, 1.0],
+            )
+            .unwrap(),
+        ];
+        for force in &pulses {
+            let want: Vec<[u64; 2]> = times
+                .iter()
+                .map(|&t| {
+                    let v = force.at(t);
+                    [v.x.to_bits(), v.y.to_bits()]
+                })
+                .collect();
+            assert!(want.iter().any(|v| v[0] != 0));
+            for isa in Isa::ALL.into_iter().filter(|l| l.available()) {
+                let mut out = Vec::new();
+                isa.run(Samples {
+                    force,
+                    times: &times,
+                    out: &mut out,
+                });
+                let got: Vec<[u64; 2]> = out.iter().map(|v| v.map(f64::to_bits)).collect();
+                assert_eq!(got, want, "{isa:?} {force:?}");
+            }
+        }
+    }
 
     #[test]
     fn a_traces_breakpoints_are_its_ends_and_kinks() {

@@ -11,9 +11,9 @@ use nalgebra::Vector2;
 
 use super::{
     dop853::Dop853,
-    force::ForceProfile,
+    force::{ForceProfile, Samples},
     integrate::{Breakpoint, IntegrateError, Integrator, Rhs, Sink, State, Stats, Tolerances},
-    isa::Isa,
+    isa::{Isa, Kernel},
     metrics::{Metrics, kinematic_metrics},
     trig,
 };
@@ -227,10 +227,14 @@ impl<'a> System<'a> {
             let c23 = m12 * m13 - m11 * m23;
             let c33 = m11 * m22 - m12 * m12;
             let det = m11 * c11 + m12 * c12 + m13 * c13;
-            // Positive definite (Sylvester): leading minors m11, c33, det.
-            // (A select, not a branch: the output pass vectorises.)
-            let pd = m11 > 0.0 && c33 > 0.0 && det > 0.0 && det.is_finite();
-            let inv = if pd { 1.0 / det } else { f64::NAN };
+            // Positive definite (Sylvester): leading minors m11, c33, det,
+            // and det finite (`1/det > 0`). Non-short-circuit `&` and a
+            // select after an unconditional division: `&&` and
+            // `is_finite` compiled to integer tests of the bits and a
+            // branch around the division, in the integration's chain.
+            let inv = 1.0 / det;
+            let pd = (m11 > 0.0) & (c33 > 0.0) & (det > 0.0) & (inv > 0.0);
+            let inv = if pd { inv } else { f64::NAN };
             [
                 (c11 * r1 + c12 * r2 + c13 * r3) * inv,
                 (c12 * r1 + c22 * r2 + c23 * r3) * inv,
@@ -238,8 +242,10 @@ impl<'a> System<'a> {
             ]
         } else {
             let det = m11 * m22 - m12 * m12;
-            let pd = m11 > 0.0 && det > 0.0 && det.is_finite();
-            let inv = if pd { 1.0 / det } else { f64::NAN };
+            // (As above.)
+            let inv = 1.0 / det;
+            let pd = (m11 > 0.0) & (det > 0.0) & (inv > 0.0);
+            let inv = if pd { inv } else { f64::NAN };
             [
                 (m22 * r1 - m12 * r2) * inv,
                 (m11 * r2 - m12 * r1) * inv,
@@ -280,7 +286,8 @@ impl<'a> System<'a> {
         let (omega, alpha, lin) = (&mut c.omega[..n], &mut c.alpha[..n], &mut c.lin[..n]);
         let mut singular = false;
         for i in 0..n {
-            let y = State::new(theta[i], phi[i], x[i], omega[i], alpha[i], lin[i][0]);
+            // (`ẋ` is not recorded: no output depends on it.)
+            let y = State::new(theta[i], phi[i], x[i], omega[i], alpha[i], 0.0);
             let (st, ct) = sin_cos(y[0]);
             let (sp, cp) = sin_cos(y[1]);
             let pose = Pose {
@@ -296,53 +303,6 @@ impl<'a> System<'a> {
         singular
     }
 
-    /// [`Self::outputs`] with the branch-free `sin_cos` where every angle
-    /// is within its range (libm otherwise), compiled for `isa` if the
-    /// processor has it: vectors as wide as it has, and the same results
-    /// to the bit as the plain build (see [`Isa`]).
-    fn outputs_on(&self, isa: Isa, c: Columns) -> bool {
-        if self.slide {
-            self.outputs_on_as::<true>(isa, c)
-        } else {
-            self.outputs_on_as::<false>(isa, c)
-        }
-    }
-
-    /// [`Self::outputs_on`] for a torso that slides or not.
-    fn outputs_on_as<const SLIDE: bool>(&self, isa: Isa, c: Columns) -> bool {
-        // (A fold with `&`, not `all`, so it vectorises.)
-        let in_range = |v: &[f64]| v.iter().fold(true, |ok, x| ok & (x.abs() <= trig::LIMIT));
-        if !(in_range(c.theta) && in_range(c.phi)) {
-            // (A posture wound round more than 10⁵ turns.)
-            return self.outputs::<SLIDE>(f64::sin_cos, c);
-        }
-        #[cfg(target_arch = "x86_64")]
-        if isa.available() {
-            match isa {
-                // SAFETY: the processor has the level (checked just above).
-                Isa::Avx512 => return unsafe { self.outputs_avx512::<SLIDE>(c) },
-                // SAFETY: as above.
-                Isa::Avx2 => return unsafe { self.outputs_avx2::<SLIDE>(c) },
-                Isa::Plain => {}
-            }
-        }
-        self.outputs::<SLIDE>(trig::sin_cos, c)
-    }
-
-    /// [`Self::outputs`] compiled for AVX2.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn outputs_avx2<const SLIDE: bool>(&self, c: Columns) -> bool {
-        self.outputs::<SLIDE>(trig::sin_cos, c)
-    }
-
-    /// [`Self::outputs`] compiled for AVX-512.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx512vl,avx512dq")]
-    fn outputs_avx512<const SLIDE: bool>(&self, c: Columns) -> bool {
-        self.outputs::<SLIDE>(trig::sin_cos, c)
-    }
-
     /// [`Self::qdd`] with the torso mode looked up (for tests).
     #[cfg(test)]
     fn qdd_dyn(&self, t: f64, y: &State, tr: &Pose, cursor: &Cell<usize>) -> [f64; 3] {
@@ -355,8 +315,8 @@ impl<'a> System<'a> {
 }
 
 /// The trace's columns for [`System::outputs`]: `θ`, `φ`, `x` and the load
-/// as recorded; `θ̇` in `omega`, `φ̇` parked in `alpha` and `ẋ` in
-/// `lin[i][0]`, replaced by `θ̇ + φ̇`, `θ̈ + φ̈` and the CoM acceleration.
+/// as recorded; `θ̇` in `omega` and `φ̇` parked in `alpha`, replaced by
+/// `θ̇ + φ̇` and `θ̈ + φ̈`; the CoM acceleration is written to `lin`.
 struct Columns<'c> {
     theta: &'c [f64],
     phi: &'c [f64],
@@ -378,15 +338,15 @@ struct Loaded<'s, 'a, const SLIDE: bool> {
 }
 
 /// Where the integration records the states, in sample order: the
-/// trace's own columns, `φ̇` parked in `angular_acceleration` and `ẋ` in
-/// `linear_acceleration[i][0]` until the output pass (see [`Columns`]).
+/// trace's own columns, `φ̇` parked in `angular_acceleration` until the
+/// output pass (see [`Columns`]). `ẋ` is not kept: no output depends on
+/// it (keeping it was ≈ 1 % of a 10 kHz impact's instructions).
 struct Record<'c> {
     theta: &'c mut Vec<f64>,
     phi: &'c mut Vec<f64>,
     x: &'c mut Vec<f64>,
     theta_d: &'c mut Vec<f64>,
     phi_d: &'c mut Vec<f64>,
-    lin: &'c mut Vec<[f64; 2]>,
 }
 
 impl Sink for Record<'_> {
@@ -398,7 +358,6 @@ impl Sink for Record<'_> {
         self.x.push(y[2]);
         self.theta_d.push(y[3]);
         self.phi_d.push(y[4]);
-        self.lin.push([y[5], 0.0]);
     }
 
     #[inline]
@@ -409,7 +368,6 @@ impl Sink for Record<'_> {
         self.x.extend_from_slice(cols[2]);
         self.theta_d.extend_from_slice(cols[3]);
         self.phi_d.extend_from_slice(cols[4]);
-        self.lin.extend(cols[5].iter().map(|&v| [v, 0.0]));
     }
 }
 
@@ -421,8 +379,8 @@ impl<const SLIDE: bool> Rhs for Loaded<'_, '_, SLIDE> {
     }
 }
 
-/// One integration, its arguments bundled so that the builds for each
-/// instruction set ([`Isa`]) are one-line wrappers of [`Self::run`].
+/// One integration, its arguments bundled, to compile for an instruction
+/// set ([`Isa::run`]).
 struct Job<'j, E, F, S> {
     engine: &'j E,
     f: &'j F,
@@ -433,10 +391,13 @@ struct Job<'j, E, F, S> {
     stop: &'j dyn Fn() -> Option<&'static str>,
 }
 
-impl<E: Integrator, F: Rhs, S: Sink> Job<'_, E, F, S> {
-    /// `engine.integrate(…)`.
+impl<E: Integrator, F: Rhs, S: Sink> Kernel for Job<'_, E, F, S> {
+    type Output = Result<Stats, IntegrateError>;
+
+    /// `engine.integrate(…)` (the engine and the right-hand side are
+    /// inlined into it).
     #[inline(always)]
-    fn run(self) -> Result<Stats, IntegrateError> {
+    fn run(self) -> Self::Output {
         self.engine.integrate(
             self.f,
             self.y0,
@@ -446,38 +407,42 @@ impl<E: Integrator, F: Rhs, S: Sink> Job<'_, E, F, S> {
             self.stop,
         )
     }
+}
 
-    /// [`Self::run`] compiled for `isa` if the processor has it (the
-    /// engine and the right-hand side are inlined into it), the plain
-    /// build otherwise: the same trace to the bit either way (see
-    /// [`Isa`]).
+/// The output pass ([`System::outputs`]) over a trace's columns, with the
+/// branch-free `sin_cos` where every angle is within its range (libm
+/// otherwise). Returns whether `M` was singular at some sample.
+struct OutputPass<'s, 'a, 'c> {
+    sys: &'s System<'a>,
+    c: Columns<'c>,
+}
+
+impl Kernel for OutputPass<'_, '_, '_> {
+    type Output = bool;
+
     #[inline(always)]
-    fn run_on(self, isa: Isa) -> Result<Stats, IntegrateError> {
-        #[cfg(target_arch = "x86_64")]
-        if isa.available() {
-            match isa {
-                // SAFETY: the processor has the level (checked just above).
-                Isa::Avx512 => return unsafe { self.run_avx512() },
-                // SAFETY: as above.
-                Isa::Avx2 => return unsafe { self.run_avx2() },
-                Isa::Plain => {}
-            }
+    fn run(self) -> bool {
+        if self.sys.slide {
+            self.run_as::<true>()
+        } else {
+            self.run_as::<false>()
         }
-        self.run()
     }
+}
 
-    /// [`Self::run`] compiled for AVX2.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn run_avx2(self) -> Result<Stats, IntegrateError> {
-        self.run()
-    }
-
-    /// [`Self::run`] compiled for AVX-512.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx512vl,avx512dq")]
-    fn run_avx512(self) -> Result<Stats, IntegrateError> {
-        self.run()
+impl OutputPass<'_, '_, '_> {
+    /// [`Kernel::run`] for a torso that slides or not.
+    #[inline(always)]
+    fn run_as<const SLIDE: bool>(self) -> bool {
+        let c = self.c;
+        // (A fold with `&`, not `all`, so it vectorises.)
+        let in_range = |v: &[f64]| v.iter().fold(true, |ok, x| ok & (x.abs() <= trig::LIMIT));
+        if in_range(c.theta) && in_range(c.phi) {
+            self.sys.outputs::<SLIDE>(trig::sin_cos, c)
+        } else {
+            // (A posture wound round more than 10⁵ turns.)
+            self.sys.outputs::<SLIDE>(f64::sin_cos, c)
+        }
     }
 }
 
@@ -555,16 +520,15 @@ pub fn simulate_with(
     // output callback instead, the 10 kHz lab impact took 293 µs against
     // 272 µs, best of 5 × 4000), and, with the branch-free `sin_cos`, the
     // compiler vectorises it. The velocities wait in the trace's own
-    // columns (`φ̇` in `angular_acceleration`, `ẋ` in
-    // `linear_acceleration`): a state buffer of its own (144 KB at 10 kHz)
-    // made the 10 kHz impact slower still, through page faults.
+    // columns (`φ̇` in `angular_acceleration`): a state buffer of its own
+    // (144 KB at 10 kHz) made the 10 kHz impact slower still, through page
+    // faults.
     let mut record = Record {
         theta: &mut tr.theta,
         phi: &mut tr.phi,
         x: &mut tr.torso_x,
         theta_d: &mut tr.angular_velocity,
         phi_d: &mut tr.angular_acceleration,
-        lin: &mut tr.linear_acceleration,
     };
     let breaks = spec.force.breakpoints();
     let isa = Isa::best();
@@ -573,7 +537,7 @@ pub fn simulate_with(
             sys: &sys,
             cursor: Cell::new(0),
         };
-        Job {
+        isa.run(Job {
             engine,
             f: &f,
             y0,
@@ -581,14 +545,13 @@ pub fn simulate_with(
             times: &times,
             out: &mut record,
             stop: &stop,
-        }
-        .run_on(isa)
+        })
     } else {
         let f = Loaded::<false> {
             sys: &sys,
             cursor: Cell::new(0),
         };
-        Job {
+        isa.run(Job {
             engine,
             f: &f,
             y0,
@@ -596,8 +559,7 @@ pub fn simulate_with(
             times: &times,
             out: &mut record,
             stop: &stop,
-        }
-        .run_on(isa)
+        })
     }?;
     if tr.theta.len() != n {
         // (The integrators hand over every sample; this is a guard, not
@@ -607,14 +569,15 @@ pub fn simulate_with(
             reason: "not every sample was recorded".into(),
         }));
     }
-    let cursor = Cell::new(0);
-    tr.force.extend(times.iter().map(|&t| {
-        let v = spec.force.at_near(t, &cursor);
-        [v.x, v.y]
-    }));
-    let singular = sys.outputs_on(
-        isa,
-        Columns {
+    tr.linear_acceleration.resize(n, [0.0; 2]);
+    isa.run(Samples {
+        force: &spec.force,
+        times: &times,
+        out: &mut tr.force,
+    });
+    let singular = isa.run(OutputPass {
+        sys: &sys,
+        c: Columns {
             theta: &tr.theta,
             phi: &tr.phi,
             x: &tr.torso_x,
@@ -623,7 +586,7 @@ pub fn simulate_with(
             alpha: &mut tr.angular_acceleration,
             lin: &mut tr.linear_acceleration,
         },
-    );
+    });
     if singular {
         return Err(SimError::Singular);
     }
@@ -730,7 +693,7 @@ mod tests {
     }
 
     /// The integration compiled for each instruction set the processor
-    /// has ([`Job::run_on`]) records the states of the plain build to the
+    /// has ([`Isa::run`] of a [`Job`]) records the states of the plain build to the
     /// bit, for both torso modes and a trace load (a level the processor
     /// lacks is skipped and said so).
     #[test]
@@ -767,7 +730,6 @@ mod tests {
             let engine = Dop853::default();
             let run = |isa: Isa| {
                 let mut c: [Vec<f64>; 5] = Default::default();
-                let mut lin = Vec::new();
                 let [theta, phi, x, theta_d, phi_d] = &mut c;
                 let mut record = Record {
                     theta,
@@ -775,7 +737,6 @@ mod tests {
                     x,
                     theta_d,
                     phi_d,
-                    lin: &mut lin,
                 };
                 let f = Loaded::<false> {
                     sys: &sys,
@@ -787,7 +748,7 @@ mod tests {
                 };
                 let y0 = State::zeros();
                 let stats = if sys.slide {
-                    Job {
+                    isa.run(Job {
                         engine: &engine,
                         f: &g,
                         y0,
@@ -795,10 +756,9 @@ mod tests {
                         times: &times,
                         out: &mut record,
                         stop: &|| None,
-                    }
-                    .run_on(isa)
+                    })
                 } else {
-                    Job {
+                    isa.run(Job {
                         engine: &engine,
                         f: &f,
                         y0,
@@ -806,13 +766,11 @@ mod tests {
                         times: &times,
                         out: &mut record,
                         stop: &|| None,
-                    }
-                    .run_on(isa)
+                    })
                 }
                 .unwrap();
                 let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
-                let mut all: Vec<Vec<u64>> = c.iter().map(|v| bits(v)).collect();
-                all.push(bits(&lin.iter().map(|l| l[0]).collect::<Vec<f64>>()));
+                let all: Vec<Vec<u64>> = c.iter().map(|v| bits(v)).collect();
                 (stats, all)
             };
             let plain = run(Isa::Plain);
@@ -851,7 +809,7 @@ mod tests {
     /// An output pass to run.
     #[derive(Clone, Copy)]
     enum Pass {
-        /// [`System::outputs_on`] for a level.
+        /// [`OutputPass`] on a level.
         On(Isa),
         /// The scalar code with the branch-free `sin_cos`.
         BranchFree,
@@ -879,7 +837,7 @@ mod tests {
             lin: &mut lin,
         };
         let singular = match pass {
-            Pass::On(isa) => sys.outputs_on(isa, cols),
+            Pass::On(isa) => isa.run(OutputPass { sys, c: cols }),
             Pass::BranchFree if sys.slide => sys.outputs::<true>(trig::sin_cos, cols),
             Pass::BranchFree => sys.outputs::<false>(trig::sin_cos, cols),
             Pass::Libm if sys.slide => sys.outputs::<true>(f64::sin_cos, cols),

@@ -46,6 +46,23 @@ impl Isa {
         }
     }
 
+    /// `k.run()` compiled for this level if the processor has it, the
+    /// plain build otherwise: the same results to the bit either way.
+    #[inline(always)]
+    pub(crate) fn run<K: Kernel>(self, k: K) -> K::Output {
+        #[cfg(target_arch = "x86_64")]
+        if self.available() {
+            match self {
+                // SAFETY: the processor has the level (checked just above).
+                Isa::Avx512 => return unsafe { run_avx512(k) },
+                // SAFETY: as above.
+                Isa::Avx2 => return unsafe { run_avx2(k) },
+                Isa::Plain => {}
+            }
+        }
+        k.run()
+    }
+
     /// The widest level this processor has.
     #[inline]
     pub(crate) fn best() -> Isa {
@@ -54,4 +71,29 @@ impl Isa {
             .find(|l| l.available())
             .unwrap_or(Isa::Plain)
     }
+}
+
+/// Work to compile for each level: [`Isa::run`] calls [`Kernel::run`]
+/// from a function built for the level, into which it is inlined (so an
+/// implementation is `#[inline(always)]`, and so is everything hot it
+/// calls).
+pub(crate) trait Kernel {
+    /// What the work returns.
+    type Output;
+    /// Do the work.
+    fn run(self) -> Self::Output;
+}
+
+/// [`Kernel::run`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn run_avx2<K: Kernel>(k: K) -> K::Output {
+    k.run()
+}
+
+/// [`Kernel::run`] compiled for AVX-512.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx512dq")]
+fn run_avx512<K: Kernel>(k: K) -> K::Output {
+    k.run()
 }
