@@ -1,5 +1,7 @@
 //! Kinematic injury metrics of sagittal head motion (MODEL.md §7).
 
+use super::isa::{Isa, Kernel};
+
 /// Standard gravity, m/s², for accelerations in g (ISO 80000-3).
 pub const G0: f64 = 9.80665;
 
@@ -78,6 +80,11 @@ pub fn peak(t: &[f64], v: &[f64]) -> Option<Peak> {
 /// acceleration in g, the integral by the trapezoid rule on the samples.
 /// Exact over all sample pairs (O(n · samples per window)).
 pub fn hic(t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
+    hic_on(Isa::best(), t, a_g, window)
+}
+
+/// [`hic`] with its scan compiled for `isa` (the same result on each).
+fn hic_on(isa: Isa, t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
     let n = t.len().min(a_g.len());
     if n < 2 {
         return None;
@@ -110,31 +117,13 @@ pub fn hic(t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
     let smax = sliding_max(&s, &end);
     let mut best = Hic::default();
     let scan = |i: usize, best: &mut Hic| {
-        let (si, ti) = (s[i], t[i]);
-        // `ds^2.5 / dt^1.5 > best` ⟺ `ds⁵ > best² dt³` (both sides ≥ 0):
-        // a filter of multiplications only, with a slack far above its
-        // rounding; a candidate that passes is judged on its exact value,
-        // so the result is the same as testing every value.
-        let b2 = best.value * best.value * (1.0 - 1e-9);
-        let filter = b2.is_finite();
-        #[allow(clippy::needless_range_loop)]
-        for j in i + 1..end[i] {
-            let ds = s[j] - si;
-            let dt = t[j] - ti;
-            let (ds2, dt2) = (ds * ds, dt * dt);
-            if filter && ds > 0.0 && ds2 * ds2 * ds <= b2 * dt2 * dt {
-                continue;
-            }
-            let ds = ds.max(0.0);
-            let v = ds * ds * ds.sqrt() / (dt * dt.sqrt());
-            if v > best.value {
-                *best = Hic {
-                    value: v,
-                    t1: ti,
-                    t2: t[j],
-                };
-            }
-        }
+        isa.run(Scan {
+            s: &s,
+            t: &t[..n],
+            i,
+            end: end[i],
+            best,
+        })
     };
     // Seed with the starts whose window holds the largest sample (they are
     // scanned once: the pass below skips them).
@@ -155,24 +144,97 @@ pub fn hic(t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
     Some(best)
 }
 
+/// The windows of [`hic`] from sample `i` to each end `j < end`, the best
+/// so far updated in place.
+struct Scan<'a, 'b> {
+    s: &'a [f64],
+    t: &'a [f64],
+    i: usize,
+    end: usize,
+    best: &'b mut Hic,
+}
+
+/// Ends judged at once by [`Scan`]'s filter.
+const LANES: usize = 8;
+
+impl Kernel for Scan<'_, '_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run(self) {
+        let Scan { s, t, i, end, best } = self;
+        let (si, ti) = (s[i], t[i]);
+        // `ds^2.5 / dt^1.5 ≤ best` ⟸ `ds > 0` and `ds⁵ ≤ b2 dt³` with
+        // `b2 = best² (1 − 1e-9)`: a filter of multiplications only, with a
+        // slack far above its rounding. Ends it cannot rule out are judged
+        // on their exact value, in order, so the result is the same as
+        // judging every end (the first largest window).
+        let cannot_win = |ds: f64, dt: f64, b2: f64| {
+            let (ds2, dt2) = (ds * ds, dt * dt);
+            (ds > 0.0) & (ds2 * ds2 * ds <= b2 * dt2 * dt)
+        };
+        let judge = |j: usize, best: &mut Hic| {
+            let ds = s[j] - si;
+            let dt = t[j] - ti;
+            let b2 = best.value * best.value * (1.0 - 1e-9);
+            if b2.is_finite() && cannot_win(ds, dt, b2) {
+                return;
+            }
+            let ds = ds.max(0.0);
+            let v = ds * ds * ds.sqrt() / (dt * dt.sqrt());
+            if v > best.value {
+                *best = Hic {
+                    value: v,
+                    t1: ti,
+                    t2: t[j],
+                };
+            }
+        };
+        let mut j = i + 1;
+        // Blocks of `LANES` ends first ruled out together, with no branch
+        // (so in vectors: most blocks of a smooth pulse go at once), then
+        // the rest one by one.
+        while j + LANES <= end {
+            let b2 = best.value * best.value * (1.0 - 1e-9);
+            let (sb, tb) = (&s[j..j + LANES], &t[j..j + LANES]);
+            let all_out = b2.is_finite()
+                & sb.iter().zip(tb).fold(true, |out, (&sj, &tj)| {
+                    out & cannot_win(sj - si, tj - ti, b2)
+                });
+            if !all_out {
+                for k in j..j + LANES {
+                    judge(k, best);
+                }
+            }
+            j += LANES;
+        }
+        for k in j..end {
+            judge(k, best);
+        }
+    }
+}
+
 /// `out[i] = max v[i .. end[i]]` for non-decreasing `end` with
 /// `end[i] > i` (a monotone deque: O(n)).
 fn sliding_max(v: &[f64], end: &[usize]) -> Vec<f64> {
     let mut out = vec![0.0; end.len()];
-    let mut dq: std::collections::VecDeque<usize> = std::collections::VecDeque::new();
+    // The queue is `q[head..]`: pushed at the back, popped at both ends
+    // (a `VecDeque` here was a sixth of the metrics' instructions).
+    let mut q: Vec<usize> = Vec::with_capacity(v.len());
+    let mut head = 0;
     let mut pushed = 0;
     for (i, slot) in out.iter_mut().enumerate() {
         while pushed < end[i] {
-            while dq.back().is_some_and(|&b| v[b] <= v[pushed]) {
-                dq.pop_back();
+            while q.len() > head && v[q[q.len() - 1]] <= v[pushed] {
+                q.pop();
             }
-            dq.push_back(pushed);
+            q.push(pushed);
             pushed += 1;
         }
-        while dq.front().is_some_and(|&f| f < i) {
-            dq.pop_front();
+        while head < q.len() && q[head] < i {
+            head += 1;
         }
-        *slot = dq.front().map_or(f64::NEG_INFINITY, |&f| v[f]);
+        *slot = q.get(head).map_or(f64::NEG_INFINITY, |&f| v[f]);
     }
     out
 }
@@ -303,6 +365,50 @@ mod tests {
                 "{} vs {best}",
                 h.value
             );
+        }
+    }
+
+    /// The blocked, filtered scan finds the very window (value, start and
+    /// end to the bit) of judging every window's exact value, on each
+    /// instruction set the processor has, on rough signals.
+    #[test]
+    fn hic_blocks_and_filters_change_nothing() {
+        for seed in 1..=6u64 {
+            let mut rng = crate::testkit::Xorshift::new(seed);
+            let mut u = || rng.uniform();
+            let t: Vec<f64> = (0..700).map(|i| i as f64 * 1e-4 + 3e-5 * u()).collect();
+            let a: Vec<f64> = t
+                .iter()
+                .map(|&x| 120.0 * (-((x - 0.03) / 0.01f64).powi(2)).exp() + 20.0 * (u() - 0.3))
+                .collect();
+            let mut s = vec![0.0; t.len()];
+            for i in 1..t.len() {
+                s[i] = s[i - 1] + 0.5 * (a[i] + a[i - 1]) * (t[i] - t[i - 1]);
+            }
+            for w in [0.015, 0.036] {
+                let mut want = Hic::default();
+                for i in 0..t.len() {
+                    for j in i + 1..t.len() {
+                        let dt = t[j] - t[i];
+                        if dt > w * (1.0 + 1e-12) {
+                            break;
+                        }
+                        let ds = (s[j] - s[i]).max(0.0);
+                        let v = ds * ds * ds.sqrt() / (dt * dt.sqrt());
+                        if v > want.value {
+                            want = Hic {
+                                value: v,
+                                t1: t[i],
+                                t2: t[j],
+                            };
+                        }
+                    }
+                }
+                assert!(want.value > 0.0);
+                for isa in Isa::ALL.into_iter().filter(|l| l.available()) {
+                    assert_eq!(hic_on(isa, &t, &a, w), Some(want), "{isa:?} seed {seed}");
+                }
+            }
         }
     }
 
