@@ -84,6 +84,14 @@ fn kernel(r: f64) -> (f64, f64) {
     (r + r * z * ps, 1.0 - 0.5 * z + z2 * pc)
 }
 
+/// `(sin x, cos x)` for `|x| ≤ π/4` only: the polynomials without the
+/// reduction, [`sin_cos`]'s values there (its reduction is exact, `n = 0`,
+/// `r = x`; tested), for a loop whose angles are all known to be so small.
+#[inline(always)]
+pub fn sin_cos_small(x: f64) -> (f64, f64) {
+    kernel(x)
+}
+
 /// `(sin x, cos x)` for `|x| ≤` [`LIMIT`] (beyond it the result is
 /// inaccurate: callers check the range first).
 #[inline(always)]
@@ -179,6 +187,12 @@ mod tests {
         for i in -100_000..=100_000 {
             let x = i as f64 * 2e-5;
             assert_eq!(bits(sin_cos_any(x)), bits(sin_cos(x)), "{x}");
+            if x.abs() <= q {
+                assert_eq!(bits(sin_cos_small(x)), bits(sin_cos(x)), "{x}");
+            }
+        }
+        for x in [q, -q, q.next_down(), -0.0, 0.0] {
+            assert_eq!(bits(sin_cos_small(x)), bits(sin_cos(x)), "{x}");
         }
         for x in [q, -q, q.next_up(), q.next_down(), -0.0, 0.0, LIMIT, -LIMIT] {
             assert_eq!(bits(sin_cos_any(x)), bits(sin_cos(x)), "{x}");
