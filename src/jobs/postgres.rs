@@ -68,7 +68,7 @@ const MIGRATIONS: &[(i32, &str)] = &[(
 
 /// Jobs in a PostgreSQL database, through a small connection pool. Call
 /// it from blocking threads only: the `postgres` client blocks on its own
-/// runtime (it is dropped off any async runtime, see [`OffThread`]).
+/// runtime (it is dropped off any async runtime, see `OffThread`).
 pub struct PgStore {
     pool: OffThread<r2d2::Pool<Manager>>,
     config: postgres::Config,

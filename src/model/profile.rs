@@ -73,7 +73,7 @@ const WOODPECKER_BEAK_M: [([f64; 2], Option<&str>); 7] = [
 /// Derivation (MODEL.md §2, §8; paper §II.G): the perched bird's body
 /// lies along the vertical trunk and the strike is horizontal. The paper
 /// gives the beak's angle at contact as "roughly 79 degrees" (from its
-/// ref. [37]); read as the angle between the beak and the vertical trunk,
+/// ref. \[37\]); read as the angle between the beak and the vertical trunk,
 /// the beak points 11° below horizontal, so with the beak along the head's
 /// anterior axis the skull angle is `θ + φ = −11°`. (Read instead as 79°
 /// below horizontal, `θ + φ = −79°`, the horizontal force at the tip has

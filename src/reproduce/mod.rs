@@ -3,7 +3,7 @@
 //!
 //! [`run`] computes the [`Numbers`] and draws the figures (SVG);
 //! [`report`] turns the numbers into the markdown report that sets each of
-//! the paper's values beside the model's; [`write`] puts both in a
+//! the paper's values beside the model's; [`write()`] puts both in a
 //! directory (`reproduction.md`, `numbers.json`, `figures/*.svg`). The
 //! committed `docs/` is that directory, and a test checks that it is what
 //! the library computes now.
@@ -845,7 +845,7 @@ fn fig6(g: &SweepGrids) -> Result<(Fig6, Figure), ReproduceError> {
 }
 
 /// Human ratios for Fig. 7: C7 ±50° (the T1–C2 range of over 100°, paper
-/// §II.E, ref. [31]) and OC ±10° (a 20° range, ref. [30]), horizontal force
+/// §II.E, ref. \[31\]) and OC ±10° (a 20° range, ref. \[30\]), horizontal force
 /// at every vertex of the face.
 pub fn fig7_human_ratios() -> Result<Vec<f64>, ReproduceError> {
     let mut out = Vec::new();
