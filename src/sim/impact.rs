@@ -410,8 +410,10 @@ impl<E: Integrator, F: Rhs, S: Sink> Kernel for Job<'_, E, F, S> {
 }
 
 /// The output pass ([`System::outputs`]) over a trace's columns, with the
-/// branch-free `sin_cos` where every angle is within its range (libm
-/// otherwise). Returns whether `M` was singular at some sample.
+/// branch-free trigonometry where every angle is within its range: the
+/// polynomials alone within ±45°, with the reduction within ±10⁶ rad,
+/// libm's otherwise (the same values either way but libm's). Returns
+/// whether `M` was singular at some sample.
 struct OutputPass<'s, 'a, 'c> {
     sys: &'s System<'a>,
     c: Columns<'c>,
@@ -440,8 +442,8 @@ impl OutputPass<'_, '_, '_> {
         let all_within = |r: f64| within(c.theta, r) && within(c.phi, r);
         if all_within(std::f64::consts::FRAC_PI_4) {
             // Every angle within ±45° (as in most impacts): no reduction,
-            // the same values (a 10 kHz laboratory impact's pass ≈ 14 %
-            // fewer instructions).
+            // the same values (10 kHz laboratory impact 97.5–99.4 against
+            // 102–105 µs, paired runs).
             self.sys.outputs::<SLIDE>(trig::sin_cos_small, c)
         } else if all_within(trig::LIMIT) {
             self.sys.outputs::<SLIDE>(trig::sin_cos, c)
