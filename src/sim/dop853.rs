@@ -294,19 +294,22 @@ struct Dense {
 /// Most samples [`Dense::fill`] evaluates at once.
 const BLOCK: usize = 64;
 
+/// The 7th-order interpolant of one component at `s ∈ [0, 1]` from its
+/// coefficients `r[0..8]` (written once, for [`Dense::at`] and
+/// [`Dense::fill`], so the two agree to the bit).
+#[inline(always)]
+fn interpolate(r: [f64; 8], s: f64) -> f64 {
+    let s1 = 1.0 - s;
+    let conpar = r[4] + s * (r[5] + s1 * (r[6] + s * r[7]));
+    r[0] + s * (r[1] + s1 * (r[2] + s * (r[3] + s1 * conpar)))
+}
+
 impl Dense {
     /// `y` at one time within the step.
     #[inline(always)]
     fn at(&self, t: f64) -> V {
         let s = (t - self.t0) * self.inv_h;
-        let s1 = 1.0 - s;
-        let r = &self.r;
-        let mut y = [0.0; N];
-        for i in 0..N {
-            let conpar = r[4][i] + s * (r[5][i] + s1 * (r[6][i] + s * r[7][i]));
-            y[i] = r[0][i] + s * (r[1][i] + s1 * (r[2][i] + s * (r[3][i] + s1 * conpar)));
-        }
-        y
+        std::array::from_fn(|i| interpolate(self.r.map(|c| c[i]), s))
     }
 
     /// `y` at the times `ts` (within the step, at most [`BLOCK`]),
@@ -317,15 +320,10 @@ impl Dense {
     fn fill(&self, ts: &[f64], cols: &mut [[f64; BLOCK]; N]) {
         let ts = &ts[..ts.len().min(BLOCK)];
         let (t0, inv_h) = (self.t0, self.inv_h);
-        let r = &self.r;
         for (i, col) in cols.iter_mut().enumerate() {
-            let (r0, r1, r2, r3) = (r[0][i], r[1][i], r[2][i], r[3][i]);
-            let (r4, r5, r6, r7) = (r[4][i], r[5][i], r[6][i], r[7][i]);
+            let ri = self.r.map(|c| c[i]);
             for (y, &t) in col.iter_mut().zip(ts) {
-                let s = (t - t0) * inv_h;
-                let s1 = 1.0 - s;
-                let conpar = r4 + s * (r5 + s1 * (r6 + s * r7));
-                *y = r0 + s * (r1 + s1 * (r2 + s * (r3 + s1 * conpar)));
+                *y = interpolate(ri, (t - t0) * inv_h);
             }
         }
     }

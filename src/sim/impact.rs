@@ -409,6 +409,34 @@ impl<E: Integrator, F: Rhs, S: Sink> Kernel for Job<'_, E, F, S> {
     }
 }
 
+/// The integration on `isa` with the right-hand side of a torso that
+/// slides or not (`SLIDE`, as `sys.slide`).
+#[allow(clippy::too_many_arguments)]
+fn integrate_as<const SLIDE: bool, E: Integrator, S: Sink>(
+    isa: Isa,
+    engine: &E,
+    sys: &System,
+    y0: State,
+    breaks: &[Breakpoint],
+    times: &[f64],
+    out: &mut S,
+    stop: &dyn Fn() -> Option<&'static str>,
+) -> Result<Stats, IntegrateError> {
+    let f = Loaded::<SLIDE> {
+        sys,
+        cursor: Cell::new(0),
+    };
+    isa.run(Job {
+        engine,
+        f: &f,
+        y0,
+        breaks,
+        times,
+        out,
+        stop,
+    })
+}
+
 /// The output pass ([`System::outputs`]) over a trace's columns, with the
 /// branch-free trigonometry where every angle is within its range: the
 /// polynomials alone within ±45°, with the reduction within ±10⁶ rad,
@@ -500,7 +528,8 @@ pub fn simulate_with(
     let mut tr = ImpactTrace {
         t: Vec::new(),
         // Filled in sample order by the integration (not zeroed first:
-        // that was 240 KB of stores per 10 kHz simulation).
+        // that was 240 KB of stores per 10 kHz simulation); the force and
+        // the CoM acceleration after it.
         theta: Vec::with_capacity(n),
         phi: Vec::with_capacity(n),
         torso_x: Vec::with_capacity(n),
@@ -541,33 +570,9 @@ pub fn simulate_with(
     let breaks = spec.force.breakpoints();
     let isa = Isa::best();
     let stats = if sys.slide {
-        let f = Loaded::<true> {
-            sys: &sys,
-            cursor: Cell::new(0),
-        };
-        isa.run(Job {
-            engine,
-            f: &f,
-            y0,
-            breaks: &breaks,
-            times: &times,
-            out: &mut record,
-            stop: &stop,
-        })
+        integrate_as::<true, _, _>(isa, engine, &sys, y0, &breaks, &times, &mut record, &stop)
     } else {
-        let f = Loaded::<false> {
-            sys: &sys,
-            cursor: Cell::new(0),
-        };
-        isa.run(Job {
-            engine,
-            f: &f,
-            y0,
-            breaks: &breaks,
-            times: &times,
-            out: &mut record,
-            stop: &stop,
-        })
+        integrate_as::<false, _, _>(isa, engine, &sys, y0, &breaks, &times, &mut record, &stop)
     }?;
     if tr.theta.len() != n {
         // (The integrators hand over every sample; this is a guard, not
@@ -746,35 +751,30 @@ mod tests {
                     theta_d,
                     phi_d,
                 };
-                let f = Loaded::<false> {
-                    sys: &sys,
-                    cursor: Cell::new(0),
-                };
-                let g = Loaded::<true> {
-                    sys: &sys,
-                    cursor: Cell::new(0),
-                };
                 let y0 = State::zeros();
+                let stop = || None;
                 let stats = if sys.slide {
-                    isa.run(Job {
-                        engine: &engine,
-                        f: &g,
+                    integrate_as::<true, _, _>(
+                        isa,
+                        &engine,
+                        &sys,
                         y0,
-                        breaks: &breaks,
-                        times: &times,
-                        out: &mut record,
-                        stop: &|| None,
-                    })
+                        &breaks,
+                        &times,
+                        &mut record,
+                        &stop,
+                    )
                 } else {
-                    isa.run(Job {
-                        engine: &engine,
-                        f: &f,
+                    integrate_as::<false, _, _>(
+                        isa,
+                        &engine,
+                        &sys,
                         y0,
-                        breaks: &breaks,
-                        times: &times,
-                        out: &mut record,
-                        stop: &|| None,
-                    })
+                        &breaks,
+                        &times,
+                        &mut record,
+                        &stop,
+                    )
                 }
                 .unwrap();
                 let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
