@@ -1,5 +1,11 @@
 # Multi-stage build of the release binary; slim runtime, non-root.
-FROM rust:1-slim-bookworm AS build
+# The base images are build arguments only so that a machine without
+# Docker Hub can stand in its own builds of them (tools/reliability/
+# container.py does); the defaults are the official images.
+ARG BUILD_IMAGE=rust:1-slim-bookworm
+ARG RUNTIME_IMAGE=debian:bookworm-slim
+
+FROM ${BUILD_IMAGE} AS build
 WORKDIR /src
 COPY Cargo.toml Cargo.lock build.rs ./
 COPY src ./src
@@ -7,7 +13,7 @@ COPY benches ./benches
 COPY assets ./assets
 RUN cargo build --release --locked --bin headneck
 
-FROM debian:bookworm-slim
+FROM ${RUNTIME_IMAGE}
 RUN useradd --system --uid 10001 --user-group --no-create-home headneck \
     && mkdir -p /data && chown headneck:headneck /data
 COPY --from=build /src/target/release/headneck /usr/local/bin/headneck

@@ -3,7 +3,7 @@
 time and count; writes their figures to docs/reliability.md.
 
     python3 tools/reliability/run.py --binary target/release/headneck \
-        [--out docs/reliability.md] [--only schemathesis,bad_input,load,faults]
+        [--out docs/reliability.md] [--only schemathesis,bad_input,load,faults,fuzz,container]
 
 Parts (each starts its own server on an ephemeral port and data directory):
 
@@ -19,9 +19,13 @@ Parts (each starts its own server on an ephemeral port and data directory):
   which completes, exit status 0.
 - fuzz: tools/fuzz.sh (cargo-fuzz target fuzz/fuzz_targets/bodies.rs) for
   --fuzz-seconds.
+- container: the Dockerfile built and run by a Docker engine
+  (tools/reliability/container.py): no build tools in the image, non-root,
+  the same program, the README's `docker run` with volume, port and token,
+  SIGTERM, a job kept across containers, the HEALTHCHECK.
 
 Exit status 0 only when every part passed. Python standard library only
-(schemathesis and wrk are external commands).
+(schemathesis, wrk and docker are external commands).
 """
 
 import argparse
@@ -471,12 +475,20 @@ def part_fuzz(args, report):
     return ok
 
 
+def part_container(args, report):
+    sys.path.insert(0, HERE)
+    import container
+
+    return container.part_container(args, report, Server, synthetic_fit, wait_jobs)
+
+
 PARTS = {
     "schemathesis": part_schemathesis,
     "bad_input": part_bad_input,
     "load": part_load,
     "faults": part_faults,
     "fuzz": part_fuzz,
+    "container": part_container,
 }
 
 
@@ -487,6 +499,7 @@ def write_report(path, report, args):
         "load": "Load while fits run",
         "faults": "Faults",
         "fuzz": "Fuzzing (cargo fuzz)",
+        "container": "Container (Dockerfile)",
     }
     out = [
         "# Reliability",
@@ -498,7 +511,7 @@ def write_report(path, report, args):
     ]
     for r in report:
         out += [f"## {titles[r['part']]}: {'passed' if r['ok'] else 'FAILED'}", ""]
-        out += [f"- {line}" for line in r["lines"]]
+        out += [line if line.startswith("  - ") else f"- {line}" for line in r["lines"]]
         out.append("")
     with open(path, "w") as f:
         f.write("\n".join(out))
