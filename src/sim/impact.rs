@@ -409,10 +409,10 @@ impl<E: Integrator, F: Rhs, S: Sink> Kernel for Job<'_, E, F, S> {
     }
 }
 
-/// The integration on `isa` with the right-hand side of a torso that
-/// slides or not (`SLIDE`, as `sys.slide`).
+/// The integration on `isa`, with the right-hand side of `sys`'s torso
+/// mode as a compile-time constant (see [`System::qdd_under`]).
 #[allow(clippy::too_many_arguments)]
-fn integrate_as<const SLIDE: bool, E: Integrator, S: Sink>(
+fn integrate_on<E: Integrator, S: Sink>(
     isa: Isa,
     engine: &E,
     sys: &System,
@@ -422,19 +422,24 @@ fn integrate_as<const SLIDE: bool, E: Integrator, S: Sink>(
     out: &mut S,
     stop: &dyn Fn() -> Option<&'static str>,
 ) -> Result<Stats, IntegrateError> {
-    let f = Loaded::<SLIDE> {
-        sys,
-        cursor: Cell::new(0),
-    };
-    isa.run(Job {
-        engine,
-        f: &f,
-        y0,
-        breaks,
-        times,
-        out,
-        stop,
-    })
+    // The same job but for the right-hand side's type.
+    macro_rules! run {
+        ($slide:literal) => {
+            isa.run(Job {
+                engine,
+                f: &Loaded::<$slide> {
+                    sys,
+                    cursor: Cell::new(0),
+                },
+                y0,
+                breaks,
+                times,
+                out,
+                stop,
+            })
+        };
+    }
+    if sys.slide { run!(true) } else { run!(false) }
 }
 
 /// The output pass ([`System::outputs`]) over a trace's columns, with the
@@ -569,11 +574,7 @@ pub fn simulate_with(
     };
     let breaks = spec.force.breakpoints();
     let isa = Isa::best();
-    let stats = if sys.slide {
-        integrate_as::<true, _, _>(isa, engine, &sys, y0, &breaks, &times, &mut record, &stop)
-    } else {
-        integrate_as::<false, _, _>(isa, engine, &sys, y0, &breaks, &times, &mut record, &stop)
-    }?;
+    let stats = integrate_on(isa, engine, &sys, y0, &breaks, &times, &mut record, &stop)?;
     if tr.theta.len() != n {
         // (The integrators hand over every sample; this is a guard, not
         // a path.)
@@ -751,31 +752,16 @@ mod tests {
                     theta_d,
                     phi_d,
                 };
-                let y0 = State::zeros();
-                let stop = || None;
-                let stats = if sys.slide {
-                    integrate_as::<true, _, _>(
-                        isa,
-                        &engine,
-                        &sys,
-                        y0,
-                        &breaks,
-                        &times,
-                        &mut record,
-                        &stop,
-                    )
-                } else {
-                    integrate_as::<false, _, _>(
-                        isa,
-                        &engine,
-                        &sys,
-                        y0,
-                        &breaks,
-                        &times,
-                        &mut record,
-                        &stop,
-                    )
-                }
+                let stats = integrate_on(
+                    isa,
+                    &engine,
+                    &sys,
+                    State::zeros(),
+                    &breaks,
+                    &times,
+                    &mut record,
+                    &|| None,
+                )
                 .unwrap();
                 let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
                 let all: Vec<Vec<u64>> = c.iter().map(|v| bits(v)).collect();
