@@ -27,7 +27,6 @@ toolchain as the official rust image lays it out
 """
 
 import glob
-import http.client
 import json
 import os
 import shutil
@@ -96,7 +95,9 @@ def image_present(name):
 
 def build_standins(lines):
     t0 = time.time()
+    built = []
     if not image_present(STANDIN["runtime"]):
+        built.append("Debian bookworm from debootstrap")
         if not shutil.which("debootstrap"):
             apt_install("debootstrap")
         root = tempfile.mkdtemp(prefix="headneck-bookworm-")
@@ -122,49 +123,43 @@ def build_standins(lines):
             shutil.rmtree(root, ignore_errors=True)
     if not image_present(STANDIN["build"]):
         ctx = tempfile.mkdtemp(prefix="headneck-rust-standin-")
+        rustc = sh(["rustc", "--version"]).stdout.split()[1]
+        built.append(f"on it Rust {rustc} from rustup laid out as the official `rust:1-slim-bookworm` "
+                     "(`tools/container/rust-standin.Dockerfile`)")
         try:
             shutil.copy(os.path.join(ROOT, "tools", "container", "rust-standin.Dockerfile"),
                         os.path.join(ctx, "Dockerfile"))
             os.mkdir(os.path.join(ctx, "extra-ca"))
             for crt in glob.glob("/usr/local/share/ca-certificates/*.crt"):
                 shutil.copy(crt, os.path.join(ctx, "extra-ca"))
-            rustc = sh(["rustc", "--version"]).stdout.split()[1]
             docker("build", "-q", "--build-arg", f"BASE={STANDIN['runtime']}",
                    "--build-arg", f"RUST_VERSION={rustc}", "-t", STANDIN["build"], ctx, timeout=1800)
         finally:
             shutil.rmtree(ctx, ignore_errors=True)
-        lines.append(
-            f"Base images: Docker Hub is out of reach here, so stand-ins were built ({time.time() - t0:.0f} s): "
-            f"Debian bookworm from debootstrap, and on it Rust {rustc} from rustup laid out as the official "
-            "`rust:1-slim-bookworm` (`tools/container/rust-standin.Dockerfile`). The Dockerfile is the "
-            "repository's, with `--build-arg BUILD_IMAGE=… RUNTIME_IMAGE=…` naming them."
-        )
-    else:
-        lines.append("Base images: stand-ins already on this machine (built by an earlier run).")
+    lines.append(
+        "Base images: Docker Hub is out of reach here, so stand-ins: "
+        + (f"built {' and '.join(built)} ({time.time() - t0:.0f} s)" if built
+           else "both already on this machine (built by an earlier run)")
+        + ". The Dockerfile is the repository's, with `--build-arg BUILD_IMAGE=… RUNTIME_IMAGE=…` naming them."
+    )
 
 
 class Remote:
-    """HTTP to a published container port, the token sent unless told not to."""
+    """run.py's `http_request` to a published container port, the token
+    sent unless told not to; keeps the last answer's content type."""
 
-    def __init__(self, port, token):
-        self.port, self.token = port, token
+    def __init__(self, http_request, port, token):
+        self.http, self.port, self.token = http_request, port, token
+        self.last_type = None
 
     def request(self, method, path, body=None, headers=None, timeout=60, auth=True):
-        c = http.client.HTTPConnection("127.0.0.1", self.port, timeout=timeout)
-        h = {"Content-Type": "application/json"}
-        if auth:
-            h["Authorization"] = f"Bearer {self.token}"
+        h = {"Authorization": f"Bearer {self.token}"} if auth else {}
         h.update(headers or {})
-        data = json.dumps(body).encode() if isinstance(body, (dict, list)) else body
-        c.request(method, path, body=data, headers=h)
-        r = c.getresponse()
-        out = r.status, r.read()
-        self.last_type = r.getheader("content-type")
-        c.close()
-        return out
+        status, data, self.last_type = self.http(self.port, method, path, body, h, timeout)
+        return status, data
 
 
-def run_container(volume):
+def run_container(http_request, volume):
     """The README's `docker run`, with the port on loopback and ephemeral."""
     cid = docker("run", "-d", "-p", "127.0.0.1::8080", "-v", f"{volume}:/data",
                  "-e", f"HEADNECK_API_TOKEN={TOKEN}", IMAGE).stdout.strip()
@@ -174,10 +169,11 @@ def run_container(volume):
         out = docker("port", cid, "8080", check=False).stdout.strip().splitlines()
         if out:
             port = int(out[0].rsplit(":", 1)[1])
+            remote = Remote(http_request, port, TOKEN)
             try:
-                st, _ = Remote(port, TOKEN).request("GET", "/healthz", auth=False, timeout=5)
+                st, _ = remote.request("GET", "/healthz", auth=False, timeout=5)
                 if st == 200:
-                    return cid, Remote(port, TOKEN)
+                    return cid, remote
             except OSError:
                 pass
         time.sleep(0.2)
@@ -191,7 +187,7 @@ ADMITTANCE = {"cases": [
 ]}
 
 
-def part_container(args, report, Server, synthetic_fit, wait_jobs):
+def part_container(args, report, Server, http_request, synthetic_fit, wait_jobs):
     lines, ok = [], True
     checks = []
 
@@ -220,8 +216,9 @@ def part_container(args, report, Server, synthetic_fit, wait_jobs):
     docker("image", "prune", "-f", check=False)  # the build stage's dangling layers
 
     tools = docker("run", "--rm", "--entrypoint", "sh", IMAGE, "-c",
-                   "for c in cargo rustc gcc cc ld make rustup; do command -v $c; done; true").stdout.split()
-    check("no build tools in the image (cargo, rustc, gcc, cc, ld, make, rustup)", not tools, " ".join(tools))
+                   "for c in cargo rustc gcc cc ld make rustup curl; do command -v $c; done; true").stdout.split()
+    check("no build tools in the image (cargo, rustc, gcc, cc, ld, make, rustup), nor curl", not tools,
+          " ".join(tools))
     uid = docker("run", "--rm", "--entrypoint", "id", IMAGE, "-u").stdout.strip()
     check("runs as the non-root user", uid == "10001", f"uid {uid}")
     spec = docker("run", "--rm", IMAGE, "openapi").stdout
@@ -233,12 +230,12 @@ def part_container(args, report, Server, synthetic_fit, wait_jobs):
     outside = tempfile.mkdtemp(prefix="headneck-container-")
     host = Server(args.binary, outside)
     try:
-        cid, r = run_container(volume)
+        cid, r = run_container(http_request, volume)
         cids.append(cid)
         st, body = r.request("POST", "/v1/admittance", ADMITTANCE, auth=False)
         check("/v1/* without the token: 401 problem+json", st == 401 and r.last_type == "application/problem+json",
               f"{st} {r.last_type}")
-        st, wrong = r.request("POST", "/v1/admittance", ADMITTANCE, headers={"Authorization": "Bearer nope"})
+        st, _ = r.request("POST", "/v1/admittance", ADMITTANCE, headers={"Authorization": "Bearer nope"})
         check("/v1/* with a wrong token: 401", st == 401, str(st))
         st, inside = r.request("POST", "/v1/admittance", ADMITTANCE)
         hst, there = host.request("POST", "/v1/admittance", ADMITTANCE)
@@ -257,10 +254,15 @@ def part_container(args, report, Server, synthetic_fit, wait_jobs):
         docker("stop", "-t", "30", cid)
         code = docker("inspect", "-f", "{{.State.ExitCode}}", cid).stdout.strip()
         check("`docker stop` (SIGTERM): exit status 0", code == "0", f"{code} after {time.time() - t1:.1f} s")
-        logs = docker("logs", cid).stdout + docker("logs", cid).stderr
-        check("the token never in the logs", TOKEN not in logs, f"{len(logs.splitlines())} log lines")
+        p = docker("logs", cid)
+        logs = p.stdout + p.stderr
+        # (Its requests, the 401s among them, are logged: an empty log
+        # would prove nothing.)
+        lines_logged = len(logs.splitlines())
+        check("the token never in the logs, which hold the requests", TOKEN not in logs and lines_logged > 4,
+              f"{lines_logged} log lines")
 
-        cid2, r2 = run_container(volume)
+        cid2, r2 = run_container(http_request, volume)
         cids.append(cid2)
         st, again = r2.request("GET", f"/v1/jobs/{job}")
         check("a new container on the same volume has the job, with the same result",

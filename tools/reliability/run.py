@@ -45,6 +45,20 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
 
 
+def http_request(port, method, path, body=None, headers=None, timeout=60):
+    """One request to 127.0.0.1:`port` (a dict or list body as JSON):
+    status, body bytes, content type."""
+    c = http.client.HTTPConnection("127.0.0.1", port, timeout=timeout)
+    h = {"Content-Type": "application/json"}
+    h.update(headers or {})
+    data = json.dumps(body).encode() if isinstance(body, (dict, list)) else body
+    c.request(method, path, body=data, headers=h)
+    r = c.getresponse()
+    out = r.status, r.read(), r.getheader("content-type")
+    c.close()
+    return out
+
+
 class Server:
     """A headneck process on 127.0.0.1:<ephemeral>."""
 
@@ -82,15 +96,8 @@ class Server:
         return f"http://127.0.0.1:{self.port}"
 
     def request(self, method, path, body=None, headers=None, timeout=60):
-        c = http.client.HTTPConnection("127.0.0.1", self.port, timeout=timeout)
-        h = {"Content-Type": "application/json"}
-        h.update(headers or {})
-        data = json.dumps(body).encode() if isinstance(body, (dict, list)) else body
-        c.request(method, path, body=data, headers=h)
-        r = c.getresponse()
-        out = r.status, r.read()
-        c.close()
-        return out
+        status, data, _ = http_request(self.port, method, path, body, headers, timeout)
+        return status, data
 
     def kill9(self):
         self.proc.send_signal(signal.SIGKILL)
@@ -479,7 +486,7 @@ def part_container(args, report):
     sys.path.insert(0, HERE)
     import container
 
-    return container.part_container(args, report, Server, synthetic_fit, wait_jobs)
+    return container.part_container(args, report, Server, http_request, synthetic_fit, wait_jobs)
 
 
 PARTS = {
