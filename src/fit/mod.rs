@@ -15,7 +15,7 @@ pub use optimize::{DifferentialEvolution, FitOptions, FitResult, Parameter, fit}
 
 use crate::{
     model::{Anatomy, Configuration, HeadPoint, JointParams},
-    sim::{ForceProfile, ImpactSpec, Preload, SimError, Tolerances, simulate_at},
+    sim::{ForceProfile, ImpactSpec, Preload, SimError, Tolerances, angular_velocity_under},
 };
 
 /// One measured trial.
@@ -76,8 +76,16 @@ pub fn joints_of(p: &[f64; 4]) -> JointParams {
 }
 
 impl FitProblem {
-    /// Simulated angular velocity of trial `i` at its sample times.
-    pub fn simulate_trial(&self, i: usize, p: &[f64; 4]) -> Result<Vec<f64>, SimError> {
+    /// The simulation of trial `i` at `p`: its angular velocity handed to
+    /// `each(j, ω)` at every sample `j` of the trial, in order
+    /// ([`angular_velocity_under`]: the integration alone, the trial's load
+    /// borrowed, not copied).
+    fn each_omega(
+        &self,
+        i: usize,
+        p: &[f64; 4],
+        each: impl FnMut(usize, f64),
+    ) -> Result<(), SimError> {
         let tr = &self.trials[i];
         let spec = ImpactSpec {
             anatomy: self.anatomy,
@@ -86,13 +94,27 @@ impl FitProblem {
             rest: (self.initial.theta, self.initial.phi),
             preload: self.preload,
             point: self.point,
-            force: tr.force.clone(),
+            // Not used (`angular_velocity_under` borrows the trial's load
+            // instead): an empty trace, which allocates nothing.
+            force: ForceProfile::Trace {
+                t: Vec::new(),
+                fx: Vec::new(),
+                fy: Vec::new(),
+            },
             duration: tr.t.last().copied().unwrap_or(0.0),
             sample_rate: 1.0,
             tolerances: self.tolerances,
             time_limit: None,
         };
-        Ok(simulate_at(&spec, tr.t.clone(), &|| false)?.angular_velocity)
+        angular_velocity_under(&spec, &tr.force, &tr.t, each)?;
+        Ok(())
+    }
+
+    /// Simulated angular velocity of trial `i` at its sample times.
+    pub fn simulate_trial(&self, i: usize, p: &[f64; 4]) -> Result<Vec<f64>, SimError> {
+        let mut omega = Vec::with_capacity(self.trials[i].t.len());
+        self.each_omega(i, p, |_, w| omega.push(w))?;
+        Ok(omega)
     }
 
     /// Residuals `ω_sim − ω_exp` of all trials, concatenated; `None` if a
@@ -100,17 +122,36 @@ impl FitProblem {
     pub fn residuals(&self, p: &[f64; 4]) -> Option<Vec<f64>> {
         let mut out = Vec::with_capacity(self.trials.iter().map(|t| t.t.len()).sum());
         for (i, tr) in self.trials.iter().enumerate() {
-            let sim = self.simulate_trial(i, p).ok()?;
-            out.extend(sim.iter().zip(&tr.omega).map(|(s, e)| s - e));
+            // (Samples past the measured ones, had `omega` fewer than `t`,
+            // are dropped, as a zip of the two would.)
+            self.each_omega(i, p, |j, s| {
+                if let Some(e) = tr.omega.get(j) {
+                    out.push(s - e);
+                }
+            })
+            .ok()?;
         }
         Some(out)
     }
 
     /// Least-squares cost `Σ (ω_sim − ω_exp)²` over all trials, (rad/s)²;
-    /// infinite if a simulation fails.
+    /// infinite if a simulation fails. Summed as the samples come, in the
+    /// order of [`Self::residuals`] (the same bits as summing those),
+    /// with no buffer.
     pub fn cost(&self, p: &[f64; 4]) -> f64 {
-        self.residuals(p)
-            .map_or(f64::INFINITY, |r| r.iter().map(|x| x * x).sum())
+        let mut sum = 0.0;
+        for (i, tr) in self.trials.iter().enumerate() {
+            let add = |j: usize, s: f64| {
+                if let Some(e) = tr.omega.get(j) {
+                    let r = s - e;
+                    sum += r * r;
+                }
+            };
+            if self.each_omega(i, p, add).is_err() {
+                return f64::INFINITY;
+            }
+        }
+        sum
     }
 
     /// VAF of each trial at `p`, %.

@@ -137,7 +137,9 @@ fn pose_of(y: &State) -> Pose {
 }
 
 impl<'a> System<'a> {
-    fn new(spec: &'a ImpactSpec) -> System<'a> {
+    /// The system of `spec` under `force` (which stands in for
+    /// `spec.force`).
+    fn new(spec: &ImpactSpec, force: &'a ForceProfile) -> System<'a> {
         let an = &spec.anatomy;
         let (m_h, m_n, l, h) = (an.m_h(), an.m_n(), an.l(), an.h());
         let preload = match spec.preload {
@@ -148,7 +150,7 @@ impl<'a> System<'a> {
             Preload::None => [0.0, 0.0],
         };
         System {
-            force: &spec.force,
+            force,
             a: an.h_zz() + an.n_zz() + m_h * (h * h + l * l) + 0.25 * m_n * l * l,
             b: m_h * h * l,
             c: an.h_zz() + m_h * h * h,
@@ -371,6 +373,24 @@ impl Sink for Record<'_> {
     }
 }
 
+/// A sink that hands on only the head angular velocity `θ̇ + φ̇` of each
+/// sample, computed as the output pass computes it (the same bits).
+struct Omega<F>(F);
+
+impl<F: FnMut(usize, f64)> Sink for Omega<F> {
+    #[inline]
+    fn put(&mut self, i: usize, y: &State) {
+        (self.0)(i, y[3] + y[4]);
+    }
+
+    #[inline]
+    fn put_columns(&mut self, first: usize, cols: [&[f64]; 6]) {
+        for (j, (td, pd)) in cols[3].iter().zip(cols[4]).enumerate() {
+            (self.0)(first + j, td + pd);
+        }
+    }
+}
+
 impl<const SLIDE: bool> Rhs for Loaded<'_, '_, SLIDE> {
     #[inline(always)]
     fn rhs(&self, t: f64, y: &State) -> State {
@@ -528,7 +548,7 @@ pub fn simulate_with(
     cancel: &dyn Fn() -> bool,
 ) -> Result<ImpactTrace, SimError> {
     let q0 = spec.initial;
-    let sys = System::new(spec);
+    let sys = System::new(spec, &spec.force);
     let n = times.len();
     let mut tr = ImpactTrace {
         t: Vec::new(),
@@ -609,6 +629,53 @@ pub fn simulate_with(
     Ok(tr)
 }
 
+/// What fitting needs of a simulation: the head angular velocity
+/// `θ̇ + φ̇` at `times` (s, non-decreasing, ≥ 0), handed to `each(i, ω)`
+/// once per sample in sample order, for `spec` under `force` (which
+/// stands in for `spec.force`; `duration`, `sample_rate` and
+/// `time_limit` are not used). It is [`simulate_at`]'s integration alone:
+/// no output pass, no trace and no copy of the load, so an objective
+/// evaluation allocates nothing but the load's breakpoints; the values
+/// are `simulate_at`'s `angular_velocity` to the bit (tested). `M` is
+/// checked at every point the integration evaluates, not again at the
+/// samples between them as `simulate_at` does.
+pub fn angular_velocity_under(
+    spec: &ImpactSpec,
+    force: &ForceProfile,
+    times: &[f64],
+    mut each: impl FnMut(usize, f64),
+) -> Result<Stats, SimError> {
+    let engine = Dop853 {
+        tol: spec.tolerances,
+    };
+    let sys = System::new(spec, force);
+    let y0 = State::new(spec.initial.theta, spec.initial.phi, 0.0, 0.0, 0.0, 0.0);
+    let mut handed = 0;
+    let mut out = Omega(|i, w| {
+        handed += 1;
+        each(i, w)
+    });
+    let breaks = force.breakpoints();
+    let stats = integrate_on(
+        Isa::best(),
+        &engine,
+        &sys,
+        y0,
+        &breaks,
+        times,
+        &mut out,
+        &|| None,
+    )?;
+    if handed != times.len() {
+        // (As in `simulate_with`: a guard, not a path.)
+        return Err(SimError::Integrate(IntegrateError::Failed {
+            t: times.last().copied().unwrap_or(0.0),
+            reason: "not every sample was recorded".into(),
+        }));
+    }
+    Ok(stats)
+}
+
 impl ImpactTrace {
     /// Injury metrics of the trace (MODEL.md §7). Separate from
     /// [`simulate`] because exact HIC over every sample pair can cost more
@@ -667,7 +734,7 @@ mod tests {
                 tolerances: Tolerances::default(),
                 time_limit: None,
             };
-            let sys = System::new(&spec);
+            let sys = System::new(&spec, &spec.force);
             let an = &spec.anatomy;
             let slide = an.torso() == Torso::Sliding;
             let g0 = gravity_force(an, &Pose::new(&spec.initial));
@@ -738,7 +805,7 @@ mod tests {
                 tolerances: Tolerances::default(),
                 time_limit: None,
             };
-            let sys = System::new(&spec);
+            let sys = System::new(&spec, &spec.force);
             let times = sample_times(&spec);
             let breaks = spec.force.breakpoints();
             let engine = Dop853::default();
@@ -859,7 +926,7 @@ mod tests {
                 tolerances: Tolerances::default(),
                 time_limit: None,
             };
-            let sys = System::new(&spec);
+            let sys = System::new(&spec, &spec.force);
             // An odd length: the vector loop's remainder runs too.
             let c = columns(1001, false);
             let fast = run(&sys, &c, Pass::On(Isa::best()));
@@ -977,6 +1044,76 @@ mod tests {
             // integrator at rtol 1e-9 agree far closer (ω 7e-10, θ 3e-11).
             // Dropping the kinks too puts ω off by 1.9e-8: this fails.
             assert!(worst <= bound * peak, "{name}: {worst:e} of {peak:e}");
+        }
+    }
+
+    /// What fitting reads, [`angular_velocity_under`], is
+    /// [`simulate_at`]'s angular velocity to the bit, at sample times that
+    /// fall one by one and by the block in a step (2 and 20 kHz), for a
+    /// half-sine and a noisy trace (a kink at every sample), on both torso
+    /// modes; it hands every sample once, in order.
+    #[test]
+    fn the_angular_velocity_alone_is_the_traces_to_the_bit() {
+        let mut rng = crate::testkit::Xorshift::new(5);
+        let dir = Direction::new(-0.9, 0.2).unwrap();
+        let noisy = {
+            let t: Vec<f64> = (0..=120).map(|i| i as f64 * 5e-4).collect();
+            let fx = t
+                .iter()
+                .map(|&t| 150.0 * (t / 0.06 * std::f64::consts::PI).sin().max(0.0) + rng.uniform())
+                .collect();
+            let fy = t.iter().map(|_| rng.uniform() - 0.5).collect();
+            ForceProfile::trace(t, fx, fy).unwrap()
+        };
+        let pulse = ForceProfile::half_sine(180.0, 0.03, 0.004, dir).unwrap();
+        for anatomy in [Anatomy::human(), Anatomy::woodpecker()] {
+            for force in [&pulse, &noisy] {
+                for rate in [2_000.0, 20_000.0] {
+                    let spec = ImpactSpec {
+                        anatomy,
+                        joints: Subject::get(2).unwrap().relaxed,
+                        initial: Configuration {
+                            theta: 0.1,
+                            phi: -0.05,
+                            x: 0.0,
+                        },
+                        rest: (0.1, -0.05),
+                        preload: Preload::Gravity,
+                        point: HeadPoint { x: 0.03, y: -0.02 },
+                        force: force.clone(),
+                        duration: 0.12,
+                        sample_rate: rate,
+                        tolerances: Tolerances::default(),
+                        time_limit: None,
+                    };
+                    let times = sample_times(&spec);
+                    let want = simulate_at(&spec, times.clone(), &|| false).unwrap();
+                    let mut got = Vec::new();
+                    let empty = ForceProfile::Trace {
+                        t: Vec::new(),
+                        fx: Vec::new(),
+                        fy: Vec::new(),
+                    };
+                    let stats = angular_velocity_under(
+                        &ImpactSpec {
+                            force: empty,
+                            ..spec.clone()
+                        },
+                        force,
+                        &times,
+                        |i, w| {
+                            assert_eq!(i, got.len());
+                            got.push(w);
+                        },
+                    )
+                    .unwrap();
+                    assert_eq!(stats, want.stats);
+                    assert_eq!(got.len(), times.len());
+                    for (i, (a, b)) in got.iter().zip(&want.angular_velocity).enumerate() {
+                        assert_eq!(a.to_bits(), b.to_bits(), "sample {i} at {rate} Hz");
+                    }
+                }
+            }
         }
     }
 }

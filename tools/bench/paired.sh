@@ -14,7 +14,7 @@ a=$1 b=$2 filter=$3 pairs=${4:-3}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 mkdir -p "$work/a" "$work/b"
-estimate() { grep -E '^\s*time:' "$1" | tail -1 | sed -E 's/.*\[[^ ]+ [^ ]+ ([^ ]+ [^ ]+) [^ ]+ [^ ]+\].*/\1/'; }
+estimate() { grep -E 'time: +\[' "$1" | tail -1 | sed -E 's/.*\[[^ ]+ [^ ]+ ([^ ]+ [^ ]+) [^ ]+ [^ ]+\].*/\1/'; }
 for i in $(seq 1 "$pairs"); do
     if (( i % 2 )); then ca=0 cb=1; else ca=1 cb=0; fi
     (cd "$work/a" && taskset -c $ca "$a" --bench "$filter" --warm-up-time 1 --measurement-time 5 --noplot > out 2>&1) &
