@@ -125,11 +125,10 @@ struct System<'a> {
 }
 
 /// The trigonometry of a state's posture (its torso position too), by
-/// [`trig::sin_cos_any`].
+/// [`trig::sin_cos_any_pair`].
 #[inline(always)]
 fn pose_of(y: &State) -> Pose {
-    let (st, ct) = trig::sin_cos_any(y[0]);
-    let (sp, cp) = trig::sin_cos_any(y[1]);
+    let ((st, ct), (sp, cp)) = trig::sin_cos_any_pair(y[0], y[1]);
     Pose {
         x: y[2],
         ..Pose::from_trig(st, ct, sp, cp)

@@ -35,6 +35,29 @@ const fn inv_fact(n: u32) -> f64 {
     1.0 / f
 }
 
+/// The sine polynomial's coefficients in `z = r²`: `sin r = r + r z ps(z)`,
+/// `ps = −1/3! + z/5! − … − z⁶/15!`.
+const SIN: [f64; 7] = [
+    -inv_fact(3),
+    inv_fact(5),
+    -inv_fact(7),
+    inv_fact(9),
+    -inv_fact(11),
+    inv_fact(13),
+    -inv_fact(15),
+];
+/// The cosine's: `cos r = 1 − z/2 + z² pc(z)`, `pc = 1/4! − z/6! + … +
+/// z⁶/16!`.
+const COS: [f64; 7] = [
+    inv_fact(4),
+    -inv_fact(6),
+    inv_fact(8),
+    -inv_fact(10),
+    inv_fact(12),
+    -inv_fact(14),
+    inv_fact(16),
+];
+
 /// `(sin r, cos r)` for `|r| ≤ π/4`: the Taylor polynomials in `z = r²`
 /// by Estrin's scheme (powers `z², z⁴` alongside pairs of coefficients),
 /// three multiply-add levels deep where Horner's rule is six: a
@@ -53,35 +76,60 @@ fn kernel(r: f64) -> (f64, f64) {
     let z = r * r;
     let z2 = z * z;
     let z4 = z2 * z2;
-    let ps = estrin(
-        z,
-        z2,
-        z4,
-        [
-            -inv_fact(3),
-            inv_fact(5),
-            -inv_fact(7),
-            inv_fact(9),
-            -inv_fact(11),
-            inv_fact(13),
-            -inv_fact(15),
-        ],
-    );
-    let pc = estrin(
-        z,
-        z2,
-        z4,
-        [
-            inv_fact(4),
-            -inv_fact(6),
-            inv_fact(8),
-            -inv_fact(10),
-            inv_fact(12),
-            -inv_fact(14),
-            inv_fact(16),
-        ],
-    );
+    let ps = estrin(z, z2, z4, SIN);
+    let pc = estrin(z, z2, z4, COS);
     (r + r * z * ps, 1.0 - 0.5 * z + z2 * pc)
+}
+
+/// [`kernel`] of two angles at once, `((sin a, cos a), (sin b, cos b))`
+/// for `|a|, |b| ≤ π/4`: the four polynomials side by side in one 4-lane
+/// array, so the compiler issues each multiply and add once for all four
+/// (vector instructions) instead of four times; every lane does
+/// [`kernel`]'s operations in its order, so the values are its to the bit
+/// (tested).
+#[inline(always)]
+fn kernel_pair(a: f64, b: f64) -> ((f64, f64), (f64, f64)) {
+    type L = [f64; 4];
+    #[inline(always)]
+    fn mul(x: L, y: L) -> L {
+        [x[0] * y[0], x[1] * y[1], x[2] * y[2], x[3] * y[3]]
+    }
+    #[inline(always)]
+    fn add(x: L, y: L) -> L {
+        [x[0] + y[0], x[1] + y[1], x[2] + y[2], x[3] + y[3]]
+    }
+    // Lanes: sin a, cos a, sin b, cos b.
+    const fn co(k: usize) -> L {
+        let (s, c) = (SIN[k], COS[k]);
+        [s, c, s, c]
+    }
+    let (za, zb) = (a * a, b * b);
+    let z = [za, za, zb, zb];
+    let z2 = mul(z, z);
+    let z4 = mul(z2, z2);
+    let p01 = add(co(0), mul(z, co(1)));
+    let p23 = add(co(2), mul(z, co(3)));
+    let p45 = add(co(4), mul(z, co(5)));
+    let poly = add(add(p01, mul(z2, p23)), mul(z4, add(p45, mul(z2, co(6)))));
+    // sin: r + (r z) ps; cos: (1 − z/2) + z² pc.
+    let m = mul([a * za, z2[1], b * zb, z2[3]], poly);
+    let base = [a, 1.0 - 0.5 * za, b, 1.0 - 0.5 * zb];
+    let v = add(base, m);
+    ((v[0], v[1]), (v[2], v[3]))
+}
+
+/// `(sin a, cos a), (sin b, cos b)` by [`sin_cos_any`], both at once
+/// through [`kernel_pair`] when both are within `±π/4` (as a neck's two
+/// angles mostly are): the same values.
+#[inline(always)]
+pub fn sin_cos_any_pair(a: f64, b: f64) -> ((f64, f64), (f64, f64)) {
+    let q = std::f64::consts::FRAC_PI_4;
+    // (`&`, not `&&`: one predicted branch; NaN fails both tests.)
+    if (a.abs() <= q) & (b.abs() <= q) {
+        kernel_pair(a, b)
+    } else {
+        (sin_cos_any(a), sin_cos_any(b))
+    }
 }
 
 /// `(sin x, cos x)` for `|x| ≤ π/4` only: the polynomials without the
@@ -201,6 +249,35 @@ mod tests {
             assert_eq!(bits(sin_cos_any(x)), bits(x.sin_cos()), "{x}");
         }
         assert!(sin_cos_any(f64::NAN).0.is_nan() && sin_cos_any(f64::NAN).1.is_nan());
+    }
+
+    /// Two angles at once are each angle alone, to the bit, inside and
+    /// outside `±π/4` (either or both), at the edges and for NaN.
+    #[test]
+    fn the_pair_is_each_angle_alone() {
+        let q = std::f64::consts::FRAC_PI_4;
+        let bits = |(s, c): (f64, f64)| (s.to_bits(), c.to_bits());
+        let mut xs: Vec<f64> = (-3000..=3000).map(|i| i as f64 * 3.3e-4).collect();
+        xs.extend([
+            q,
+            -q,
+            q.next_up(),
+            q.next_down(),
+            0.0,
+            -0.0,
+            1e-300,
+            2.0,
+            -7.5,
+            3e6,
+        ]);
+        for (i, &a) in xs.iter().enumerate() {
+            let b = xs[(i * 7919 + 13) % xs.len()];
+            let (pa, pb) = sin_cos_any_pair(a, b);
+            assert_eq!(bits(pa), bits(sin_cos_any(a)), "{a}");
+            assert_eq!(bits(pb), bits(sin_cos_any(b)), "{b}");
+        }
+        let (n, m) = sin_cos_any_pair(f64::NAN, 0.1);
+        assert!(n.0.is_nan() && n.1.is_nan() && bits(m) == bits(sin_cos_any(0.1)));
     }
 
     /// The quadrant logic, one case each (a wrong sign or a missing swap
