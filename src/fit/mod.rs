@@ -165,3 +165,42 @@ impl FitProblem {
             .collect()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{model::Subject, testkit::lab_fit_problem};
+
+    /// The streamed cost is the sum of the residuals' squares to the bit,
+    /// and the residuals are the trials' simulated angular velocity minus
+    /// the measured one, for half-sine loads and for the same loads as
+    /// traces.
+    #[test]
+    fn the_streamed_cost_is_the_residuals_sum_of_squares() {
+        let mut p = lab_fit_problem(&Subject::get(2).unwrap().tensed);
+        let q = [25.0, 22.0, 2.0, 3.5];
+        for as_trace in [false, true] {
+            if as_trace {
+                for trial in &mut p.trials {
+                    let fx = trial.t.iter().map(|&t| trial.force.at(t).x).collect();
+                    let fy = trial.t.iter().map(|&t| trial.force.at(t).y).collect();
+                    trial.force = ForceProfile::trace(trial.t.clone(), fx, fy).unwrap();
+                }
+            }
+            let r = p.residuals(&q).unwrap();
+            let sum: f64 = r.iter().map(|x| x * x).sum();
+            assert!(sum > 0.0);
+            assert_eq!(p.cost(&q).to_bits(), sum.to_bits());
+            let mut k = 0;
+            for (i, tr) in p.trials.iter().enumerate() {
+                let sim = p.simulate_trial(i, &q).unwrap();
+                assert_eq!(sim.len(), tr.t.len());
+                for (s, e) in sim.iter().zip(&tr.omega) {
+                    assert_eq!((s - e).to_bits(), r[k].to_bits());
+                    k += 1;
+                }
+            }
+            assert_eq!(k, r.len());
+        }
+    }
+}
