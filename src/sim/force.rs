@@ -55,6 +55,35 @@ fn err(field: &'static str, message: impl Into<String>) -> ForceError {
     }
 }
 
+/// A load's breakpoints ([`ForceProfile::breakpoints`]), read as a slice:
+/// a pulse's two in place, so a simulation under a half-sine (every
+/// objective evaluation of a fit to half-sine trials) allocates none; a
+/// trace's in a vector.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Breakpoints {
+    /// A half-sine's start and end.
+    Pulse([Breakpoint; 2]),
+    /// A trace's.
+    Trace(Vec<Breakpoint>),
+}
+
+impl From<Vec<Breakpoint>> for Breakpoints {
+    fn from(v: Vec<Breakpoint>) -> Self {
+        Breakpoints::Trace(v)
+    }
+}
+
+impl std::ops::Deref for Breakpoints {
+    type Target = [Breakpoint];
+
+    fn deref(&self) -> &[Breakpoint] {
+        match self {
+            Breakpoints::Pulse(b) => b,
+            Breakpoints::Trace(b) => b,
+        }
+    }
+}
+
 impl ForceProfile {
     /// A half-sine pulse, validated: finite positive peak and duration,
     /// finite non-negative start.
@@ -208,12 +237,12 @@ impl ForceProfile {
     /// Times where the force or its derivative is discontinuous, in
     /// order, each marked with whether the force itself jumps there: the
     /// integrator restarts at each (MODEL.md §5).
-    pub fn breakpoints(&self) -> Vec<Breakpoint> {
+    pub fn breakpoints(&self) -> Breakpoints {
         match self {
             // A half-sine is zero at both ends: it kinks there.
             ForceProfile::HalfSine {
                 duration, start, ..
-            } => vec![Breakpoint::kink(*start), Breakpoint::kink(start + duration)],
+            } => Breakpoints::Pulse([Breakpoint::kink(*start), Breakpoint::kink(start + duration)]),
             // The first and last samples (the load jumps from and to zero
             // outside, unless the sample is zero) and every kink; a sample
             // inside a run of equal values (a zero lead-in or tail, a
@@ -240,7 +269,8 @@ impl ForceProfile {
                             Some(Breakpoint::kink(t[k]))
                         }
                     })
-                    .collect()
+                    .collect::<Vec<_>>()
+                    .into()
             }
         }
     }
@@ -369,7 +399,7 @@ mod tests {
         let kinks: Vec<Breakpoint> = [0.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0]
             .map(Breakpoint::kink)
             .to_vec();
-        assert_eq!(f.breakpoints(), kinks);
+        assert_eq!(f.breakpoints()[..], kinks[..]);
         // A trace that starts or ends off zero jumps there; its interior
         // samples only kink.
         let f = ForceProfile::trace(
@@ -383,10 +413,10 @@ mod tests {
             Breakpoint::kink(2.0),
             Breakpoint::kink(3.0),
         ];
-        assert_eq!(f.breakpoints(), jumps);
+        assert_eq!(f.breakpoints()[..], jumps);
         let f = ForceProfile::trace(vec![1.0, 2.0], vec![0.0, -1.0], vec![0.0, 0.0]).unwrap();
         assert_eq!(
-            f.breakpoints(),
+            f.breakpoints()[..],
             [Breakpoint::kink(1.0), Breakpoint::jump(2.0)]
         );
     }
@@ -432,7 +462,7 @@ mod tests {
         let f = ForceProfile::half_sine(10.0, 0.02, 0.01, Direction::BACKWARD).unwrap();
         assert_eq!(
             f.breakpoints(),
-            [Breakpoint::kink(0.01), Breakpoint::kink(0.03)]
+            Breakpoints::Pulse([Breakpoint::kink(0.01), Breakpoint::kink(0.03)])
         );
     }
 

@@ -10,7 +10,7 @@ pub mod metrics;
 pub(crate) mod trig;
 
 pub use dop853::Dop853;
-pub use force::{ForceError, ForceProfile};
+pub use force::{Breakpoints, ForceError, ForceProfile};
 pub use impact::{
     ImpactSpec, ImpactTrace, Preload, SimError, angular_velocity_under, sample_times, simulate,
     simulate_at, simulate_with,
