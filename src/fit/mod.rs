@@ -117,41 +117,38 @@ impl FitProblem {
         Ok(omega)
     }
 
+    /// Each residual `ω_sim − ω_exp` of all trials in turn, handed to `f`
+    /// as it comes (samples past the measured ones, had `omega` fewer than
+    /// `t`, are dropped, as a zip of the two would).
+    fn each_residual(&self, p: &[f64; 4], mut f: impl FnMut(f64)) -> Result<(), SimError> {
+        for (i, tr) in self.trials.iter().enumerate() {
+            self.each_omega(i, p, |j, s| {
+                if let Some(e) = tr.omega.get(j) {
+                    f(s - e);
+                }
+            })?;
+        }
+        Ok(())
+    }
+
     /// Residuals `ω_sim − ω_exp` of all trials, concatenated; `None` if a
     /// simulation fails.
     pub fn residuals(&self, p: &[f64; 4]) -> Option<Vec<f64>> {
         let mut out = Vec::with_capacity(self.trials.iter().map(|t| t.t.len()).sum());
-        for (i, tr) in self.trials.iter().enumerate() {
-            // (Samples past the measured ones, had `omega` fewer than `t`,
-            // are dropped, as a zip of the two would.)
-            self.each_omega(i, p, |j, s| {
-                if let Some(e) = tr.omega.get(j) {
-                    out.push(s - e);
-                }
-            })
-            .ok()?;
-        }
+        self.each_residual(p, |r| out.push(r)).ok()?;
         Some(out)
     }
 
     /// Least-squares cost `Σ (ω_sim − ω_exp)²` over all trials, (rad/s)²;
-    /// infinite if a simulation fails. Summed as the samples come, in the
-    /// order of [`Self::residuals`] (the same bits as summing those),
-    /// with no buffer.
+    /// infinite if a simulation fails. Summed as the residuals come, in
+    /// [`Self::residuals`]' order (the same bits as summing those), with
+    /// no buffer.
     pub fn cost(&self, p: &[f64; 4]) -> f64 {
         let mut sum = 0.0;
-        for (i, tr) in self.trials.iter().enumerate() {
-            let add = |j: usize, s: f64| {
-                if let Some(e) = tr.omega.get(j) {
-                    let r = s - e;
-                    sum += r * r;
-                }
-            };
-            if self.each_omega(i, p, add).is_err() {
-                return f64::INFINITY;
-            }
+        match self.each_residual(p, |r| sum += r * r) {
+            Ok(()) => sum,
+            Err(_) => f64::INFINITY,
         }
-        sum
     }
 
     /// VAF of each trial at `p`, %.

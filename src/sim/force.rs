@@ -67,12 +67,6 @@ pub enum Breakpoints {
     Trace(Vec<Breakpoint>),
 }
 
-impl From<Vec<Breakpoint>> for Breakpoints {
-    fn from(v: Vec<Breakpoint>) -> Self {
-        Breakpoints::Trace(v)
-    }
-}
-
 impl std::ops::Deref for Breakpoints {
     type Target = [Breakpoint];
 
@@ -259,18 +253,19 @@ impl ForceProfile {
                     t: t[k],
                     jump: fx[k] != 0.0 || fy[k] != 0.0,
                 };
-                (0..n)
-                    .filter_map(|k| {
-                        if k == 0 || k == n - 1 {
-                            Some(end(k))
-                        } else if flat(k) {
-                            None
-                        } else {
-                            Some(Breakpoint::kink(t[k]))
-                        }
-                    })
-                    .collect::<Vec<_>>()
-                    .into()
+                Breakpoints::Trace(
+                    (0..n)
+                        .filter_map(|k| {
+                            if k == 0 || k == n - 1 {
+                                Some(end(k))
+                            } else if flat(k) {
+                                None
+                            } else {
+                                Some(Breakpoint::kink(t[k]))
+                            }
+                        })
+                        .collect(),
+                )
             }
         }
     }

@@ -461,6 +461,32 @@ fn integrate_on<E: Integrator, S: Sink>(
     if sys.slide { run!(true) } else { run!(false) }
 }
 
+/// The integration of `spec`'s impact, the system `sys` built from it, at
+/// `times` into `out`, on the best instruction set: from rest at
+/// `spec.initial`, restarting at `sys`'s load's breakpoints.
+fn integrate_spec<E: Integrator, S: Sink>(
+    engine: &E,
+    spec: &ImpactSpec,
+    sys: &System,
+    times: &[f64],
+    out: &mut S,
+    stop: &dyn Fn() -> Option<&'static str>,
+) -> Result<Stats, IntegrateError> {
+    let q0 = spec.initial;
+    let y0 = State::new(q0.theta, q0.phi, 0.0, 0.0, 0.0, 0.0);
+    let breaks = sys.force.breakpoints();
+    integrate_on(Isa::best(), engine, sys, y0, &breaks, times, out, stop)
+}
+
+/// The error for an integration that did not hand over every sample
+/// (the integrators do: a guard, not a path).
+fn unrecorded(times: &[f64]) -> SimError {
+    SimError::Integrate(IntegrateError::Failed {
+        t: times.last().copied().unwrap_or(0.0),
+        reason: "not every sample was recorded".into(),
+    })
+}
+
 /// The output pass ([`System::outputs`]) over a trace's columns, with the
 /// branch-free trigonometry where every angle is within its range: the
 /// polynomials alone within ±45°, with the reduction within ±10⁶ rad,
@@ -546,7 +572,6 @@ pub fn simulate_with(
     times: Vec<f64>,
     cancel: &dyn Fn() -> bool,
 ) -> Result<ImpactTrace, SimError> {
-    let q0 = spec.initial;
     let sys = System::new(spec, &spec.force);
     let n = times.len();
     let mut tr = ImpactTrace {
@@ -563,7 +588,6 @@ pub fn simulate_with(
         force: Vec::with_capacity(n),
         stats: Stats::default(),
     };
-    let y0 = State::new(q0.theta, q0.phi, 0.0, 0.0, 0.0, 0.0);
     let started = Instant::now();
     let limit = spec.time_limit;
     let stop = || {
@@ -591,17 +615,11 @@ pub fn simulate_with(
         theta_d: &mut tr.angular_velocity,
         phi_d: &mut tr.angular_acceleration,
     };
-    let breaks = spec.force.breakpoints();
-    let isa = Isa::best();
-    let stats = integrate_on(isa, engine, &sys, y0, &breaks, &times, &mut record, &stop)?;
+    let stats = integrate_spec(engine, spec, &sys, &times, &mut record, &stop)?;
     if tr.theta.len() != n {
-        // (The integrators hand over every sample; this is a guard, not
-        // a path.)
-        return Err(SimError::Integrate(IntegrateError::Failed {
-            t: times.last().copied().unwrap_or(0.0),
-            reason: "not every sample was recorded".into(),
-        }));
+        return Err(unrecorded(&times));
     }
+    let isa = Isa::best();
     tr.linear_acceleration.resize(n, [0.0; 2]);
     isa.run(Samples {
         force: &spec.force,
@@ -648,29 +666,14 @@ pub fn angular_velocity_under(
         tol: spec.tolerances,
     };
     let sys = System::new(spec, force);
-    let y0 = State::new(spec.initial.theta, spec.initial.phi, 0.0, 0.0, 0.0, 0.0);
     let mut handed = 0;
     let mut out = Omega(|i, w| {
         handed += 1;
         each(i, w)
     });
-    let breaks = force.breakpoints();
-    let stats = integrate_on(
-        Isa::best(),
-        &engine,
-        &sys,
-        y0,
-        &breaks,
-        times,
-        &mut out,
-        &|| None,
-    )?;
+    let stats = integrate_spec(&engine, spec, &sys, times, &mut out, &|| None)?;
     if handed != times.len() {
-        // (As in `simulate_with`: a guard, not a path.)
-        return Err(SimError::Integrate(IntegrateError::Failed {
-            t: times.last().copied().unwrap_or(0.0),
-            reason: "not every sample was recorded".into(),
-        }));
+        return Err(unrecorded(times));
     }
     Ok(stats)
 }

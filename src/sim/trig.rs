@@ -58,6 +58,41 @@ const COS: [f64; 7] = [
     inv_fact(16),
 ];
 
+/// `a₀ + a₁ z + … + a₆ z⁶` by Estrin's scheme, given `z² = z2` and
+/// `z⁴ = z4`: written once for a scalar ([`kernel`]) and for four lanes
+/// ([`kernel_pair`]), so both do the same operations in the same order.
+#[inline(always)]
+fn estrin<T>(z: T, z2: T, z4: T, a: [T; 7]) -> T
+where
+    T: Copy + std::ops::Add<Output = T> + std::ops::Mul<Output = T>,
+{
+    let p01 = a[0] + z * a[1];
+    let p23 = a[2] + z * a[3];
+    let p45 = a[4] + z * a[5];
+    (p01 + z2 * p23) + z4 * (p45 + z2 * a[6])
+}
+
+/// Four `f64` lanes, element-wise `+` and `×` (which the compiler issues
+/// as vector instructions).
+#[derive(Clone, Copy)]
+struct Lanes([f64; 4]);
+
+impl std::ops::Add for Lanes {
+    type Output = Lanes;
+    #[inline(always)]
+    fn add(self, o: Lanes) -> Lanes {
+        Lanes(std::array::from_fn(|i| self.0[i] + o.0[i]))
+    }
+}
+
+impl std::ops::Mul for Lanes {
+    type Output = Lanes;
+    #[inline(always)]
+    fn mul(self, o: Lanes) -> Lanes {
+        Lanes(std::array::from_fn(|i| self.0[i] * o.0[i]))
+    }
+}
+
 /// `(sin r, cos r)` for `|r| ≤ π/4`: the Taylor polynomials in `z = r²`
 /// by Estrin's scheme (powers `z², z⁴` alongside pairs of coefficients),
 /// three multiply-add levels deep where Horner's rule is six: a
@@ -65,14 +100,6 @@ const COS: [f64; 7] = [
 /// them.
 #[inline(always)]
 fn kernel(r: f64) -> (f64, f64) {
-    // `a₀ + a₁ z + … + a₆ z⁶`.
-    #[inline(always)]
-    fn estrin(z: f64, z2: f64, z4: f64, a: [f64; 7]) -> f64 {
-        let p01 = a[0] + z * a[1];
-        let p23 = a[2] + z * a[3];
-        let p45 = a[4] + z * a[5];
-        (p01 + z2 * p23) + z4 * (p45 + z2 * a[6])
-    }
     let z = r * r;
     let z2 = z * z;
     let z4 = z2 * z2;
@@ -89,32 +116,16 @@ fn kernel(r: f64) -> (f64, f64) {
 /// (tested).
 #[inline(always)]
 fn kernel_pair(a: f64, b: f64) -> ((f64, f64), (f64, f64)) {
-    type L = [f64; 4];
-    #[inline(always)]
-    fn mul(x: L, y: L) -> L {
-        [x[0] * y[0], x[1] * y[1], x[2] * y[2], x[3] * y[3]]
-    }
-    #[inline(always)]
-    fn add(x: L, y: L) -> L {
-        [x[0] + y[0], x[1] + y[1], x[2] + y[2], x[3] + y[3]]
-    }
     // Lanes: sin a, cos a, sin b, cos b.
-    const fn co(k: usize) -> L {
-        let (s, c) = (SIN[k], COS[k]);
-        [s, c, s, c]
-    }
+    let co: [Lanes; 7] = std::array::from_fn(|k| Lanes([SIN[k], COS[k], SIN[k], COS[k]]));
     let (za, zb) = (a * a, b * b);
-    let z = [za, za, zb, zb];
-    let z2 = mul(z, z);
-    let z4 = mul(z2, z2);
-    let p01 = add(co(0), mul(z, co(1)));
-    let p23 = add(co(2), mul(z, co(3)));
-    let p45 = add(co(4), mul(z, co(5)));
-    let poly = add(add(p01, mul(z2, p23)), mul(z4, add(p45, mul(z2, co(6)))));
+    let z = Lanes([za, za, zb, zb]);
+    let z2 = z * z;
+    let z4 = z2 * z2;
+    let poly = estrin(z, z2, z4, co);
     // sin: r + (r z) ps; cos: (1 − z/2) + z² pc.
-    let m = mul([a * za, z2[1], b * zb, z2[3]], poly);
-    let base = [a, 1.0 - 0.5 * za, b, 1.0 - 0.5 * zb];
-    let v = add(base, m);
+    let m = Lanes([a * za, z2.0[1], b * zb, z2.0[3]]) * poly;
+    let v = (Lanes([a, 1.0 - 0.5 * za, b, 1.0 - 0.5 * zb]) + m).0;
     ((v[0], v[1]), (v[2], v[3]))
 }
 
