@@ -77,7 +77,7 @@ SUBJECT2_TENSED = (20.28, 30.10, 2.854, 3.048)
 EVAL_AT = (20.0, 30.0, 2.8, 3.0)
 RTOL, ATOL = 1e-9, 1e-11
 BOUNDS = [(0.0, 1000.0), (0.0, 1000.0), (0.0, 30.0), (0.0, 30.0)]
-RUST_US = 261.0  # benches/fit.rs one_objective_evaluation, 2026-12-14 (pass --rust-us to update)
+RUST_US = 208.6  # benches/fit.rs one_objective_evaluation, 2026-12-14 15:50 UTC (pass --rust-us to update)
 
 # split index per trial: TS[i] == pulse end exactly (0.06 = 120/2000 etc.)
 SPLITS = []
