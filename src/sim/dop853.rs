@@ -329,6 +329,16 @@ impl Dense {
     }
 }
 
+/// `x^(1/8)` as three square roots, for the step-size controller. Square
+/// roots are correctly rounded on every processor, so step sizes (and so
+/// every sample) are the same bits everywhere; libm's `pow` is picked at
+/// load time by processor (glibc has an FMA variant) and may round
+/// differently, and it cost 2–2.5 % of a 10 kHz impact (perf).
+#[inline]
+fn eighth_root(x: f64) -> f64 {
+    x.sqrt().sqrt().sqrt()
+}
+
 /// Weighted squared norm `Σ (v_i / sk_i)²`.
 #[inline]
 fn sq(v: &V, sk: &V) -> f64 {
@@ -371,7 +381,7 @@ impl Dop853 {
         let h1 = if der12 <= 1e-15 {
             (h * 1e-3).max(1e-6)
         } else {
-            (0.01 / der12).powf(1.0 / 8.0)
+            eighth_root(0.01 / der12)
         };
         (100.0 * h).min(h1).min(hmax)
     }
@@ -491,7 +501,7 @@ impl Integrator for Dop853 {
                     // step-size floor above.
                     err = f64::INFINITY;
                 }
-                let fac11 = err.powf(1.0 / 8.0);
+                let fac11 = eighth_root(err);
                 if err <= 1.0 {
                     // Accepted: the derivative at the new point (the next
                     // step's first stage), then the dense output if a
@@ -588,6 +598,26 @@ impl Integrator for Dop853 {
 mod tests {
     use super::*;
     use crate::sim::integrate::tests::oscillate;
+
+    #[test]
+    fn the_eighth_root_is_pow_to_two_ulps() {
+        // Over the controller's range (errors from 1e-300 to 1e300, and
+        // the rejected step's infinity); the exponent 1/8 shrinks any
+        // relative error of the argument eightfold, so two ulps bound the
+        // three roundings.
+        assert_eq!(eighth_root(0.0), 0.0);
+        assert_eq!(eighth_root(f64::INFINITY), f64::INFINITY);
+        assert_eq!(eighth_root(256.0), 2.0);
+        let mut x = 1e-300_f64;
+        while x < 1e300 {
+            let (got, want) = (eighth_root(x), x.powf(0.125));
+            assert!(
+                (got - want).abs() <= 2.0 * f64::EPSILON * want,
+                "{x}: {got} vs {want}"
+            );
+            x *= 1.37;
+        }
+    }
 
     #[test]
     fn the_tableau_is_consistent() {
