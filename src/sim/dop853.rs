@@ -332,8 +332,10 @@ impl Dense {
 /// `x^(1/8)` as three square roots, for the step-size controller. Square
 /// roots are correctly rounded on every processor, so step sizes (and so
 /// every sample) are the same bits everywhere; libm's `pow` is picked at
-/// load time by processor (glibc has an FMA variant) and may round
-/// differently, and it cost 2–2.5 % of a 10 kHz impact (perf).
+/// load time by processor (glibc's `sysdeps/x86_64/fpu/multiarch/e_pow.c`
+/// chooses among FMA, FMA4 and SSE2 builds of one source, whose error is
+/// bounded at ≈ 0.52 ulp, not correctly rounded, so the builds may round
+/// differently), and it cost 2–2.5 % of a 10 kHz impact (perf).
 #[inline]
 fn eighth_root(x: f64) -> f64 {
     x.sqrt().sqrt().sqrt()
