@@ -334,8 +334,9 @@ impl Dense {
 /// every sample) are the same bits everywhere; libm's `pow` is picked at
 /// load time by processor (glibc's `sysdeps/x86_64/fpu/multiarch/e_pow.c`
 /// chooses among FMA, FMA4 and SSE2 builds of one source, whose error is
-/// bounded at 0.54 ulp, its log 1.3·2⁻⁶⁸ with FMA and 1.5·2⁻⁶⁸ without: the builds may round
-/// differently), and it cost 2–2.5 % of a 10 kHz impact (perf).
+/// bounded at 0.54 ulp, its log's 1.3·2⁻⁶⁸ with FMA and 1.5·2⁻⁶⁸
+/// without: the builds may round differently), and it cost 2–2.5 % of a
+/// 10 kHz impact (perf).
 #[inline]
 fn eighth_root(x: f64) -> f64 {
     x.sqrt().sqrt().sqrt()
