@@ -15,7 +15,7 @@ pub use optimize::{DifferentialEvolution, FitOptions, FitResult, Parameter, fit}
 
 use crate::{
     model::{Anatomy, Configuration, HeadPoint, JointParams},
-    sim::{ForceProfile, ImpactSpec, Preload, SimError, Tolerances, angular_velocity_under},
+    sim::{ForceProfile, Preload, Setup, SimError, Tolerances, angular_velocity_under},
 };
 
 /// One measured trial.
@@ -87,26 +87,16 @@ impl FitProblem {
         each: impl FnMut(usize, f64),
     ) -> Result<(), SimError> {
         let tr = &self.trials[i];
-        let spec = ImpactSpec {
+        let setup = Setup {
             anatomy: self.anatomy,
             joints: joints_of(p),
             initial: self.initial,
             rest: (self.initial.theta, self.initial.phi),
             preload: self.preload,
             point: self.point,
-            // Not used (`angular_velocity_under` borrows the trial's load
-            // instead): an empty trace, which allocates nothing.
-            force: ForceProfile::Trace {
-                t: Vec::new(),
-                fx: Vec::new(),
-                fy: Vec::new(),
-            },
-            duration: tr.t.last().copied().unwrap_or(0.0),
-            sample_rate: 1.0,
             tolerances: self.tolerances,
-            time_limit: None,
         };
-        angular_velocity_under(&spec, &tr.force, &tr.t, each)?;
+        angular_velocity_under(&setup, &tr.force, &tr.t, each)?;
         Ok(())
     }
 

@@ -60,6 +60,42 @@ pub struct ImpactSpec {
     pub time_limit: Option<Duration>,
 }
 
+/// An impact's model set-up: everything of an [`ImpactSpec`] but its load,
+/// span, sampling and wall-time budget ([`ImpactSpec::setup`]). What
+/// [`angular_velocity_under`] runs under a load it borrows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Setup {
+    /// Model (gravity included).
+    pub anatomy: Anatomy,
+    /// Joint spring-dampers.
+    pub joints: JointParams,
+    /// Posture at `t = 0` (at rest).
+    pub initial: Configuration,
+    /// Spring rest angles `(θ_rest, φ_rest)`, rad.
+    pub rest: (f64, f64),
+    /// Preload.
+    pub preload: Preload,
+    /// Point of application, head frame.
+    pub point: HeadPoint,
+    /// Integrator tolerances and step bound.
+    pub tolerances: Tolerances,
+}
+
+impl ImpactSpec {
+    /// The model set-up of this impact.
+    pub fn setup(&self) -> Setup {
+        Setup {
+            anatomy: self.anatomy,
+            joints: self.joints,
+            initial: self.initial,
+            rest: self.rest,
+            preload: self.preload,
+            point: self.point,
+            tolerances: self.tolerances,
+        }
+    }
+}
+
 /// Sampled response of an impact. Every vector has one entry per sample.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ImpactTrace {
@@ -136,9 +172,8 @@ fn pose_of(y: &State) -> Pose {
 }
 
 impl<'a> System<'a> {
-    /// The system of `spec` under `force` (which stands in for
-    /// `spec.force`).
-    fn new(spec: &ImpactSpec, force: &'a ForceProfile) -> System<'a> {
+    /// The system of `spec` under `force`.
+    fn new(spec: &Setup, force: &'a ForceProfile) -> System<'a> {
         let an = &spec.anatomy;
         let (m_h, m_n, l, h) = (an.m_h(), an.m_n(), an.l(), an.h());
         let preload = match spec.preload {
@@ -466,7 +501,7 @@ fn integrate_on<E: Integrator, S: Sink>(
 /// `spec.initial`, restarting at `sys`'s load's breakpoints.
 fn integrate_spec<E: Integrator, S: Sink>(
     engine: &E,
-    spec: &ImpactSpec,
+    spec: &Setup,
     sys: &System,
     times: &[f64],
     out: &mut S,
@@ -572,7 +607,8 @@ pub fn simulate_with(
     times: Vec<f64>,
     cancel: &dyn Fn() -> bool,
 ) -> Result<ImpactTrace, SimError> {
-    let sys = System::new(spec, &spec.force);
+    let setup = spec.setup();
+    let sys = System::new(&setup, &spec.force);
     let n = times.len();
     let mut tr = ImpactTrace {
         t: Vec::new(),
@@ -615,7 +651,7 @@ pub fn simulate_with(
         theta_d: &mut tr.angular_velocity,
         phi_d: &mut tr.angular_acceleration,
     };
-    let stats = integrate_spec(engine, spec, &sys, &times, &mut record, &stop)?;
+    let stats = integrate_spec(engine, &setup, &sys, &times, &mut record, &stop)?;
     if tr.theta.len() != n {
         return Err(unrecorded(&times));
     }
@@ -648,30 +684,30 @@ pub fn simulate_with(
 
 /// What fitting needs of a simulation: the head angular velocity
 /// `θ̇ + φ̇` at `times` (s, non-decreasing, ≥ 0), handed to `each(i, ω)`
-/// once per sample in sample order, for `spec` under `force` (which
-/// stands in for `spec.force`; `duration`, `sample_rate` and
-/// `time_limit` are not used). It is [`simulate_at`]'s integration alone:
-/// no output pass, no trace and no copy of the load, so an objective
-/// evaluation allocates nothing but the load's breakpoints; the values
-/// are `simulate_at`'s `angular_velocity` to the bit (tested). `M` is
-/// checked at every point the integration evaluates, not again at the
-/// samples between them as `simulate_at` does.
+/// once per sample in sample order, for the model `setup` under `force`.
+/// It is [`simulate_at`]'s integration alone: no output pass, no trace
+/// and no copy of the load, so it allocates nothing but a trace load's
+/// breakpoints (a half-sine's are held in place); the values are those
+/// of `simulate_at`'s `angular_velocity` for the [`ImpactSpec`] of this
+/// set-up and load, to the bit (tested). `M` is checked at every point
+/// the integration evaluates, not again at the samples between them as
+/// `simulate_at` does.
 pub fn angular_velocity_under(
-    spec: &ImpactSpec,
+    setup: &Setup,
     force: &ForceProfile,
     times: &[f64],
     mut each: impl FnMut(usize, f64),
 ) -> Result<Stats, SimError> {
     let engine = Dop853 {
-        tol: spec.tolerances,
+        tol: setup.tolerances,
     };
-    let sys = System::new(spec, force);
+    let sys = System::new(setup, force);
     let mut handed = 0;
     let mut out = Omega(|i, w| {
         handed += 1;
         each(i, w)
     });
-    let stats = integrate_spec(&engine, spec, &sys, times, &mut out, &|| None)?;
+    let stats = integrate_spec(&engine, setup, &sys, times, &mut out, &|| None)?;
     if handed != times.len() {
         return Err(unrecorded(times));
     }
@@ -736,7 +772,7 @@ mod tests {
                 tolerances: Tolerances::default(),
                 time_limit: None,
             };
-            let sys = System::new(&spec, &spec.force);
+            let sys = System::new(&spec.setup(), &spec.force);
             let an = &spec.anatomy;
             let slide = an.torso() == Torso::Sliding;
             let g0 = gravity_force(an, &Pose::new(&spec.initial));
@@ -807,7 +843,7 @@ mod tests {
                 tolerances: Tolerances::default(),
                 time_limit: None,
             };
-            let sys = System::new(&spec, &spec.force);
+            let sys = System::new(&spec.setup(), &spec.force);
             let times = sample_times(&spec);
             let breaks = spec.force.breakpoints();
             let engine = Dop853::default();
@@ -928,7 +964,7 @@ mod tests {
                 tolerances: Tolerances::default(),
                 time_limit: None,
             };
-            let sys = System::new(&spec, &spec.force);
+            let sys = System::new(&spec.setup(), &spec.force);
             // An odd length: the vector loop's remainder runs too.
             let c = columns(1001, false);
             let fast = run(&sys, &c, Pass::On(Isa::best()));
@@ -1091,23 +1127,10 @@ mod tests {
                     let times = sample_times(&spec);
                     let want = simulate_at(&spec, times.clone(), &|| false).unwrap();
                     let mut got = Vec::new();
-                    let empty = ForceProfile::Trace {
-                        t: Vec::new(),
-                        fx: Vec::new(),
-                        fy: Vec::new(),
-                    };
-                    let stats = angular_velocity_under(
-                        &ImpactSpec {
-                            force: empty,
-                            ..spec.clone()
-                        },
-                        force,
-                        &times,
-                        |i, w| {
-                            assert_eq!(i, got.len());
-                            got.push(w);
-                        },
-                    )
+                    let stats = angular_velocity_under(&spec.setup(), force, &times, |i, w| {
+                        assert_eq!(i, got.len());
+                        got.push(w);
+                    })
                     .unwrap();
                     assert_eq!(stats, want.stats);
                     assert_eq!(got.len(), times.len());
