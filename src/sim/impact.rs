@@ -172,13 +172,13 @@ fn pose_of(y: &State) -> Pose {
 }
 
 impl<'a> System<'a> {
-    /// The system of `spec` under `force`.
-    fn new(spec: &Setup, force: &'a ForceProfile) -> System<'a> {
-        let an = &spec.anatomy;
+    /// The system of `setup` under `force`.
+    fn new(setup: &Setup, force: &'a ForceProfile) -> System<'a> {
+        let an = &setup.anatomy;
         let (m_h, m_n, l, h) = (an.m_h(), an.m_n(), an.l(), an.h());
-        let preload = match spec.preload {
+        let preload = match setup.preload {
             Preload::Gravity => {
-                let g = gravity_force(an, &Pose::new(&spec.initial));
+                let g = gravity_force(an, &Pose::new(&setup.initial));
                 [-g[0], -g[1]]
             }
             Preload::None => [0.0, 0.0],
@@ -194,9 +194,9 @@ impl<'a> System<'a> {
             g: an.g(),
             l,
             h,
-            point: spec.point,
-            joints: spec.joints,
-            rest: spec.rest,
+            point: setup.point,
+            joints: setup.joints,
+            rest: setup.rest,
             preload,
             slide: an.torso() == Torso::Sliding,
         }
@@ -496,18 +496,18 @@ fn integrate_on<E: Integrator, S: Sink>(
     if sys.slide { run!(true) } else { run!(false) }
 }
 
-/// The integration of `spec`'s impact, the system `sys` built from it, at
-/// `times` into `out`, on the best instruction set: from rest at
-/// `spec.initial`, restarting at `sys`'s load's breakpoints.
-fn integrate_spec<E: Integrator, S: Sink>(
+/// The integration of `setup` under its system `sys` (built from it and
+/// a load), at `times` into `out`, on the best instruction set: from rest
+/// at `setup.initial`, restarting at the load's breakpoints.
+fn integrate_setup<E: Integrator, S: Sink>(
     engine: &E,
-    spec: &Setup,
+    setup: &Setup,
     sys: &System,
     times: &[f64],
     out: &mut S,
     stop: &dyn Fn() -> Option<&'static str>,
 ) -> Result<Stats, IntegrateError> {
-    let q0 = spec.initial;
+    let q0 = setup.initial;
     let y0 = State::new(q0.theta, q0.phi, 0.0, 0.0, 0.0, 0.0);
     let breaks = sys.force.breakpoints();
     integrate_on(Isa::best(), engine, sys, y0, &breaks, times, out, stop)
@@ -651,7 +651,7 @@ pub fn simulate_with(
         theta_d: &mut tr.angular_velocity,
         phi_d: &mut tr.angular_acceleration,
     };
-    let stats = integrate_spec(engine, &setup, &sys, &times, &mut record, &stop)?;
+    let stats = integrate_setup(engine, &setup, &sys, &times, &mut record, &stop)?;
     if tr.theta.len() != n {
         return Err(unrecorded(&times));
     }
@@ -707,7 +707,7 @@ pub fn angular_velocity_under(
         handed += 1;
         each(i, w)
     });
-    let stats = integrate_spec(&engine, setup, &sys, times, &mut out, &|| None)?;
+    let stats = integrate_setup(&engine, setup, &sys, times, &mut out, &|| None)?;
     if handed != times.len() {
         return Err(unrecorded(times));
     }
