@@ -10,32 +10,13 @@
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use headneck::{
-    model::{Anatomy, Configuration, Direction, HeadPoint, Subject},
-    sim::{ForceProfile, ImpactSpec, Preload, Tolerances, simulate},
-};
+use headneck::{sim::simulate, testkit};
 use std::hint::black_box;
-
-fn lab(sample_rate: f64) -> ImpactSpec {
-    ImpactSpec {
-        anatomy: Anatomy::human(),
-        joints: Subject::get(2).unwrap().tensed,
-        initial: Configuration::default(),
-        rest: (0.0, 0.0),
-        preload: Preload::Gravity,
-        point: HeadPoint::COM,
-        force: ForceProfile::half_sine(180.0, 0.07, 0.0, Direction::BACKWARD).unwrap(),
-        duration: 0.3,
-        sample_rate,
-        tolerances: Tolerances::default(),
-        time_limit: None,
-    }
-}
 
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("impact_300ms_lab");
     for rate in [10_000.0, 2_000.0] {
-        let spec = lab(rate);
+        let spec = testkit::lab_impact(rate);
         g.bench_function(format!("simulate, {} Hz output", rate as u32), |b| {
             b.iter(|| black_box(simulate(&spec, &|| false).unwrap().angular_velocity[1]))
         });

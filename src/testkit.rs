@@ -4,8 +4,8 @@
 
 use crate::{
     fit::{DEFAULT_BOUNDS, FitProblem, Trial},
-    model::{Anatomy, Configuration, Direction, HeadPoint, JointParams},
-    sim::{ForceProfile, Preload, Tolerances},
+    model::{Anatomy, Configuration, Direction, HeadPoint, JointParams, Subject},
+    sim::{ForceProfile, ImpactSpec, Preload, Tolerances},
 };
 
 /// Marsaglia's xorshift64 generator: reproducible, no dependency, good
@@ -34,6 +34,27 @@ impl Xorshift {
     pub fn normal(&mut self) -> f64 {
         let (u, v) = (self.uniform(), self.uniform());
         (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
+    }
+}
+
+/// The laboratory impact of the README and the impact benchmark (paper
+/// §II.B): subject 2 tensed, upright, springs resting there, gravity with
+/// preload, a 180 N half-sine over 70 ms from `t = 0` at the head CoM
+/// pushing backward, 0.3 s sampled at `sample_rate`, default tolerances.
+pub fn lab_impact(sample_rate: f64) -> ImpactSpec {
+    ImpactSpec {
+        anatomy: Anatomy::human(),
+        joints: Subject::get(2).expect("subject 2 exists").tensed,
+        initial: Configuration::default(),
+        rest: (0.0, 0.0),
+        preload: Preload::Gravity,
+        point: HeadPoint::COM,
+        force: ForceProfile::half_sine(180.0, 0.07, 0.0, Direction::BACKWARD)
+            .expect("the pulse is valid"),
+        duration: 0.3,
+        sample_rate,
+        tolerances: Tolerances::default(),
+        time_limit: None,
     }
 }
 

@@ -9,9 +9,9 @@ use std::{
 };
 
 use headneck::{
-    model::{Anatomy, Configuration, Direction, HeadPoint, Subject},
-    sim::{ForceProfile, ImpactSpec, Preload, Tolerances, simulate},
-    testkit::lab_fit_problem,
+    model::Subject,
+    sim::{ImpactSpec, simulate},
+    testkit::{lab_fit_problem, lab_impact},
 };
 
 struct Counting;
@@ -57,19 +57,11 @@ fn a_fit_objective_evaluation_allocates_nothing() {
 
 #[test]
 fn a_simulation_allocates_the_same_whatever_its_steps() {
+    // The laboratory impact, relaxed, over 0.3 s and 3 s at 10 kHz.
     let spec = |duration: f64| ImpactSpec {
-        anatomy: Anatomy::human(),
         joints: Subject::get(2).unwrap().relaxed,
-        initial: Configuration::default(),
-        rest: (0.0, 0.0),
-        preload: Preload::Gravity,
-        point: HeadPoint::COM,
-        force: ForceProfile::half_sine(180.0, 0.07, 0.0, Direction::new(-1.0, 0.0).unwrap())
-            .unwrap(),
         duration,
-        sample_rate: 10_000.0,
-        tolerances: Tolerances::default(),
-        time_limit: None,
+        ..lab_impact(10_000.0)
     };
     let (short, a) = allocations(|| simulate(&spec(0.3), &|| false).unwrap());
     let (long, b) = allocations(|| simulate(&spec(3.0), &|| false).unwrap());

@@ -8,6 +8,7 @@ use headneck::{
     config::Limits,
     model::{Anatomy, BuiltinProfile, Configuration, Direction, Subject, admittance},
     sim::{ForceProfile, ImpactSpec, Preload, Tolerances, simulate},
+    testkit,
 };
 use serde_json::{Value, json};
 
@@ -26,21 +27,14 @@ async fn simulation_equals_the_library_and_reports_metrics() {
     let r = post(&app(), "/v1/simulations", &lab()).await;
     assert_eq!(r.status, 200, "{}", r.text());
     let v = r.json();
+    // The service's step limit (`--max-integrator-steps`, 1 000 000 by
+    // default; the library's own default is 200 000).
     let spec = ImpactSpec {
-        anatomy: Anatomy::human(),
-        joints: Subject::get(2).unwrap().tensed,
-        initial: Configuration::default(),
-        rest: (0.0, 0.0),
-        preload: Preload::Gravity,
-        point: headneck::model::HeadPoint::COM,
-        force: ForceProfile::half_sine(180.0, 0.07, 0.0, Direction::BACKWARD).unwrap(),
-        duration: 0.3,
-        sample_rate: 2000.0,
         tolerances: Tolerances {
             max_steps: 1_000_000,
             ..Tolerances::default()
         },
-        time_limit: None,
+        ..testkit::lab_impact(2000.0)
     };
     let tr = simulate(&spec, &|| false).unwrap();
     assert_eq!(v["t"].as_array().unwrap().len(), 601);
