@@ -5,7 +5,7 @@
 use crate::{
     fit::{DEFAULT_BOUNDS, FitProblem, Trial},
     model::{Anatomy, Configuration, Direction, HeadPoint, JointParams, Subject},
-    sim::{ForceProfile, ImpactSpec, Preload, Tolerances},
+    sim::{ForceProfile, ImpactSpec, Preload, Setup, Tolerances},
 };
 
 /// Marsaglia's xorshift64 generator: reproducible, no dependency, good
@@ -42,20 +42,17 @@ impl Xorshift {
 /// preload, a 180 N half-sine over 70 ms from `t = 0` at the head CoM
 /// pushing backward, 0.3 s sampled at `sample_rate`, default tolerances.
 pub fn lab_impact(sample_rate: f64) -> ImpactSpec {
-    ImpactSpec {
-        anatomy: Anatomy::human(),
-        joints: Subject::get(2).expect("subject 2 exists").tensed,
-        initial: Configuration::default(),
-        rest: (0.0, 0.0),
-        preload: Preload::Gravity,
-        point: HeadPoint::COM,
-        force: ForceProfile::half_sine(180.0, 0.07, 0.0, Direction::BACKWARD)
-            .expect("the pulse is valid"),
-        duration: 0.3,
+    ImpactSpec::new(
+        Setup::at_rest(
+            Anatomy::human(),
+            Subject::get(2).expect("subject 2 exists").tensed,
+            Configuration::default(),
+            HeadPoint::COM,
+        ),
+        ForceProfile::half_sine(180.0, 0.07, 0.0, Direction::BACKWARD).expect("the pulse is valid"),
+        0.3,
         sample_rate,
-        tolerances: Tolerances::default(),
-        time_limit: None,
-    }
+    )
 }
 
 /// The laboratory protocol of paper §II.B–C as the fit tests and

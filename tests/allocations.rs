@@ -10,7 +10,7 @@ use std::{
 
 use headneck::{
     model::Subject,
-    sim::{ImpactSpec, simulate},
+    sim::simulate,
     testkit::{lab_fit_problem, lab_impact},
 };
 
@@ -58,10 +58,11 @@ fn a_fit_objective_evaluation_allocates_nothing() {
 #[test]
 fn a_simulation_allocates_the_same_whatever_its_steps() {
     // The laboratory impact, relaxed, over 0.3 s and 3 s at 10 kHz.
-    let spec = |duration: f64| ImpactSpec {
-        joints: Subject::get(2).unwrap().relaxed,
-        duration,
-        ..lab_impact(10_000.0)
+    let spec = |duration: f64| {
+        let mut s = lab_impact(10_000.0);
+        s.setup.joints = Subject::get(2).unwrap().relaxed;
+        s.duration = duration;
+        s
     };
     let (short, a) = allocations(|| simulate(&spec(0.3), &|| false).unwrap());
     let (long, b) = allocations(|| simulate(&spec(3.0), &|| false).unwrap());

@@ -7,7 +7,7 @@ use common::{app, app_with, post, send};
 use headneck::{
     config::Limits,
     model::{Anatomy, BuiltinProfile, Configuration, Direction, Subject, admittance},
-    sim::{ForceProfile, ImpactSpec, Preload, Tolerances, simulate},
+    sim::{ForceProfile, ImpactSpec, Setup, simulate},
     testkit,
 };
 use serde_json::{Value, json};
@@ -29,13 +29,8 @@ async fn simulation_equals_the_library_and_reports_metrics() {
     let v = r.json();
     // The service's step limit (`--max-integrator-steps`, 1 000 000 by
     // default; the library's own default is 200 000).
-    let spec = ImpactSpec {
-        tolerances: Tolerances {
-            max_steps: 1_000_000,
-            ..Tolerances::default()
-        },
-        ..testkit::lab_impact(2000.0)
-    };
+    let mut spec = testkit::lab_impact(2000.0);
+    spec.setup.tolerances.max_steps = 1_000_000;
     let tr = simulate(&spec, &|| false).unwrap();
     assert_eq!(v["t"].as_array().unwrap().len(), 601);
     for i in [0, 100, 333, 600] {
@@ -327,19 +322,12 @@ fn fig4b_fra_predicts_the_simulated_peak() {
     for p in &points {
         let fra = admittance(&anat, &q, p, &Direction::BACKWARD).unwrap().fra;
         let tr = simulate(
-            &ImpactSpec {
-                anatomy: anat,
-                joints: Subject::get(2).unwrap().relaxed,
-                initial: q,
-                rest: (0.0, 0.0),
-                preload: Preload::Gravity,
-                point: *p,
-                force: ForceProfile::half_sine(150.0, 0.010, 0.0, Direction::BACKWARD).unwrap(),
-                duration: 0.02,
-                sample_rate: 20_000.0,
-                tolerances: Tolerances::default(),
-                time_limit: None,
-            },
+            &ImpactSpec::new(
+                Setup::at_rest(anat, Subject::get(2).unwrap().relaxed, q, *p),
+                ForceProfile::half_sine(150.0, 0.010, 0.0, Direction::BACKWARD).unwrap(),
+                0.02,
+                20_000.0,
+            ),
             &|| false,
         )
         .unwrap();

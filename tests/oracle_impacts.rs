@@ -11,8 +11,8 @@
 use headneck::{
     model::{Anatomy, AnatomyParams, Configuration, Direction, HeadPoint, JointParams, Torso},
     sim::{
-        Dopri5, ForceProfile, ImpactSpec, ImpactTrace, Preload, Tolerances, sample_times, simulate,
-        simulate_with,
+        Dopri5, ForceProfile, ImpactSpec, ImpactTrace, Preload, Setup, Tolerances, sample_times,
+        simulate, simulate_with,
     },
 };
 use serde_json::Value;
@@ -71,20 +71,22 @@ fn spec(s: &Value) -> ImpactSpec {
         other => panic!("unknown force type {other}"),
     };
     ImpactSpec {
-        anatomy,
-        joints,
-        initial,
-        rest: (initial.theta, initial.phi),
-        preload: if s["gravity_preload"].as_bool().unwrap() {
-            Preload::Gravity
-        } else {
-            Preload::None
+        setup: Setup {
+            anatomy,
+            joints,
+            initial,
+            rest: (initial.theta, initial.phi),
+            preload: if s["gravity_preload"].as_bool().unwrap() {
+                Preload::Gravity
+            } else {
+                Preload::None
+            },
+            point: HeadPoint { x: p[0], y: p[1] },
+            tolerances: Tolerances::default(),
         },
-        point: HeadPoint { x: p[0], y: p[1] },
         force,
         duration: f(&s["duration"]),
         sample_rate: f(&s["sample_rate"]),
-        tolerances: Tolerances::default(),
         time_limit: None,
     }
 }
@@ -120,7 +122,9 @@ fn impact_traces_match_mujoco_scipy() {
         let worst = match engine {
             "DOP853" => compare_all(scenarios, TOL, |s| simulate(s, &|| false).unwrap()),
             _ => compare_all(scenarios, TOL, |s| {
-                let dopri = Dopri5 { tol: s.tolerances };
+                let dopri = Dopri5 {
+                    tol: s.setup.tolerances,
+                };
                 simulate_with(&dopri, s, sample_times(s), &|| false).unwrap()
             }),
         };
@@ -130,19 +134,13 @@ fn impact_traces_match_mujoco_scipy() {
     // looser tolerances, the figures quoted for `Tolerances::default`.
     for rtol in [3e-9, 1e-8] {
         let worst = compare_all(scenarios, f64::INFINITY, |s| {
-            let tolerances = Tolerances {
+            let mut s = s.clone();
+            s.setup.tolerances = Tolerances {
                 rtol,
                 atol: rtol / 100.0,
-                ..s.tolerances
+                ..s.setup.tolerances
             };
-            simulate(
-                &ImpactSpec {
-                    tolerances,
-                    ..s.clone()
-                },
-                &|| false,
-            )
-            .unwrap()
+            simulate(&s, &|| false).unwrap()
         });
         println!("DOP853 at rtol {rtol:e}: worst difference {worst:e} of peak");
     }

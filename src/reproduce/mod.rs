@@ -25,7 +25,7 @@ use crate::{
         self, Heatmap, Marker, Panel, ProfilePlot, ProfileSample, RenderError, Scatter, Series,
         TimePlot,
     },
-    sim::{ForceProfile, ImpactSpec, ImpactTrace, Preload, SimError, Tolerances, simulate},
+    sim::{ForceProfile, ImpactSpec, ImpactTrace, Setup, SimError, simulate},
     study::{
         activation::{self, ActivationStudy, SubjectPair},
         profile_scan,
@@ -260,19 +260,12 @@ fn impact(
     sample_rate: f64,
 ) -> Result<ImpactTrace, SimError> {
     simulate(
-        &ImpactSpec {
-            anatomy,
-            joints,
-            initial: Configuration::default(),
-            rest: (0.0, 0.0),
-            preload: Preload::Gravity,
-            point,
+        &ImpactSpec::new(
+            Setup::at_rest(anatomy, joints, Configuration::default(), point),
             force,
             duration,
             sample_rate,
-            tolerances: Tolerances::default(),
-            time_limit: None,
-        },
+        ),
         &|| false,
     )
 }

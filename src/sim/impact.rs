@@ -31,9 +31,42 @@ pub enum Preload {
     None,
 }
 
-/// An impact to simulate.
+/// An impact to simulate: a model set-up and the load it runs under,
+/// over a span, sampled at a rate.
 #[derive(Debug, Clone)]
 pub struct ImpactSpec {
+    /// Model, joints, posture, preload, point and tolerances.
+    pub setup: Setup,
+    /// The load.
+    pub force: ForceProfile,
+    /// Simulated span, s (> 0).
+    pub duration: f64,
+    /// Output samples per second, Hz: samples at `i / rate`,
+    /// `i = 0 … round(duration · rate)`.
+    pub sample_rate: f64,
+    /// Wall-time budget; exceeding it stops the simulation.
+    pub time_limit: Option<Duration>,
+}
+
+impl ImpactSpec {
+    /// `setup` under `force` for `duration` s sampled at `sample_rate` Hz,
+    /// with no wall-time budget.
+    pub fn new(setup: Setup, force: ForceProfile, duration: f64, sample_rate: f64) -> Self {
+        Self {
+            setup,
+            force,
+            duration,
+            sample_rate,
+            time_limit: None,
+        }
+    }
+}
+
+/// An impact's model set-up: everything of an [`ImpactSpec`] but its load,
+/// span, sampling and wall-time budget. What [`angular_velocity_under`]
+/// runs under a load it borrows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Setup {
     /// Model (gravity included: `anatomy.g()`, 0 switches it off).
     pub anatomy: Anatomy,
     /// Joint spring-dampers.
@@ -47,51 +80,28 @@ pub struct ImpactSpec {
     pub preload: Preload,
     /// Point of application, head frame.
     pub point: HeadPoint,
-    /// The load.
-    pub force: ForceProfile,
-    /// Simulated span, s (> 0).
-    pub duration: f64,
-    /// Output samples per second, Hz: samples at `i / rate`,
-    /// `i = 0 … round(duration · rate)`.
-    pub sample_rate: f64,
-    /// Integrator tolerances and step bound.
-    pub tolerances: Tolerances,
-    /// Wall-time budget; exceeding it stops the simulation.
-    pub time_limit: Option<Duration>,
-}
-
-/// An impact's model set-up: everything of an [`ImpactSpec`] but its load,
-/// span, sampling and wall-time budget ([`ImpactSpec::setup`]). What
-/// [`angular_velocity_under`] runs under a load it borrows.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Setup {
-    /// Model (gravity included).
-    pub anatomy: Anatomy,
-    /// Joint spring-dampers.
-    pub joints: JointParams,
-    /// Posture at `t = 0` (at rest).
-    pub initial: Configuration,
-    /// Spring rest angles `(θ_rest, φ_rest)`, rad.
-    pub rest: (f64, f64),
-    /// Preload.
-    pub preload: Preload,
-    /// Point of application, head frame.
-    pub point: HeadPoint,
     /// Integrator tolerances and step bound.
     pub tolerances: Tolerances,
 }
 
-impl ImpactSpec {
-    /// The model set-up of this impact.
-    pub fn setup(&self) -> Setup {
-        Setup {
-            anatomy: self.anatomy,
-            joints: self.joints,
-            initial: self.initial,
-            rest: self.rest,
-            preload: self.preload,
-            point: self.point,
-            tolerances: self.tolerances,
+impl Setup {
+    /// The set-up of the paper's protocol (§II.B): the subject at rest in
+    /// `initial`, the springs resting there, gravity held by the preload,
+    /// default tolerances.
+    pub fn at_rest(
+        anatomy: Anatomy,
+        joints: JointParams,
+        initial: Configuration,
+        point: HeadPoint,
+    ) -> Self {
+        Self {
+            anatomy,
+            joints,
+            initial,
+            rest: (initial.theta, initial.phi),
+            preload: Preload::Gravity,
+            point,
+            tolerances: Tolerances::default(),
         }
     }
 }
@@ -594,21 +604,21 @@ pub fn simulate_at(
     cancel: &dyn Fn() -> bool,
 ) -> Result<ImpactTrace, SimError> {
     let engine = Dop853 {
-        tol: spec.tolerances,
+        tol: spec.setup.tolerances,
     };
     simulate_with(&engine, spec, times, cancel)
 }
 
 /// [`simulate_at`] on a given integrator (its own tolerances apply, not
-/// `spec.tolerances`).
+/// `spec.setup.tolerances`).
 pub fn simulate_with(
     engine: &impl Integrator,
     spec: &ImpactSpec,
     times: Vec<f64>,
     cancel: &dyn Fn() -> bool,
 ) -> Result<ImpactTrace, SimError> {
-    let setup = spec.setup();
-    let sys = System::new(&setup, &spec.force);
+    let setup = &spec.setup;
+    let sys = System::new(setup, &spec.force);
     let n = times.len();
     let mut tr = ImpactTrace {
         t: Vec::new(),
@@ -651,7 +661,7 @@ pub fn simulate_with(
         theta_d: &mut tr.angular_velocity,
         phi_d: &mut tr.angular_acceleration,
     };
-    let stats = integrate_setup(engine, &setup, &sys, &times, &mut record, &stop)?;
+    let stats = integrate_setup(engine, setup, &sys, &times, &mut record, &stop)?;
     if tr.theta.len() != n {
         return Err(unrecorded(&times));
     }
@@ -749,7 +759,7 @@ mod tests {
     fn folded_rhs_equals_the_model_terms() {
         let mut worst: f64 = 0.0;
         for anatomy in [Anatomy::human(), Anatomy::woodpecker()] {
-            let spec = ImpactSpec {
+            let setup = Setup {
                 anatomy,
                 joints: Subject::get(3).unwrap().tensed,
                 initial: Configuration {
@@ -760,22 +770,15 @@ mod tests {
                 rest: (0.05, -0.1),
                 preload: Preload::Gravity,
                 point: HeadPoint { x: 0.07, y: -0.04 },
-                force: ForceProfile::half_sine(
-                    300.0,
-                    0.02,
-                    0.001,
-                    Direction::new(-0.8, 0.3).unwrap(),
-                )
-                .unwrap(),
-                duration: 0.1,
-                sample_rate: 1000.0,
                 tolerances: Tolerances::default(),
-                time_limit: None,
             };
-            let sys = System::new(&spec.setup(), &spec.force);
-            let an = &spec.anatomy;
+            let force =
+                ForceProfile::half_sine(300.0, 0.02, 0.001, Direction::new(-0.8, 0.3).unwrap())
+                    .unwrap();
+            let sys = System::new(&setup, &force);
+            let an = &setup.anatomy;
             let slide = an.torso() == Torso::Sliding;
-            let g0 = gravity_force(an, &Pose::new(&spec.initial));
+            let g0 = gravity_force(an, &Pose::new(&setup.initial));
             for i in 0..200 {
                 let u = |k: u32| ((i * 7 + k as usize * 13) as f64 * 0.618_034).fract() - 0.5;
                 let y = State::new(
@@ -789,13 +792,13 @@ mod tests {
                 let t = 0.001 + 0.02 * (u(7) + 0.5);
                 let pose = pose_of(&y);
                 let qd = Vector3::new(y[3], y[4], y[5]);
-                let j = &spec.joints;
+                let j = &setup.joints;
                 let tau = Vector3::new(
-                    -j.k_c7 * (y[0] - spec.rest.0) - j.b_c7 * y[3],
-                    -j.k_oc * (y[1] - spec.rest.1) - j.b_oc * y[4],
+                    -j.k_c7 * (y[0] - setup.rest.0) - j.b_c7 * y[3],
+                    -j.k_oc * (y[1] - setup.rest.1) - j.b_oc * y[4],
                     0.0,
                 );
-                let q = pose.point_jacobian(an, &spec.point).transpose() * spec.force.at(t)
+                let q = pose.point_jacobian(an, &setup.point).transpose() * force.at(t)
                     + tau
                     + gravity_force(an, &pose)
                     - g0
@@ -830,20 +833,14 @@ mod tests {
             (Anatomy::human(), trace),
             (Anatomy::woodpecker(), half),
         ] {
-            let spec = ImpactSpec {
+            let setup = Setup::at_rest(
                 anatomy,
-                joints: Subject::get(2).unwrap().tensed,
-                initial: Configuration::default(),
-                rest: (0.0, 0.0),
-                preload: Preload::Gravity,
-                point: HeadPoint { x: 0.05, y: -0.02 },
-                force,
-                duration: 0.2,
-                sample_rate: 10_000.0,
-                tolerances: Tolerances::default(),
-                time_limit: None,
-            };
-            let sys = System::new(&spec.setup(), &spec.force);
+                Subject::get(2).unwrap().tensed,
+                Configuration::default(),
+                HeadPoint { x: 0.05, y: -0.02 },
+            );
+            let spec = ImpactSpec::new(setup, force, 0.2, 10_000.0);
+            let sys = System::new(&spec.setup, &spec.force);
             let times = sample_times(&spec);
             let breaks = spec.force.breakpoints();
             let engine = Dop853::default();
@@ -952,19 +949,21 @@ mod tests {
     fn the_vector_output_pass_equals_the_scalar_one() {
         for anatomy in [Anatomy::human(), Anatomy::woodpecker()] {
             let spec = ImpactSpec {
-                anatomy,
-                joints: Subject::get(3).unwrap().tensed,
-                initial: Configuration::default(),
-                rest: (0.05, -0.1),
-                preload: Preload::Gravity,
-                point: HeadPoint { x: 0.07, y: -0.04 },
+                setup: Setup {
+                    anatomy,
+                    joints: Subject::get(3).unwrap().tensed,
+                    initial: Configuration::default(),
+                    rest: (0.05, -0.1),
+                    preload: Preload::Gravity,
+                    point: HeadPoint { x: 0.07, y: -0.04 },
+                    tolerances: Tolerances::default(),
+                },
                 force: ForceProfile::half_sine(300.0, 0.02, 0.0, Direction::BACKWARD).unwrap(),
                 duration: 0.1,
                 sample_rate: 1000.0,
-                tolerances: Tolerances::default(),
                 time_limit: None,
             };
-            let sys = System::new(&spec.setup(), &spec.force);
+            let sys = System::new(&spec.setup, &spec.force);
             // An odd length: the vector loop's remainder runs too.
             let c = columns(1001, false);
             let fast = run(&sys, &c, Pass::On(Isa::best()));
@@ -1040,19 +1039,13 @@ mod tests {
                 })
                 .collect()
         };
-        let spec = |force: ForceProfile| ImpactSpec {
-            anatomy: Anatomy::human(),
-            joints: Subject::get(2).unwrap().tensed,
-            initial: Configuration::default(),
-            rest: (0.0, 0.0),
-            preload: Preload::Gravity,
-            point: HeadPoint { x: 0.05, y: 0.02 },
-            force,
-            duration: 0.3,
-            sample_rate: 10_000.0,
-            tolerances: Tolerances::default(),
-            time_limit: None,
-        };
+        let setup = Setup::at_rest(
+            Anatomy::human(),
+            Subject::get(2).unwrap().tensed,
+            Configuration::default(),
+            HeadPoint { x: 0.05, y: 0.02 },
+        );
+        let spec = |force: ForceProfile| ImpactSpec::new(setup, force, 0.3, 10_000.0);
         let flat = ForceProfile::trace(t.clone(), fx.clone(), fy.clone()).unwrap();
         let kinked = ForceProfile::trace(t.clone(), nudge(&fx), nudge(&fy)).unwrap();
         let nb = flat.breakpoints().len();
@@ -1107,27 +1100,22 @@ mod tests {
         for anatomy in [Anatomy::human(), Anatomy::woodpecker()] {
             for force in [&pulse, &noisy] {
                 for rate in [2_000.0, 20_000.0] {
-                    let spec = ImpactSpec {
-                        anatomy,
-                        joints: Subject::get(2).unwrap().relaxed,
-                        initial: Configuration {
-                            theta: 0.1,
-                            phi: -0.05,
-                            x: 0.0,
-                        },
-                        rest: (0.1, -0.05),
-                        preload: Preload::Gravity,
-                        point: HeadPoint { x: 0.03, y: -0.02 },
-                        force: force.clone(),
-                        duration: 0.12,
-                        sample_rate: rate,
-                        tolerances: Tolerances::default(),
-                        time_limit: None,
+                    let initial = Configuration {
+                        theta: 0.1,
+                        phi: -0.05,
+                        x: 0.0,
                     };
+                    let setup = Setup::at_rest(
+                        anatomy,
+                        Subject::get(2).unwrap().relaxed,
+                        initial,
+                        HeadPoint { x: 0.03, y: -0.02 },
+                    );
+                    let spec = ImpactSpec::new(setup, force.clone(), 0.12, rate);
                     let times = sample_times(&spec);
                     let want = simulate_at(&spec, times.clone(), &|| false).unwrap();
                     let mut got = Vec::new();
-                    let stats = angular_velocity_under(&spec.setup(), force, &times, |i, w| {
+                    let stats = angular_velocity_under(&spec.setup, force, &times, |i, w| {
                         assert_eq!(i, got.len());
                         got.push(w);
                     })

@@ -6,7 +6,7 @@ use rayon::prelude::*;
 
 use crate::{
     model::{Anatomy, Configuration, Direction, HeadPoint, JointParams},
-    sim::{ForceProfile, ImpactSpec, Preload, SimError, Tolerances, simulate},
+    sim::{ForceProfile, ImpactSpec, Setup, SimError, simulate},
 };
 
 /// A subject's relaxed and tensed joints (activation interpolates).
@@ -73,26 +73,19 @@ fn peaks(
     joints: JointParams,
     duration: f64,
 ) -> Result<(f64, f64), SimError> {
-    let spec = ImpactSpec {
-        anatomy: study.anatomy,
-        joints,
-        initial: study.initial,
-        rest: (study.initial.theta, study.initial.phi),
-        preload: Preload::Gravity,
-        point: study.point,
-        force: ForceProfile::impulse(study.impulse, duration, 0.0, study.direction).map_err(
-            |e| {
-                SimError::Integrate(crate::sim::integrate::IntegrateError::Failed {
-                    t: 0.0,
-                    reason: e.to_string(),
-                })
-            },
-        )?,
-        duration: duration + AFTER_PULSE,
-        sample_rate: STUDY_SAMPLE_RATE,
-        tolerances: Tolerances::default(),
-        time_limit: None,
-    };
+    let force =
+        ForceProfile::impulse(study.impulse, duration, 0.0, study.direction).map_err(|e| {
+            SimError::Integrate(crate::sim::integrate::IntegrateError::Failed {
+                t: 0.0,
+                reason: e.to_string(),
+            })
+        })?;
+    let spec = ImpactSpec::new(
+        Setup::at_rest(study.anatomy, joints, study.initial, study.point),
+        force,
+        duration + AFTER_PULSE,
+        STUDY_SAMPLE_RATE,
+    );
     let tr = simulate(&spec, &|| false)?;
     let w = tr
         .angular_velocity

@@ -151,22 +151,20 @@ pub fn synthetic_trial(
 ) -> Value {
     use headneck::{
         model::{Anatomy, Configuration, Direction, HeadPoint},
-        sim::{ForceProfile, ImpactSpec, Preload, Tolerances, simulate},
+        sim::{ForceProfile, ImpactSpec, Setup, simulate},
     };
     let tr = simulate(
-        &ImpactSpec {
-            anatomy: Anatomy::human(),
-            joints,
-            initial: Configuration::default(),
-            rest: (0.0, 0.0),
-            preload: Preload::Gravity,
-            point: HeadPoint::COM,
-            force: ForceProfile::half_sine(peak, pulse, 0.0, Direction::BACKWARD).unwrap(),
-            duration: record,
-            sample_rate: rate,
-            tolerances: Tolerances::default(),
-            time_limit: None,
-        },
+        &ImpactSpec::new(
+            Setup::at_rest(
+                Anatomy::human(),
+                joints,
+                Configuration::default(),
+                HeadPoint::COM,
+            ),
+            ForceProfile::half_sine(peak, pulse, 0.0, Direction::BACKWARD).unwrap(),
+            record,
+            rate,
+        ),
         &|| false,
     )
     .unwrap();

@@ -26,8 +26,9 @@ use crate::{
     model::Direction,
     render::{self, Panel, Series, TimePlot},
     sim::{
-        ForceError, ForceProfile, ImpactSpec, ImpactTrace, Metrics, Preload, SimError, Tolerances,
-        impact::sample_count, integrate::IntegrateError, kinematic_metrics, metrics::G0,
+        ForceError, ForceProfile, ImpactSpec, ImpactTrace, Metrics, Preload, Setup, SimError,
+        Tolerances, impact::sample_count, integrate::IntegrateError, kinematic_metrics,
+        metrics::G0,
     },
 };
 
@@ -486,16 +487,18 @@ fn prepare(req: &SimulationRequest, limits: &crate::config::Limits) -> ApiResult
     };
     Ok(Prepared {
         spec: ImpactSpec {
-            anatomy: anat,
-            joints,
-            initial,
-            rest: (rest.theta, rest.phi),
-            preload,
-            point,
+            setup: Setup {
+                anatomy: anat,
+                joints,
+                initial,
+                rest: (rest.theta, rest.phi),
+                preload,
+                point,
+                tolerances: tol,
+            },
             force,
             duration: req.duration,
             sample_rate: rate,
-            tolerances: tol,
             time_limit: Some(Duration::from_secs_f64(limits.max_sim_seconds.max(0.001))),
         },
         settings,
