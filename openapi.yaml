@@ -1386,7 +1386,11 @@ components:
       - trace
     Format:
       type: string
-      description: Response encodings.
+      description: |-
+        Response encodings. A CSV number is written as the JSON body writes it:
+        the shortest decimal that reads back to the same `f64`, with an exponent
+        for small and large magnitudes (`2.5e-13`, `1e16`); a cell is empty
+        where its value is undefined.
       enum:
       - json
       - csv

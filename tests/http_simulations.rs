@@ -67,7 +67,37 @@ async fn simulation_encodings() {
         lines.next().unwrap(),
         "t,c7_deg,oc_deg,torso_x,angular_velocity,angular_acceleration,linear_acceleration_x,linear_acceleration_y,force_x,force_y"
     );
-    assert_eq!(lines.count(), 601);
+    // Every cell is the JSON body's number, as text and so to the bit, and
+    // short: tiny values (the torso's first displacements, 1e-13 m) in
+    // exponent form, not as a run of zeros.
+    let v = post(&app, "/v1/simulations", &lab()).await.json();
+    let col = |name: &str, i: usize| f(&v[name][i]);
+    let pair = |name: &str, i: usize, k: usize| f(&v[name][i][k]);
+    let mut rows = 0;
+    for (i, line) in lines.enumerate() {
+        let cells: Vec<f64> = line.split(',').map(|c| c.parse().unwrap()).collect();
+        let want = [
+            col("t", i),
+            col("c7_deg", i),
+            col("oc_deg", i),
+            col("torso_x", i),
+            col("angular_velocity", i),
+            col("angular_acceleration", i),
+            pair("linear_acceleration", i, 0),
+            pair("linear_acceleration", i, 1),
+            pair("force", i, 0),
+            pair("force", i, 1),
+        ];
+        assert_eq!(cells, want, "row {i}: {line}");
+        let text: Vec<String> = want
+            .iter()
+            .map(|w| serde_json::to_string(w).unwrap())
+            .collect();
+        assert_eq!(line, text.join(","), "row {i}");
+        assert!(line.split(',').all(|c| c.len() <= 24), "row {i}: {line}");
+        rows += 1;
+    }
+    assert_eq!(rows, 601);
     let r = post(&app, "/v1/simulations?format=svg", &lab()).await;
     assert_eq!(r.content_type, "image/svg+xml");
     let r = post(&app, "/v1/simulations?format=png", &lab()).await;

@@ -10,7 +10,10 @@ use utoipa::ToSchema;
 
 use super::error::ApiError;
 
-/// Response encodings.
+/// Response encodings. A CSV number is written as the JSON body writes it:
+/// the shortest decimal that reads back to the same `f64`, with an exponent
+/// for small and large magnitudes (`2.5e-13`, `1e16`); a cell is empty
+/// where its value is undefined.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, ToSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum Format {
@@ -176,11 +179,27 @@ impl Serialize for Finite<'_> {
     }
 }
 
-/// Format a float for CSV: shortest round-trip form; empty when not finite.
-pub fn csv_num(v: f64) -> String {
+/// Append a float as a CSV cell: Ryū's shortest round-trip form, the one
+/// `serde_json` writes (so a CSV cell and the JSON number are the same
+/// text); nothing when not finite. Rust's `{}` never uses an exponent
+/// (1e-300 was 302 characters, a torso displacement of 2.3e-13 m 29), and
+/// both it and `{:?}` were slower: the 10 kHz lab impact's CSV response
+/// took a median 2.2× its JSON one's time with `{}` and 1.6× with `{:?}`,
+/// 0.96× with Ryū (30 requests each with curl, one run per build).
+pub fn push_csv_num(out: &mut String, v: f64) {
     if v.is_finite() {
-        format!("{v}")
-    } else {
-        String::new()
+        out.push_str(ryu::Buffer::new().format_finite(v));
     }
+}
+
+/// Append a CSV row of `cells` ([`push_csv_num`] each, a non-finite one
+/// empty) and its newline.
+pub fn push_csv_row(out: &mut String, cells: &[f64]) {
+    for (k, &v) in cells.iter().enumerate() {
+        if k > 0 {
+            out.push(',');
+        }
+        push_csv_num(out, v);
+    }
+    out.push('\n');
 }

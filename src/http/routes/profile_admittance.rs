@@ -8,7 +8,7 @@ use utoipa::{IntoParams, ToSchema};
 use crate::{
     http::{
         ApiError, ApiResult, AppState,
-        encoding::{self, Format, csv_num},
+        encoding::{self, Format, push_csv_row},
         extract::{ApiJson, ApiQuery},
         types::{
             ConfigurationSpec, Issues, ModelSpec, ProfileSpec, resolve_direction, resolve_model,
@@ -152,17 +152,19 @@ fn run(req: &ProfileRequest, format: Format) -> ApiResult<Response> {
             let mut out = String::from("arc_length,head_x,head_y,world_x,world_y,fra,fla,ratio\n");
             for p in &result.points {
                 let a = &p.admittance;
-                out.push_str(&format!(
-                    "{},{},{},{},{},{},{},{}\n",
-                    p.arc_length,
-                    p.head.x,
-                    p.head.y,
-                    a.point_world.x,
-                    a.point_world.y,
-                    a.fra,
-                    a.fla,
-                    a.ratio.map(csv_num).unwrap_or_default()
-                ));
+                push_csv_row(
+                    &mut out,
+                    &[
+                        p.arc_length,
+                        p.head.x,
+                        p.head.y,
+                        a.point_world.x,
+                        a.point_world.y,
+                        a.fra,
+                        a.fla,
+                        a.ratio.unwrap_or(f64::NAN),
+                    ],
+                );
             }
             Ok(encoding::body(Format::Csv, out.into_bytes()))
         }

@@ -16,7 +16,7 @@ use utoipa::{IntoParams, ToSchema};
 use crate::{
     http::{
         ApiError, ApiResult, AppState,
-        encoding::{self, Format, csv_num},
+        encoding::{self, Format, push_csv_row},
         extract::{ApiJson, ApiQuery, is_json, parse_json},
         types::{
             ConfigurationSpec, Issues, JointsSpec, ModelSpec, PointSpec, resolve_direction,
@@ -593,9 +593,7 @@ fn encode(tr: ImpactTrace, settings: SimulationSettings, format: Format) -> ApiR
                     tr.force[i][0],
                     tr.force[i][1],
                 ];
-                let row: Vec<String> = v.iter().map(|x| csv_num(*x)).collect();
-                out.push_str(&row.join(","));
-                out.push('\n');
+                push_csv_row(&mut out, &v);
             }
             Ok(encoding::body(Format::Csv, out.into_bytes()))
         }

@@ -8,7 +8,7 @@ use utoipa::{IntoParams, ToSchema};
 use crate::{
     http::{
         ApiError, ApiResult, AppState,
-        encoding::{self, Format, Rows, csv_num},
+        encoding::{self, Format, Rows, push_csv_row},
         extract::{ApiJson, ApiQuery},
         types::{
             Issues, ModelSpec, PointSpec, ProfileSpec, ResolvedProfile, resolve_direction,
@@ -574,21 +574,23 @@ fn encode(p: &Prepared, g: &SweepGrids, format: Format, field: Field) -> ApiResu
             for i in 0..g.c7_deg.len() {
                 for j in 0..nc {
                     let k = i * nc + j;
-                    out.push_str(&format!(
-                        "{},{},{},{},{}",
+                    let mut row = [
                         g.c7_deg[i],
                         g.oc_deg[j],
-                        csv_num(g.fra[k]),
-                        csv_num(g.fla[k]),
-                        csv_num(g.ratio[k])
-                    ));
+                        g.fra[k],
+                        g.fla[k],
+                        g.ratio[k],
+                        0.0,
+                        0.0,
+                    ];
+                    let mut n = 5;
                     if let (Some(idx), Contact::Plane { profile, .. }) =
                         (&g.contact, &p.spec.contact)
                     {
                         let v = profile.vertices()[idx[k] as usize];
-                        out.push_str(&format!(",{},{}", v.x, v.y));
+                        (row[5], row[6], n) = (v.x, v.y, 7);
                     }
-                    out.push('\n');
+                    push_csv_row(&mut out, &row[..n]);
                 }
             }
             Ok(encoding::body(Format::Csv, out.into_bytes()))
