@@ -186,7 +186,7 @@ impl Serialize for Finite<'_> {
 /// both it and `{:?}` were slower: the 10 kHz lab impact's CSV response
 /// took a median 2.2× its JSON one's time with `{}` and 1.6× with `{:?}`,
 /// 0.96× with Ryū (30 requests each with curl, one run per build).
-pub fn push_csv_num(out: &mut String, v: f64) {
+fn push_csv_num(out: &mut String, v: f64) {
     if v.is_finite() {
         out.push_str(ryu::Buffer::new().format_finite(v));
     }
