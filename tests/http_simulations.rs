@@ -255,6 +255,25 @@ async fn simulation_bad_inputs_name_the_field() {
         eprintln!("{name}: {}", r.text());
         r.assert_problem(422, Some(field));
     }
+    // A name where an object is expected (`"model": "human"`, the
+    // likeliest slip from curl) is answered with the object's shape, not
+    // serde's bare "expected a JSON object".
+    let shapes = [
+        ("model", json!("human"), r#"{"preset": "human"}"#),
+        ("joints", json!("subject 1"), r#"{"subject": 1"#),
+        ("initial", json!(10), r#"{"c7_deg": 10"#),
+        ("point", json!("com"), r#"{"landmark": "com"}"#),
+        ("force", json!("half_sine"), r#"{"type": "half_sine""#),
+    ];
+    for (key, value, hint) in shapes {
+        let r = post(&app, "/v1/simulations", &with(json!({ key: value }))).await;
+        r.assert_problem(422, Some(&format!("/{key}")));
+        let msg = r.json()["errors"][0]["message"]
+            .as_str()
+            .unwrap()
+            .to_string();
+        assert!(msg.contains(hint), "/{key}: {msg}");
+    }
     // The integrator's step bound also answers 422, never a hang.
     let app = app_with(Limits {
         max_integrator_steps: 20,

@@ -124,7 +124,10 @@ impl From<Torso> for TorsoName {
 /// The linkage model: a preset, with any field overriding its value.
 /// Default `{"preset": "human"}`.
 #[derive(Debug, Clone, Default, Deserialize, Serialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = r#"a model object, e.g. {"preset": "human"} or {"preset": "woodpecker", "torso": "fixed"}"#
+)]
 pub struct ModelSpec {
     /// Preset to start from (default `human`).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -200,7 +203,10 @@ pub fn resolve_model(spec: &Option<ModelSpec>, issues: &mut Issues) -> Option<Re
 
 /// A head–neck posture. Torso at `x = 0`.
 #[derive(Debug, Clone, Copy, Deserialize, Serialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = r#"a posture object, e.g. {"c7_deg": 10, "oc_deg": -5}"#
+)]
 pub struct ConfigurationSpec {
     /// C7 angle `θ`, degrees in [-180, 180]: lower link from vertical,
     /// positive tips its top backward (extension).
@@ -254,7 +260,10 @@ pub fn resolve_point(
 /// `(x, y) = ρ(−sin γ, cos γ)`), or `{landmark}` (a named point of the
 /// model's preset, listed by `GET /v1/presets`).
 #[derive(Debug, Clone, Default, Deserialize, Serialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = r#"a point object: {"x", "y"}, {"rho", "gamma_deg"} or {"landmark": "com"}"#
+)]
 pub struct PointSpec {
     /// Head-frame anterior coordinate, m.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -394,7 +403,10 @@ pub fn resolve_direction(
 /// Joint spring-dampers: explicit values, or a subject of paper Table II at
 /// an activation level.
 #[derive(Debug, Clone, Default, Deserialize, Serialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = r#"a joints object: {"k_c7", "k_oc", "b_c7", "b_oc"} or {"subject": 1, "activation": 0.5}"#
+)]
 pub struct JointsSpec {
     /// C7 stiffness, N·m/rad (≥ 0).
     #[serde(skip_serializing_if = "Option::is_none")]

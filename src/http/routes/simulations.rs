@@ -55,7 +55,10 @@ pub enum ForceType {
 /// `{"type": "impulse", "impulse", "duration", "start"?}` or
 /// `{"type": "trace", "t", "fx", "fy"}`.
 #[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = r#"a force object, e.g. {"type": "half_sine", "peak": 150, "duration": 0.01}"#
+)]
 pub struct ForceSpec {
     /// Force type.
     #[serde(rename = "type")]
