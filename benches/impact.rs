@@ -1,6 +1,7 @@
 //! Speed of one 300 ms laboratory impact (paper §II.B): subject 2 tensed,
 //! 180 N half-sine over 70 ms at the head CoM, upright, gravity with
-//! preload, default tolerances (rtol 1e-9, atol 1e-11), one core.
+//! preload, default tolerances (rtol 1e-9, atol 1e-11), one core; and the
+//! same at the loosest rtol reaching the peers' 1e-6 accuracy.
 //! Compare with `python3 tools/peer/impact_peers.py` (SciPy DOP853 and
 //! MuJoCo RK4 on the same impact).
 
@@ -25,6 +26,19 @@ fn bench(c: &mut Criterion) {
             |b| b.iter(|| black_box(simulate(&spec, &|| false).unwrap().metrics().bric)),
         );
     }
+    // At the peers' accuracy: the loosest rtol meeting 1e-6 of the peak
+    // angular velocity, found by the protocol the SciPy peer uses
+    // (`testkit::LAB_RTOL_AT_1E6`, checked in `tests/oracle_impacts.rs`).
+    let mut spec = testkit::lab_impact(10_000.0);
+    spec.setup.tolerances.rtol = testkit::LAB_RTOL_AT_1E6;
+    spec.setup.tolerances.atol = testkit::LAB_RTOL_AT_1E6 / 100.0;
+    g.bench_function(
+        format!(
+            "simulate, 10000 Hz output, rtol {:e} (error <= 1e-6, the peers' accuracy)",
+            testkit::LAB_RTOL_AT_1E6
+        ),
+        |b| b.iter(|| black_box(simulate(&spec, &|| false).unwrap().angular_velocity[1])),
+    );
     g.finish();
 }
 

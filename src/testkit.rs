@@ -55,6 +55,13 @@ pub fn lab_impact(sample_rate: f64) -> ImpactSpec {
     )
 }
 
+/// The loosest rtol (atol = rtol / 100) in a half-decade scan from 1e-3 at
+/// which [`lab_impact`]'s head angular velocity is within 1e-6 of its peak
+/// of the independent reference (the protocol `tools/peer/impact_peers.py`
+/// applies to SciPy), checked by `tests/oracle_impacts.rs`: the benchmark's
+/// setting for timing at the peers' accuracy.
+pub const LAB_RTOL_AT_1E6: f64 = 1e-7;
+
 /// The laboratory protocol of paper §II.B–C as the fit tests and
 /// benchmarks use it: three horizontal half-sines at the head CoM of an
 /// upright subject (150 N over 60 ms, 175 N over 70 ms, 200 N over

@@ -70,19 +70,15 @@ fn spec(s: &Value) -> ImpactSpec {
         "trace" => ForceProfile::trace(vecf(&fo["t"]), vecf(&fo["fx"]), vecf(&fo["fy"])).unwrap(),
         other => panic!("unknown force type {other}"),
     };
+    let preload = if s["gravity_preload"].as_bool().unwrap() {
+        Preload::Gravity
+    } else {
+        Preload::None
+    };
     ImpactSpec {
         setup: Setup {
-            anatomy,
-            joints,
-            initial,
-            rest: (initial.theta, initial.phi),
-            preload: if s["gravity_preload"].as_bool().unwrap() {
-                Preload::Gravity
-            } else {
-                Preload::None
-            },
-            point: HeadPoint { x: p[0], y: p[1] },
-            tolerances: Tolerances::default(),
+            preload,
+            ..Setup::at_rest(anatomy, joints, initial, HeadPoint { x: p[0], y: p[1] })
         },
         force,
         duration: f(&s["duration"]),
@@ -210,4 +206,58 @@ fn compare_all(scenarios: &[Value], limit: f64, run: impl Fn(&ImpactSpec) -> Imp
         );
     }
     worst
+}
+
+/// The README's "equal accuracy" speed row: the peers' protocol of
+/// `tools/peer/impact_peers.py` (rtol scanned by half decades from 1e-3,
+/// atol = rtol / 100; error = max |ω − ω_ref| / peak |ω_ref| of the head
+/// angular velocity at the fixture's samples) applied to our DOP853 on the
+/// laboratory impact. The loosest rtol meeting 1e-6 must be the one
+/// `benches/impact.rs` times as `testkit::LAB_RTOL_AT_1E6`; the scan is
+/// printed.
+#[test]
+fn loosest_rtol_meeting_1e6_on_the_lab_impact() {
+    let fx: Value = serde_json::from_str(include_str!("fixtures/impacts.json")).unwrap();
+    let s = fx["scenarios"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["name"] == "lab_tensed")
+        .expect("lab_tensed scenario");
+    let w_ref = vecf(&s["angular_velocity"]);
+    let peak = w_ref.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    // The benchmark's impact is this scenario (same trace at 2 kHz).
+    let fixture = simulate(&spec(s), &|| false).unwrap();
+    let bench = simulate(&headneck::testkit::lab_impact(2000.0), &|| false).unwrap();
+    assert_eq!(
+        fixture, bench,
+        "testkit::lab_impact is the lab_tensed fixture"
+    );
+    let mut loosest = None;
+    for j in 6..=24 {
+        let rtol: f64 = format!("{:.0e}", 10f64.powf(-(j as f64) / 2.0))
+            .parse()
+            .unwrap();
+        let mut sp = headneck::testkit::lab_impact(2000.0);
+        sp.setup.tolerances = Tolerances {
+            rtol,
+            atol: rtol / 100.0,
+            ..sp.setup.tolerances
+        };
+        let tr = simulate(&sp, &|| false).unwrap();
+        let err = tr
+            .angular_velocity
+            .iter()
+            .zip(&w_ref)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+            / peak;
+        println!(
+            "rtol {rtol:e}: error {err:.3e} of peak, {} steps, {} evaluations",
+            tr.stats.steps, tr.stats.evaluations
+        );
+        if err <= TOL && loosest.is_none() {
+            loosest = Some(rtol);
+        }
+    }
+    assert_eq!(loosest, Some(headneck::testkit::LAB_RTOL_AT_1E6));
 }
