@@ -297,6 +297,35 @@ async fn sweep_bad_inputs_name_the_field() {
         eprintln!("{name}: {}", r.text());
         r.assert_problem(422, Some(field));
     }
+    // A range as `[from, to]` or a contact as a landmark name is answered
+    // with the object's shape (serde alone said "expected a JSON object
+    // with 3 elements").
+    let shapes = [
+        (
+            json!({"c7_deg": [-40, 40], "oc_deg": ok_range, "contact": point}),
+            "/c7_deg",
+            r#"{"from": -40, "to": 40, "steps": 81}"#,
+        ),
+        (
+            json!({"c7_deg": ok_range, "oc_deg": ok_range, "contact": "com"}),
+            "/contact",
+            r#"{"plane": {"normal": [-1, 0]}}"#,
+        ),
+        (
+            json!({"c7_deg": ok_range, "oc_deg": ok_range, "contact": {"plane": "vertical"}}),
+            "/contact/plane",
+            r#"{"normal": [-1, 0]}"#,
+        ),
+    ];
+    for (body, field, hint) in shapes {
+        let r = post(&app, "/v1/sweeps", &body).await;
+        r.assert_problem(422, Some(field));
+        let msg = r.json()["errors"][0]["message"]
+            .as_str()
+            .unwrap()
+            .to_string();
+        assert!(msg.contains(hint), "{field}: {msg}");
+    }
 }
 
 #[tokio::test]

@@ -38,7 +38,10 @@ pub const MAX_TRIALS: usize = 20;
 
 /// Measured response of one trial.
 #[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = r#"a measurement object: {"t": [...], "angular_velocity": [...]}"#
+)]
 pub struct MeasuredSpec {
     /// Sample times, s, strictly increasing, ≥ 0.
     pub t: Vec<f64>,

@@ -189,7 +189,10 @@ impl ForceSpec {
 
 /// Integrator tolerances (optional).
 #[derive(Debug, Clone, Copy, Deserialize, Serialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = r#"a tolerances object, e.g. {"rtol": 1e-9, "atol": 1e-11}"#
+)]
 pub struct TolerancesSpec {
     /// Relative tolerance per step, in [1e-13, 1e-3] (default 1e-9).
     pub rtol: Option<f64>,

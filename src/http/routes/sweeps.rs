@@ -27,7 +27,10 @@ pub fn router() -> Router<AppState> {
 
 /// An inclusive grid of angles.
 #[derive(Debug, Clone, Copy, Deserialize, Serialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = r#"a range object, e.g. {"from": -40, "to": 40, "steps": 81}"#
+)]
 pub struct RangeSpec {
     /// First angle, degrees in [-180, 180].
     pub from: f64,
@@ -40,7 +43,10 @@ pub struct RangeSpec {
 
 /// Plane contact.
 #[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = r#"a plane object, e.g. {"normal": [-1, 0]}"#
+)]
 pub struct PlaneSpec {
     /// Unit normal `[nx, ny]` (normalised by the service), world frame,
     /// pointing from the plane toward the head. `[-1, 0]`: a vertical
@@ -52,7 +58,10 @@ pub struct PlaneSpec {
 /// `{"plane": {"normal"}, "profile"?}` (in each cell, the profile vertex
 /// deepest toward the plane: minimum `p_world · n`, the first on ties).
 #[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = r#"a contact object: {"point": {"landmark": "com"}} or {"plane": {"normal": [-1, 0]}}"#
+)]
 pub struct ContactSpec {
     /// A fixed head point.
     #[serde(skip_serializing_if = "Option::is_none")]
