@@ -550,6 +550,12 @@ paths:
       tags:
       - simulation
       summary: Simulate an impact.
+      description: |-
+        The linkage has no joint limits or end stops (linear springs): a
+        severe load carries the angles past any physiological range, where
+        the motion is no longer a neck's (subject 1 relaxed under the paper's
+        3000 N / 25 ms half-sine passes 180° at C7). `peaks.c7_deg` and
+        `peaks.oc_deg` give the largest excursions.
       operationId: simulations
       parameters:
       - name: format
@@ -1899,6 +1905,9 @@ components:
     PeaksOut:
       type: object
       description: Peaks of the response.
+      required:
+      - c7_deg
+      - oc_deg
       properties:
         angular_acceleration:
           oneOf:
@@ -1910,11 +1919,24 @@ components:
           - $ref: '#/components/schemas/PeakOut'
             description: Largest |angular velocity|, rad/s.
           - type: 'null'
+        c7_deg:
+          $ref: '#/components/schemas/PeakOut'
+          description: |-
+            The C7 angle farthest from its initial value, degrees (signed:
+            the angle itself), and its time. The linkage has no joint limits
+            or end stops (linear springs): a severe load carries
+            the angles past any physiological range, where the motion is no
+            longer a neck's, so read this before the metrics.
         linear_acceleration:
           oneOf:
           - $ref: '#/components/schemas/PeakOut'
             description: Largest resultant linear acceleration, m/s².
           - type: 'null'
+        oc_deg:
+          $ref: '#/components/schemas/PeakOut'
+          description: |-
+            The OC angle farthest from its initial value, degrees, and its
+            time (as `c7_deg`).
     PlaneSpec:
       type: object
       description: Plane contact.
@@ -2353,7 +2375,9 @@ components:
           description: OC angle, degrees.
         peaks:
           $ref: '#/components/schemas/PeaksOut'
-          description: Peaks (the same as in `metrics`).
+          description: |-
+            Peaks: the kinematic ones (as in `metrics`) and the joints'
+            largest excursions.
         settings:
           $ref: '#/components/schemas/SimulationSettings'
           description: Resolved settings.

@@ -396,3 +396,39 @@ fn fig4b_fra_predicts_the_simulated_peak() {
     );
     assert!(r > 0.9, "r = {r}");
 }
+
+/// `peaks.c7_deg` and `peaks.oc_deg` are the samples of `c7_deg` and
+/// `oc_deg` farthest from the initial posture: a few degrees under the
+/// laboratory load, and past 180° at C7 under the paper's severe Fig. 5d
+/// load (subject 1 relaxed, 3000 N over 25 ms), which the linkage, having
+/// no joint limits, follows past any neck's range.
+#[tokio::test]
+async fn peaks_give_the_joint_excursions() {
+    let app = app();
+    let severe = json!({"joints": {"subject": 1},
+        "initial": {"c7_deg": 5, "oc_deg": -3},
+        "force": {"type": "half_sine", "peak": 3000, "duration": 0.025},
+        "duration": 0.3, "sample_rate": 1000});
+    let mut worst = Vec::new();
+    for body in [lab(), severe] {
+        let r = post(&app, "/v1/simulations", &body).await;
+        assert_eq!(r.status, 200, "{}", r.text());
+        let v = r.json();
+        for key in ["c7_deg", "oc_deg"] {
+            let angle: Vec<f64> = v[key].as_array().unwrap().iter().map(f).collect();
+            let i = (0..angle.len())
+                .max_by(|&a, &b| {
+                    (angle[a] - angle[0])
+                        .abs()
+                        .total_cmp(&(angle[b] - angle[0]).abs())
+                })
+                .unwrap();
+            let p = &v["peaks"][key];
+            assert_eq!(f(&p["value"]), angle[i], "{key}");
+            assert_eq!(f(&p["time"]), f(&v["t"][i]), "{key}");
+            worst.push(angle[i].abs());
+        }
+    }
+    assert!(worst[0] > 1.0 && worst[0] < 30.0, "lab C7 {worst:?}");
+    assert!(worst[2] > 180.0, "severe C7 {worst:?}");
+}

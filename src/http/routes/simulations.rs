@@ -373,7 +373,8 @@ pub struct SimulationResponse {
     pub linear_acceleration: Vec<[f64; 2]>,
     /// Applied force `[fx, fy]`, world frame, N.
     pub force: Vec<[f64; 2]>,
-    /// Peaks (the same as in `metrics`).
+    /// Peaks: the kinematic ones (as in `metrics`) and the joints'
+    /// largest excursions.
     pub peaks: PeaksOut,
     /// Injury metrics.
     pub metrics: MetricsOut,
@@ -390,6 +391,32 @@ pub struct PeaksOut {
     pub angular_acceleration: Option<PeakOut>,
     /// Largest resultant linear acceleration, m/s².
     pub linear_acceleration: Option<PeakOut>,
+    /// The C7 angle farthest from its initial value, degrees (signed:
+    /// the angle itself), and its time. The linkage has no joint limits
+    /// or end stops (linear springs): a severe load carries
+    /// the angles past any physiological range, where the motion is no
+    /// longer a neck's, so read this before the metrics.
+    pub c7_deg: PeakOut,
+    /// The OC angle farthest from its initial value, degrees, and its
+    /// time (as `c7_deg`).
+    pub oc_deg: PeakOut,
+}
+
+/// The sample of `angle` (rad) farthest from its first, in degrees, and
+/// its time (the first sample when nothing moves).
+fn excursion(t: &[f64], angle: &[f64]) -> PeakOut {
+    let start = angle.first().copied().unwrap_or(0.0);
+    let (mut best, mut far) = (0, -1.0);
+    for (i, a) in angle.iter().enumerate() {
+        let d = (a - start).abs();
+        if d > far {
+            (best, far) = (i, d);
+        }
+    }
+    PeakOut {
+        value: angle.get(best).map_or(0.0, |a| a.to_degrees()),
+        time: t.get(best).copied().unwrap_or(0.0),
+    }
 }
 
 struct Prepared {
@@ -537,6 +564,12 @@ fn sim_error(e: SimError, limits: &crate::config::Limits) -> ApiError {
 }
 
 /// Simulate an impact.
+///
+/// The linkage has no joint limits or end stops (linear springs): a
+/// severe load carries the angles past any physiological range, where
+/// the motion is no longer a neck's (subject 1 relaxed under the paper's
+/// 3000 N / 25 ms half-sine passes 180° at C7). `peaks.c7_deg` and
+/// `peaks.oc_deg` give the largest excursions.
 #[utoipa::path(post, path = "/v1/simulations", tag = "simulation",
     request_body = SimulationRequest,
     params(SimulationQuery),
@@ -646,6 +679,8 @@ fn encode(tr: ImpactTrace, settings: SimulationSettings, format: Format) -> ApiR
                 angular_velocity: metrics.peak_angular_velocity,
                 angular_acceleration: metrics.peak_angular_acceleration,
                 linear_acceleration: metrics.peak_linear_acceleration,
+                c7_deg: excursion(&tr.t, &tr.theta),
+                oc_deg: excursion(&tr.t, &tr.phi),
             };
             encoding::json(&SimulationResponse {
                 c7_deg: tr.theta.iter().map(|v| v.to_degrees()).collect(),
