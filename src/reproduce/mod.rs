@@ -172,6 +172,9 @@ pub struct Fig5Trace {
     /// Reduction of the first peak of α (the largest α while the force
     /// rises, `t ≤ duration/2`), %.
     pub reduction_first_peak: f64,
+    /// Largest |C7 angle| of the relaxed subject within the plotted
+    /// window, deg: the linkage has no joint limits.
+    pub relaxed_max_c7_deg: f64,
 }
 
 /// Fig. 6: the woodpecker map.
@@ -772,6 +775,7 @@ fn fig5_trace(
                 abs_max(&tensed.angular_velocity),
             ),
             reduction_first_peak: reduction(first(relaxed), first(tensed)),
+            relaxed_max_c7_deg: abs_max(&relaxed.theta).to_degrees(),
         },
         Figure { file, svg },
     ))
