@@ -691,6 +691,9 @@ fn fig5ab(
     ))
 }
 
+/// How long Figs. 5c–e follow the response after the pulse, s.
+pub(crate) const FIG5_TAIL: f64 = 0.150;
+
 fn fig5_trace(
     peak: f64,
     duration: f64,
@@ -706,7 +709,7 @@ fn fig5_trace(
                 s.relaxed.lerp(&s.tensed, a),
                 HeadPoint::COM,
                 half_sine(peak, duration),
-                duration + 0.150,
+                duration + FIG5_TAIL,
                 10_000.0,
             )
         })

@@ -3,7 +3,7 @@
 
 use std::fmt::Write;
 
-use super::{DURATIONS_MS, Fig5ab, Numbers};
+use super::{DURATIONS_MS, FIG5_TAIL, Fig5ab, Numbers};
 
 /// `(min, max)` of `v[k]` over the durations in `[from, to]` ms.
 pub fn range_over(v: &[f64], from: f64, to: f64) -> (f64, f64) {
@@ -87,8 +87,8 @@ MuJoCo/SciPy oracle). The woodpecker preset uses the paper's Table III.
 | Fig. 5b: 50 N·s, 10–40 ms, peak angular velocity reduced by | 10–20 % | {b_short} | Holds within a few points. |
 | Fig. 5b: 50 N·s, > 100 ms, peak angular velocity reduced by | nearly 30 % | {b_long} | Lower than the paper's, with the same trend (larger for longer impacts). The paper gives neither the point of application nor the window over which Fig. 5's peaks are taken; here the impulse acts at the head CoM, upright, and peaks are taken to 150 ms after the pulse. |
 | Fig. 5c: subject 1, 150 N / 65 ms, kinematics reduced by | 15 % | α {c_a}, ω {c_v} | The paper does not say which kinematic peak it quotes. |
-| Fig. 5d: subject 1, 3000 N / 25 ms, angular acceleration reduced by | 3 % | {d_a} | Near 25 ms the activation effect on α changes sign here (see above), so the model's value is small and of either sign. The relaxed subject's C7 angle reaches {d_c7:.0}° within the plotted 175 ms: the linkage has no joint limits, so the later motion is not a neck's (the peaks of α come during the pulse). |
-| Fig. 5e: subject 1, 500 N / 150 ms, first peak of α reduced by | > 30 % | {e_f} (largest α while the force rises) | Lower than the paper's. The paper does not define its \"first peak\"; here it is the largest α before the force peak (the trace has a single positive peak). Posture and point of application as in Fig. 5a/b. The relaxed subject's C7 angle reaches {e_c7:.0}° within the plotted 300 ms, beyond a neck's range (no joint limits, as in Fig. 5d). |
+| Fig. 5d: subject 1, 3000 N / 25 ms, angular acceleration reduced by | 3 % | {d_a} | Near 25 ms the activation effect on α changes sign here (see above), so the model's value is small and of either sign. The relaxed subject's C7 angle reaches {d_c7:.0}° within the plotted {d_win:.0} ms: the linkage has no joint limits, so the later motion is not a neck's (the peaks of α come during the pulse). |
+| Fig. 5e: subject 1, 500 N / 150 ms, first peak of α reduced by | > 30 % | {e_f} (largest α while the force rises) | Lower than the paper's. The paper does not define its \"first peak\"; here it is the largest α before the force peak (the trace has a single positive peak). Posture and point of application as in Fig. 5a/b. The relaxed subject's C7 angle reaches {e_c7:.0}° within the plotted {e_win:.0} ms, beyond a neck's range (no joint limits, as in Fig. 5d). |
 | Fig. 4b: slope of simulated peak on FRA · 150 N | 1.15 | {slope:.2} (r = {r:.3}, {pts} points) | Correlated as the paper says. The slope depends on the face points, posture and subject, none given in the paper (here: 12 points along the face, upright, subject 2 relaxed), and on the skull geometry. |
 | Fig. 7: woodpecker FRA/FLA within ±20° of nominal | ≤ 1.84 rad/m | ≤ {wmax:.2} rad/m | The beak geometry and the nominal posture's split between the joints are assumed (README: the 79° is read as beak-to-trunk, C7 30°). |
 | Fig. 7: human FRA/FLA over the joint limits | up to 12.27 rad/m | up to {hmax:.2} rad/m | The skull surface is not published; the face here is built from landmark coordinates without nose and lips, and the joint limits are C7 ±50°, OC ±10°. |
@@ -115,6 +115,8 @@ MuJoCo/SciPy oracle). The woodpecker preset uses the paper's Table III.
         d_a = pct(d.reduction_acceleration),
         d_c7 = d.relaxed_max_c7_deg,
         e_c7 = e.relaxed_max_c7_deg,
+        d_win = (d.duration + FIG5_TAIL) * 1e3,
+        e_win = (e.duration + FIG5_TAIL) * 1e3,
         e_f = pct(e.reduction_first_peak),
         slope = n.fig4b.slope,
         r = n.fig4b.r,
