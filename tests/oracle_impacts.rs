@@ -102,15 +102,20 @@ fn compare(limit: f64, name: &str, what: &str, ours: &[f64], theirs: &[f64]) -> 
     rel
 }
 
-#[test]
-fn impact_traces_match_mujoco_scipy() {
+/// The fixture file's scenarios.
+fn scenarios() -> Vec<Value> {
     let text = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/tests/fixtures/impacts.json"
     ))
     .unwrap();
     let fx: Value = serde_json::from_str(&text).unwrap();
-    let scenarios = fx["scenarios"].as_array().unwrap();
+    fx["scenarios"].as_array().unwrap().clone()
+}
+
+#[test]
+fn impact_traces_match_mujoco_scipy() {
+    let scenarios = &scenarios();
     assert!(scenarios.len() >= 8);
     // The default engine (DOP853) through `simulate`, and the crate's
     // DOPRI5 that can be swapped in, each against the oracle.
@@ -217,15 +222,12 @@ fn compare_all(scenarios: &[Value], limit: f64, run: impl Fn(&ImpactSpec) -> Imp
 /// printed.
 #[test]
 fn loosest_rtol_meeting_1e6_on_the_lab_impact() {
-    let fx: Value = serde_json::from_str(include_str!("fixtures/impacts.json")).unwrap();
-    let s = fx["scenarios"]
-        .as_array()
-        .unwrap()
+    let all = scenarios();
+    let s = all
         .iter()
         .find(|s| s["name"] == "lab_tensed")
         .expect("lab_tensed scenario");
     let w_ref = vecf(&s["angular_velocity"]);
-    let peak = w_ref.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     // The benchmark's impact is this scenario (same trace at 2 kHz).
     let fixture = simulate(&spec(s), &|| false).unwrap();
     let bench = simulate(&headneck::testkit::lab_impact(2000.0), &|| false).unwrap();
@@ -245,12 +247,13 @@ fn loosest_rtol_meeting_1e6_on_the_lab_impact() {
             ..sp.setup.tolerances
         };
         let tr = simulate(&sp, &|| false).unwrap();
-        let err = tr
-            .angular_velocity
-            .iter()
-            .zip(&w_ref)
-            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
-            / peak;
+        let err = compare(
+            f64::INFINITY,
+            "lab_tensed",
+            "angular velocity",
+            &tr.angular_velocity,
+            &w_ref,
+        );
         println!(
             "rtol {rtol:e}: error {err:.3e} of peak, {} steps, {} evaluations",
             tr.stats.steps, tr.stats.evaluations
