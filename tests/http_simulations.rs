@@ -266,13 +266,9 @@ async fn simulation_bad_inputs_name_the_field() {
         ("force", json!("half_sine"), r#"{"type": "half_sine""#),
     ];
     for (key, value, hint) in shapes {
-        let r = post(&app, "/v1/simulations", &with(json!({ key: value }))).await;
-        r.assert_problem(422, Some(&format!("/{key}")));
-        let msg = r.json()["errors"][0]["message"]
-            .as_str()
-            .unwrap()
-            .to_string();
-        assert!(msg.contains(hint), "/{key}: {msg}");
+        post(&app, "/v1/simulations", &with(json!({ key: value })))
+            .await
+            .assert_problem_says(&format!("/{key}"), hint);
     }
     // The integrator's step bound also answers 422, never a hang.
     let app = app_with(Limits {

@@ -318,13 +318,9 @@ async fn sweep_bad_inputs_name_the_field() {
         ),
     ];
     for (body, field, hint) in shapes {
-        let r = post(&app, "/v1/sweeps", &body).await;
-        r.assert_problem(422, Some(field));
-        let msg = r.json()["errors"][0]["message"]
-            .as_str()
-            .unwrap()
-            .to_string();
-        assert!(msg.contains(hint), "{field}: {msg}");
+        post(&app, "/v1/sweeps", &body)
+            .await
+            .assert_problem_says(field, hint);
     }
 }
 

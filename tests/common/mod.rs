@@ -69,6 +69,20 @@ impl Reply {
 
     /// Assert this is a problem+json with `status` naming `field` among its
     /// errors (or, for `field == None`, any problem).
+    /// [`Self::assert_problem`] with a 422 naming `field`, whose message
+    /// for that field contains `hint`.
+    pub fn assert_problem_says(&self, field: &str, hint: &str) {
+        let p = self.assert_problem(422, Some(field));
+        let msg = p["errors"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .find(|e| e["field"] == field)
+            .and_then(|e| e["message"].as_str())
+            .unwrap_or_default();
+        assert!(msg.contains(hint), "{field}: {msg:?} lacks {hint:?}");
+    }
+
     pub fn assert_problem(&self, status: u16, field: Option<&str>) -> Value {
         assert_eq!(self.status.as_u16(), status, "body: {}", self.text());
         assert_eq!(
