@@ -1978,19 +1978,19 @@ components:
           - number
           - 'null'
           format: double
-          description: Polar radius from the head CoM, m (≥ 0).
+          description: Polar radius from the head CoM, m, in [0, 10].
         x:
           type:
           - number
           - 'null'
           format: double
-          description: Head-frame anterior coordinate, m.
+          description: Head-frame anterior coordinate, m, within ±10.
         y:
           type:
           - number
           - 'null'
           format: double
-          description: Head-frame superior coordinate (along OC → CoM), m.
+          description: Head-frame superior coordinate (along OC → CoM), m, within ±10.
       additionalProperties: false
     PresetName:
       type: string
@@ -2211,11 +2211,12 @@ components:
           items:
             type: number
             format: double
-        description: Vertices `[x, y]`, head frame, m.
+        description: Vertices `[x, y]`, head frame, m, each coordinate within ±10.
       description: |-
         A head profile: the name of a built-in one (`human_face`,
         `woodpecker_beak`) or a polyline `[[x, y], ...]` in the head frame, m
-        (at least 2 vertices, at most 10 000, not all coincident). A helmet
+        (at least 2 vertices, at most 10 000, not all coincident, each
+        coordinate within ±10 m). A helmet
         shell or facemask outline goes here.
     RangeSpec:
       type: object

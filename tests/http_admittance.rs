@@ -276,6 +276,18 @@ async fn bad_inputs_are_problems_naming_the_field() {
             Some("/cases/0/point/rho"),
         ),
         (
+            "point in millimetres",
+            json!({"cases": [{"configuration": {"c7_deg": 0, "oc_deg": 0}, "point": {"x": 93, "y": -116}}]}),
+            422,
+            Some("/cases/0/point/x"),
+        ),
+        (
+            "radius past overflow",
+            json!({"cases": [{"configuration": {"c7_deg": 0, "oc_deg": 0}, "point": {"rho": 1e308, "gamma_deg": 30}}]}),
+            422,
+            Some("/cases/0/point/rho"),
+        ),
+        (
             "short direction",
             json!({"cases": [{"configuration": {"c7_deg": 0, "oc_deg": 0}, "point": {"landmark": "com"}, "direction": [1]}]}),
             422,
@@ -294,6 +306,45 @@ async fn bad_inputs_are_problems_naming_the_field() {
         let r = post(&app, "/v1/admittance", &body).await;
         eprintln!("{name}: {}", r.text());
         r.assert_problem(status, field);
+    }
+    // A point's bound says what it is and why, and the value echoed stays
+    // short (Rust prints 1e308 in full: 309 digits).
+    let r = post(
+        &app,
+        "/v1/admittance",
+        &json!({"cases": [{"configuration": {"c7_deg": 0, "oc_deg": 0}, "point": {"x": 1e308, "y": 0}}]}),
+    )
+    .await;
+    r.assert_problem_says(
+        "/cases/0/point/x",
+        "±10 m of the head CoM (got 1e308): coordinates are metres",
+    );
+    // Every echoed number stays short, however large or small.
+    for (body, field, shown) in [
+        (
+            json!({"model": {"head_mass": -1e300}, "cases": [case()]}),
+            "/model/head_mass",
+            "(got -1e300)",
+        ),
+        (
+            json!({"model": {"gravity": -1e-300}, "cases": [case()]}),
+            "/model/gravity",
+            "(got -1e-300)",
+        ),
+        (
+            json!({"cases": [{"configuration": {"c7_deg": 1e300, "oc_deg": 0}, "point": {"landmark": "com"}}]}),
+            "/cases/0/configuration/c7_deg",
+            "(got 1e300)",
+        ),
+        (
+            json!({"cases": [{"configuration": {"c7_deg": 0, "oc_deg": 0}, "point": {"x": 0.093, "y": -116}}]}),
+            "/cases/0/point/y",
+            "(got -116)",
+        ),
+    ] {
+        let r = post(&app, "/v1/admittance", &body).await;
+        r.assert_problem_says(field, shown);
+        assert!(r.text().len() < 600, "{}", r.text());
     }
     // Errors in several cases are all reported, each with its own pointer.
     let r = post(&app, "/v1/admittance", &json!({"cases": [case(),

@@ -232,6 +232,18 @@ async fn sweep_bad_inputs_name_the_field() {
             "/contact/profile/1",
         ),
         (
+            "profile in millimetres",
+            json!({"c7_deg": ok_range, "oc_deg": ok_range, "contact": {"plane": {"normal": [-1, 0]}, "profile": [[93.0, -116.0], [88.0, -86.0]]}}),
+            "",
+            "/contact/profile",
+        ),
+        (
+            "point beyond 10 m",
+            json!({"c7_deg": ok_range, "oc_deg": ok_range, "contact": {"point": {"x": 1e308, "y": 0}}}),
+            "",
+            "/contact/point/x",
+        ),
+        (
             "unknown profile",
             json!({"c7_deg": ok_range, "oc_deg": ok_range, "contact": {"plane": {"normal": [-1, 0]}, "profile": "elephant"}}),
             "",

@@ -59,6 +59,25 @@ impl Issues {
         }
     }
 
+    /// A head-point coordinate or radius, m: finite and within
+    /// ±[`MAX_POINT_COORDINATE`](crate::model::MAX_POINT_COORDINATE).
+    pub fn coordinate(&mut self, field: &str, v: f64) -> Option<f64> {
+        let v = self.finite(field, v)?;
+        let max = crate::model::MAX_POINT_COORDINATE;
+        if v.abs() <= max {
+            Some(v)
+        } else {
+            self.push(
+                field,
+                format!(
+                    "must be within ±{max} m of the head CoM (got {}): coordinates are metres",
+                    crate::model::shown(v)
+                ),
+            );
+            None
+        }
+    }
+
     /// An angle in degrees within [-180, 180], returned in radians.
     pub fn angle_deg(&mut self, field: &str, deg: f64) -> Option<f64> {
         let v = self.finite(field, deg)?;
@@ -67,7 +86,10 @@ impl Issues {
         } else {
             self.push(
                 field,
-                format!("must be within [-180, 180] degrees (got {v})"),
+                format!(
+                    "must be within [-180, 180] degrees (got {})",
+                    crate::model::shown(v)
+                ),
             );
             None
         }
@@ -265,13 +287,13 @@ pub fn resolve_point(
     expecting = r#"a point object: {"x", "y"}, {"rho", "gamma_deg"} or {"landmark": "com"}"#
 )]
 pub struct PointSpec {
-    /// Head-frame anterior coordinate, m.
+    /// Head-frame anterior coordinate, m, within ±10.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub x: Option<f64>,
-    /// Head-frame superior coordinate (along OC → CoM), m.
+    /// Head-frame superior coordinate (along OC → CoM), m, within ±10.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub y: Option<f64>,
-    /// Polar radius from the head CoM, m (≥ 0).
+    /// Polar radius from the head CoM, m, in [0, 10].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rho: Option<f64>,
     /// Polar angle, degrees in [-180, 180]: `γ = atan2(−x, y)`.
@@ -308,8 +330,8 @@ impl PointSpec {
                     issues.push(format!("{base}/{missing}"), "missing: give both x and y");
                     return None;
                 };
-                let x = issues.finite(&format!("{base}/x"), x);
-                let y = issues.finite(&format!("{base}/y"), y);
+                let x = issues.coordinate(&format!("{base}/x"), x);
+                let y = issues.coordinate(&format!("{base}/y"), y);
                 Some(HeadPoint { x: x?, y: y? })
             }
             (false, true, false) => {
@@ -325,11 +347,11 @@ impl PointSpec {
                     );
                     return None;
                 };
-                let r = issues.finite(&format!("{base}/rho"), rho);
+                let r = issues.coordinate(&format!("{base}/rho"), rho);
                 if r.is_some_and(|r| r < 0.0) {
                     issues.push(
                         format!("{base}/rho"),
-                        format!("must not be negative (got {rho})"),
+                        format!("must not be negative (got {})", crate::model::shown(rho)),
                     );
                     return None;
                 }
@@ -486,14 +508,15 @@ impl JointsSpec {
 
 /// A head profile: the name of a built-in one (`human_face`,
 /// `woodpecker_beak`) or a polyline `[[x, y], ...]` in the head frame, m
-/// (at least 2 vertices, at most 10 000, not all coincident). A helmet
+/// (at least 2 vertices, at most 10 000, not all coincident, each
+/// coordinate within ±10 m). A helmet
 /// shell or facemask outline goes here.
 #[derive(Debug, Clone, Serialize, ToSchema)]
 #[serde(untagged)]
 pub enum ProfileSpec {
     /// A built-in profile's name.
     Named(String),
-    /// Vertices `[x, y]`, head frame, m.
+    /// Vertices `[x, y]`, head frame, m, each coordinate within ±10.
     Polyline(Vec<[f64; 2]>),
 }
 

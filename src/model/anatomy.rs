@@ -2,6 +2,7 @@
 //! gravity, with the paper's presets (Tables I and III).
 
 use super::ModelError;
+use super::shown;
 
 /// How the torso (the base of the lower neck link) may move.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -146,14 +147,14 @@ impl Anatomy {
             if !v.is_finite() {
                 errors.push((field, "must be a finite number".to_string()));
             } else if v <= 0.0 {
-                errors.push((field, format!("must be positive (got {v})")));
+                errors.push((field, format!("must be positive (got {})", shown(v))));
             }
         }
         for (field, v) in non_negative {
             if !v.is_finite() {
                 errors.push((field, "must be a finite number".to_string()));
             } else if v < 0.0 {
-                errors.push((field, format!("must not be negative (got {v})")));
+                errors.push((field, format!("must not be negative (got {})", shown(v))));
             }
         }
         if errors.is_empty() {

@@ -1,6 +1,7 @@
 //! Passive joint spring-dampers and the subjects of paper Table II.
 
 use super::ModelError;
+use super::shown;
 
 /// Torsional spring-damper parameters of the two joints.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -29,7 +30,7 @@ impl JointParams {
             if !v.is_finite() {
                 errors.push((field, "must be a finite number".to_string()));
             } else if v < 0.0 {
-                errors.push((field, format!("must not be negative (got {v})")));
+                errors.push((field, format!("must not be negative (got {})", shown(v))));
             }
         }
         if errors.is_empty() {
@@ -74,7 +75,7 @@ impl Subject {
         if !(0.0..=1.0).contains(&activation) {
             return Err(ModelError::InvalidParameters(vec![(
                 "activation",
-                format!("must be within [0, 1] (got {activation})"),
+                format!("must be within [0, 1] (got {})", shown(activation)),
             )]));
         }
         Ok(self.relaxed.lerp(&self.tensed, activation))

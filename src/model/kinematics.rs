@@ -43,6 +43,14 @@ impl Configuration {
     }
 }
 
+/// Largest magnitude of a head point's coordinate (and polar radius)
+/// accepted from a user, m. The human head spans ≈ 0.2 m and the neck
+/// links 0.18 m (paper Table I), so ±10 m holds any point on a head, a
+/// helmet or a face mask with room to spare, while refusing a coordinate
+/// sent in millimetres (the chin at 93 for 0.093) and one whose square
+/// overflows `f64` in the admittance (|x| beyond ≈ 1e154 answered nulls).
+pub const MAX_POINT_COORDINATE: f64 = 10.0;
+
 /// A point fixed on the head, in the head frame: origin at the head CoM,
 /// `y` along OC → CoM, `x` anterior (MODEL.md §1). Metres.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

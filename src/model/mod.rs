@@ -14,7 +14,9 @@ pub use admittance::{
 };
 pub use anatomy::{Anatomy, AnatomyParams, Preset, STANDARD_GRAVITY, Torso};
 pub use joints::{JointParams, SUBJECTS, Subject};
-pub use kinematics::{ANGULAR_JACOBIAN, Configuration, Direction, HeadPoint, Pose};
+pub use kinematics::{
+    ANGULAR_JACOBIAN, Configuration, Direction, HeadPoint, MAX_POINT_COORDINATE, Pose,
+};
 pub use profile::{
     BuiltinProfile, Landmark, MAX_PROFILE_VERTICES, Profile, WOODPECKER_NOMINAL_DEG, landmarks,
 };
@@ -35,5 +37,40 @@ impl ModelError {
     /// One invalid field.
     pub fn invalid(field: &'static str, message: impl Into<String>) -> ModelError {
         ModelError::InvalidParameters(vec![(field, message.into())])
+    }
+}
+
+/// A number for a message: plain decimals where they are short, scientific
+/// notation otherwise. Rust's `{}` prints an `f64` in full decimals, so a
+/// request's `1e300` would come back as 301 digits and a step size that
+/// collapsed at `t = 1.5e-94` s with 93 zeros.
+pub fn shown(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-6..1e9).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::shown;
+
+    #[test]
+    fn numbers_in_messages_stay_short() {
+        for (v, s) in [
+            (0.0, "0"),
+            (0.05, "0.05"),
+            (-116.0, "-116"),
+            (93.0, "93"),
+            (1e-6, "0.000001"),
+            (123_456_789.0, "123456789"),
+            (1e9, "1e9"),
+            (-1e300, "-1e300"),
+            (1.4949526321425898e-94, "1.4949526321425898e-94"),
+            (f64::INFINITY, "inf"),
+        ] {
+            assert_eq!(shown(v), s);
+        }
     }
 }

@@ -4,7 +4,7 @@
 
 use nalgebra::Vector2;
 
-use super::{Anatomy, Direction, HeadPoint, ModelError, Pose, Preset};
+use super::{Anatomy, Direction, HeadPoint, MAX_POINT_COORDINATE, ModelError, Pose, Preset, shown};
 
 /// Head CoM relative to the tragion (ear canal) in Frankfort-plane axes,
 /// m: about 1 cm anterior and 3 cm superior. Beier et al. (1980), "Center
@@ -197,6 +197,21 @@ impl Profile {
             return Err(ModelError::invalid(
                 "profile",
                 format!("vertex {i} is not finite"),
+            ));
+        }
+        let far = |c: f64| c.abs() > MAX_POINT_COORDINATE;
+        if let Some((i, v)) = vertices
+            .iter()
+            .enumerate()
+            .find(|(_, v)| far(v.x) || far(v.y))
+        {
+            return Err(ModelError::invalid(
+                "profile",
+                format!(
+                    "vertex {i} ({}, {}) lies beyond ±{MAX_POINT_COORDINATE} m of the head CoM: coordinates are metres",
+                    shown(v.x),
+                    shown(v.y)
+                ),
             ));
         }
         let p = Profile { vertices };

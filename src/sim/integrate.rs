@@ -142,7 +142,7 @@ pub enum IntegrateError {
     #[error("the integration needed more than {0} steps")]
     TooManySteps(usize),
     /// The step size collapsed or the state became non-finite.
-    #[error("the integration failed at t = {t} s: {reason}")]
+    #[error("the integration failed at t = {} s: {reason}", crate::model::shown(*t))]
     Failed {
         /// Time, s.
         t: f64,

@@ -297,6 +297,10 @@ def build_corpus(job_id):
     add(op, "c7_deg 1e308 (out of [-180,180])", "POST", p, JSON, with_value(ADM_T, "1e308"), {422})
     add(op, "lower_link_length 1e308", "POST", p, JSON,
         j({**ADM_OK, "model": {"lower_link_length": 1e308}}), {422})
+    add(op, "point x 1e308 (answered nulls in a 200 before the ±10 m bound)", "POST", p, JSON,
+        b'{"cases":[{"configuration":{"c7_deg":0,"oc_deg":0},"point":{"x":1e308,"y":0}}]}', {422})
+    add(op, "point in millimetres", "POST", p, JSON,
+        b'{"cases":[{"configuration":{"c7_deg":0,"oc_deg":0},"point":{"x":93,"y":-116}}]}', {422})
     add(op, "c7_deg \"NaN\" string", "POST", p, JSON, with_value(ADM_T, '"NaN"'), {422})
     add(op, "c7_deg \"Infinity\" string", "POST", p, JSON, with_value(ADM_T, '"Infinity"'), {422})
     add(op, "c7_deg bare NaN token", "POST", p, JSON, with_value(ADM_T, "NaN"), {400})
@@ -386,6 +390,7 @@ def build_corpus(job_id):
     add(op, "profile with one vertex", "POST", p, JSON, prof(profile=[[0, 0]]), {422})
     add(op, "profile all coincident", "POST", p, JSON, prof(profile=[[0.1, 0.1]] * 5), {422})
     add(op, "profile unknown name", "POST", p, JSON, prof(profile="no_such_profile"), {422})
+    add(op, "profile vertex 1e308", "POST", p, JSON, prof(profile=[[0, 0], [1e308, 0]]), {422})
     add(op, "profile vertex with 3 coordinates", "POST", p, JSON, prof(profile=[[0, 0, 0], [1, 1, 1]]), {422})
     add(op, "profile 10001 vertices", "POST", p, JSON,
         prof(samples=None, profile=[[0.001 * i, 0.0] for i in range(10001)]), {422})

@@ -184,7 +184,11 @@ pub fn prepare(req: &FitRequest, max_samples: usize) -> ApiResult<(FitProblem, F
                 } else if lo > hi {
                     issues.push(
                         format!("/bounds/{name}"),
-                        format!("lower bound {lo} exceeds upper bound {hi}"),
+                        format!(
+                            "lower bound {} exceeds upper bound {}",
+                            crate::model::shown(lo),
+                            crate::model::shown(hi)
+                        ),
                     );
                 } else {
                     for i in idx {

@@ -556,7 +556,8 @@ fn sim_error(e: SimError, limits: &crate::config::Limits) -> ApiError {
         SimError::Integrate(IntegrateError::Failed { t, reason }) => ApiError::invalid_field(
             "/force",
             format!(
-                "the integration failed at t = {t} s ({reason}): the load drives the model out of its valid range"
+                "the integration failed at t = {} s ({reason}): the load drives the model out of its valid range",
+                crate::model::shown(t)
             ),
         ),
         SimError::Singular => ApiError::invalid_field("/model", e.to_string()),
