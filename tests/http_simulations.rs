@@ -270,6 +270,19 @@ async fn simulation_bad_inputs_name_the_field() {
             .await
             .assert_problem_says(&format!("/{key}"), hint);
     }
+    // A load or a parameter that overflows the state: the integrator's
+    // failure is a 422 at /force that says when, in short notation, and
+    // that a joint or model value may be the cause.
+    for patch in [
+        json!({"force": {"type": "half_sine", "peak": 1e300, "duration": 0.07}}),
+        json!({"joints": {"k_c7": 1e300, "k_oc": 30, "b_c7": 3, "b_oc": 3}}),
+        json!({"model": {"gravity": 1e300}}),
+    ] {
+        let r = post(&app, "/v1/simulations", &with(patch)).await;
+        r.assert_problem_says("/force", "the integration failed at t = ");
+        r.assert_problem_says("/force", "or a /joints or /model value is extreme");
+        assert!(r.text().len() < 800, "{}", r.text());
+    }
     // The integrator's step bound also answers 422, never a hang.
     let app = app_with(Limits {
         max_integrator_steps: 20,

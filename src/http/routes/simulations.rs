@@ -556,7 +556,7 @@ fn sim_error(e: SimError, limits: &crate::config::Limits) -> ApiError {
         SimError::Integrate(IntegrateError::Failed { t, reason }) => ApiError::invalid_field(
             "/force",
             format!(
-                "the integration failed at t = {} s ({reason}): the load drives the model out of its valid range",
+                "the integration failed at t = {} s ({reason}): the load drives the model out of its valid range, or a /joints or /model value is extreme enough to overflow",
                 crate::model::shown(t)
             ),
         ),
