@@ -132,7 +132,7 @@ paths:
       summary: Submit a fit; answers 202 with the job and its `Location`.
       operationId: submit
       requestBody:
-        description: JSON, or `multipart/form-data` with one part named `trial` per CSV file (columns `t,force_x,force_y,angular_velocity`; the force columns become a trace force) and an optional part `settings` holding the JSON fields other than `trials`.
+        description: JSON, or `multipart/form-data` with one part named `trial` per CSV file (columns `t,force_x,force_y,angular_velocity`, separated by commas, tabs or semicolons as the header row is, numbers with a decimal point; the force columns become a trace force) and an optional part `settings` holding the JSON fields other than `trials`.
         content:
           application/json:
             schema:
@@ -400,7 +400,7 @@ paths:
       summary: Injury metrics of measured kinematics.
       operationId: kinematics_metrics
       requestBody:
-        description: 'JSON, or `text/csv` with a header row naming the columns: `t` and any of `angular_velocity`, `angular_acceleration`, `linear_acceleration_x` + `linear_acceleration_y` or `linear_acceleration`; one row per sample.'
+        description: 'JSON, or `text/csv` with a header row naming the columns: `t` and any of `angular_velocity`, `angular_acceleration`, `linear_acceleration_x` + `linear_acceleration_y` or `linear_acceleration`; one row per sample. Separated by commas, tabs or semicolons (taken from the header row); numbers with a decimal point.'
         content:
           application/json:
             schema:

@@ -180,6 +180,26 @@ async fn multipart_trials_as_csv() {
     })
     .await;
     assert_eq!(done["status"], "succeeded", "{done}");
+    // The same trial tab-separated is taken alike (same seed: same fit).
+    let req = axum::http::Request::post("/v1/fits")
+        .header(
+            "content-type",
+            format!("multipart/form-data; boundary={boundary}"),
+        )
+        .body(axum::body::Body::from(
+            body.replace(&csv, &csv.replace(',', "\t")),
+        ))
+        .unwrap();
+    let r = send(&app, req).await;
+    assert_eq!(r.status, 202, "{}", r.text());
+    let id = r.json()["id"].as_str().unwrap().to_string();
+    let tabbed = wait_for(&app, &id, |j| {
+        j["status"] == "succeeded" || j["status"] == "failed"
+    })
+    .await;
+    for k in ["joints", "cost", "evaluations", "vaf"] {
+        assert_eq!(tabbed["result"][k], done["result"][k], "{k}: {tabbed}");
+    }
     // A CSV without the required columns, and one with a bad cell.
     for (bad, field) in [
         (
@@ -187,6 +207,13 @@ async fn multipart_trials_as_csv() {
             "/trials/0/force_x",
         ),
         (body.replacen("\n0.002,", "\n0.002x,", 1), "/trials/0/t/1"),
+        (
+            body.replace(
+                &csv,
+                &csv.replace(',', ";").replacen("\n0.002;", "\n0,002;", 1),
+            ),
+            "/trials/0/t/1",
+        ),
     ] {
         let req = axum::http::Request::post("/v1/fits")
             .header(

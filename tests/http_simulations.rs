@@ -339,6 +339,26 @@ async fn kinematics_metrics_json_and_csv() {
     let c = send(&app, req).await;
     assert_eq!(c.status, 200, "{}", c.text());
     assert_eq!(c.json(), all);
+    // Tab- and semicolon-separated tables (lab software, spreadsheets in
+    // many locales) are read by the separator of their header row.
+    for sep in ["\t", ";"] {
+        let req = axum::http::Request::post("/v1/kinematics/metrics")
+            .header("content-type", "text/csv")
+            .body(axum::body::Body::from(csv.replace(',', sep)))
+            .unwrap();
+        let c = send(&app, req).await;
+        assert_eq!(c.status, 200, "{sep:?}: {}", c.text());
+        assert_eq!(c.json(), all, "{sep:?}");
+    }
+    // A decimal comma is refused with the fix, not misread.
+    let semicolons = csv.replace(',', ";").replacen("\n0.0001;", "\n0,0001;", 1);
+    let req = axum::http::Request::post("/v1/kinematics/metrics")
+        .header("content-type", "text/csv")
+        .body(axum::body::Body::from(semicolons))
+        .unwrap();
+    send(&app, req)
+        .await
+        .assert_problem_says("/t/1", "decimal comma; write a decimal point (`0.0001`)");
     // A bad cell names its column and row.
     let bad = csv.replacen("\n0.0001,", "\n0.0001x,", 1);
     let req = axum::http::Request::post("/v1/kinematics/metrics")

@@ -3,6 +3,7 @@
 //! run anything heavier than microseconds on the blocking pool.
 
 pub mod access;
+pub mod csv_upload;
 pub mod encoding;
 pub mod error;
 pub mod extract;

@@ -329,9 +329,7 @@ pub fn run_job(
 /// Parse one trial CSV (`t,force_x,force_y,angular_velocity`).
 fn trial_csv(i: usize, bytes: &[u8]) -> ApiResult<FitTrialSpec> {
     let base = format!("/trials/{i}");
-    let mut rdr = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .from_reader(bytes);
+    let mut rdr = crate::http::csv_upload::reader(bytes);
     let headers = rdr
         .headers()
         .map_err(|e| ApiError::malformed(format!("trial {i} CSV header: {e}")))?
@@ -354,18 +352,11 @@ fn trial_csv(i: usize, bytes: &[u8]) -> ApiResult<FitTrialSpec> {
         let rec =
             rec.map_err(|e| ApiError::malformed(format!("trial {i} CSV row {}: {e}", row + 2)))?;
         for k in 0..4 {
-            let s = rec.get(idx[k]).unwrap_or("");
-            let v = s
-                .parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| {
+            let v = crate::http::csv_upload::number(rec.get(idx[k]).unwrap_or(""), row + 2)
+                .map_err(|m| {
                     ApiError::invalid_field(
                         format!("{base}/{}/{row}", need[k]),
-                        format!(
-                            "trial {i} CSV row {}: `{s}` is not a finite number",
-                            row + 2
-                        ),
+                        format!("trial {i} {m}"),
                     )
                 })?;
             cols[k].push(v);
@@ -460,7 +451,7 @@ async fn read_request(state: &AppState, req: Request) -> ApiResult<FitRequest> {
 /// Submit a fit; answers 202 with the job and its `Location`.
 #[utoipa::path(post, path = "/v1/fits", tag = "jobs",
     request_body(
-        description = "JSON, or `multipart/form-data` with one part named `trial` per CSV file (columns `t,force_x,force_y,angular_velocity`; the force columns become a trace force) and an optional part `settings` holding the JSON fields other than `trials`.",
+        description = "JSON, or `multipart/form-data` with one part named `trial` per CSV file (columns `t,force_x,force_y,angular_velocity`, separated by commas, tabs or semicolons as the header row is, numbers with a decimal point; the force columns become a trace force) and an optional part `settings` holding the JSON fields other than `trials`.",
         content((FitRequest = "application/json"), (String = "multipart/form-data"))
     ),
     responses(

@@ -803,9 +803,7 @@ fn metrics_of(req: &KinematicsRequest, max_samples: usize) -> ApiResult<MetricsO
 
 /// Parse the CSV form: a header row naming the columns, one row per sample.
 fn parse_csv(bytes: &[u8]) -> ApiResult<KinematicsRequest> {
-    let mut rdr = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .from_reader(bytes);
+    let mut rdr = crate::http::csv_upload::reader(bytes);
     let headers = rdr
         .headers()
         .map_err(|e| ApiError::malformed(format!("CSV header: {e}")))?
@@ -836,16 +834,8 @@ fn parse_csv(bytes: &[u8]) -> ApiResult<KinematicsRequest> {
     for (row, rec) in rdr.records().enumerate() {
         let rec = rec.map_err(|e| ApiError::malformed(format!("CSV row {}: {e}", row + 2)))?;
         let cell = |k: usize, name: &str| -> ApiResult<f64> {
-            let s = rec.get(k).unwrap_or("");
-            s.parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| {
-                    ApiError::invalid_field(
-                        format!("/{name}/{row}"),
-                        format!("CSV row {}: `{s}` is not a finite number", row + 2),
-                    )
-                })
+            crate::http::csv_upload::number(rec.get(k).unwrap_or(""), row + 2)
+                .map_err(|m| ApiError::invalid_field(format!("/{name}/{row}"), m))
         };
         t.push(cell(it, "t")?);
         for (c, (name, k)) in cols.iter().enumerate() {
@@ -890,7 +880,7 @@ fn parse_csv(bytes: &[u8]) -> ApiResult<KinematicsRequest> {
 /// Injury metrics of measured kinematics.
 #[utoipa::path(post, path = "/v1/kinematics/metrics", tag = "simulation",
     request_body(
-        description = "JSON, or `text/csv` with a header row naming the columns: `t` and any of `angular_velocity`, `angular_acceleration`, `linear_acceleration_x` + `linear_acceleration_y` or `linear_acceleration`; one row per sample.",
+        description = "JSON, or `text/csv` with a header row naming the columns: `t` and any of `angular_velocity`, `angular_acceleration`, `linear_acceleration_x` + `linear_acceleration_y` or `linear_acceleration`; one row per sample. Separated by commas, tabs or semicolons (taken from the header row); numbers with a decimal point.",
         content(
             (KinematicsRequest = "application/json"),
             (String = "text/csv"),
