@@ -936,7 +936,8 @@ components:
             format: double
           description: |-
             Per duration: mean over subjects of each subject's relaxed → tensed
-            reduction of the |ω| peak, % (positive: activation lowered it);
+            (activation 0 → 1, whatever `levels` holds) reduction of the |ω|
+            peak, % (positive: activation lowered it);
             `null` where a relaxed peak is zero (an impulse too small to move
             the head in floating point), so the ratio is undefined.
         simulations:

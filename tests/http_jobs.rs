@@ -165,64 +165,56 @@ async fn multipart_trials_as_csv() {
         "--{boundary}\r\nContent-Disposition: form-data; name=\"trial\"; filename=\"a.csv\"\r\nContent-Type: text/csv\r\n\r\n{csv}\r\n\
          --{boundary}\r\nContent-Disposition: form-data; name=\"settings\"\r\nContent-Type: application/json\r\n\r\n{{\"seed\": 5, \"options\": {{\"population\": 8, \"generations\": 2}}}}\r\n--{boundary}--\r\n"
     );
-    let req = axum::http::Request::post("/v1/fits")
-        .header(
-            "content-type",
-            format!("multipart/form-data; boundary={boundary}"),
-        )
-        .body(axum::body::Body::from(body.clone()))
-        .unwrap();
-    let r = send(&app, req).await;
-    assert_eq!(r.status, 202, "{}", r.text());
-    let id = r.json()["id"].as_str().unwrap().to_string();
-    let done = wait_for(&app, &id, |j| {
-        j["status"] == "succeeded" || j["status"] == "failed"
-    })
-    .await;
+    let upload = |body: String| {
+        axum::http::Request::post("/v1/fits")
+            .header(
+                "content-type",
+                format!("multipart/form-data; boundary={boundary}"),
+            )
+            .body(axum::body::Body::from(body))
+            .unwrap()
+    };
+    let fit = async |body: String| {
+        let r = send(&app, upload(body)).await;
+        assert_eq!(r.status, 202, "{}", r.text());
+        let id = r.json()["id"].as_str().unwrap().to_string();
+        wait_for(&app, &id, |j| {
+            j["status"] == "succeeded" || j["status"] == "failed"
+        })
+        .await
+    };
+    let done = fit(body.clone()).await;
     assert_eq!(done["status"], "succeeded", "{done}");
     // The same trial tab-separated is taken alike (same seed: same fit).
-    let req = axum::http::Request::post("/v1/fits")
-        .header(
-            "content-type",
-            format!("multipart/form-data; boundary={boundary}"),
-        )
-        .body(axum::body::Body::from(
-            body.replace(&csv, &csv.replace(',', "\t")),
-        ))
-        .unwrap();
-    let r = send(&app, req).await;
-    assert_eq!(r.status, 202, "{}", r.text());
-    let id = r.json()["id"].as_str().unwrap().to_string();
-    let tabbed = wait_for(&app, &id, |j| {
-        j["status"] == "succeeded" || j["status"] == "failed"
-    })
-    .await;
+    let tabbed = fit(body.replace(&csv, &csv.replace(',', "\t"))).await;
     for k in ["joints", "cost", "evaluations", "vaf"] {
         assert_eq!(tabbed["result"][k], done["result"][k], "{k}: {tabbed}");
     }
-    // A CSV without the required columns, and one with a bad cell.
-    for (bad, field) in [
+    // A CSV without the required columns, one with a bad cell, and one
+    // with a decimal comma.
+    for (bad, field, says) in [
         (
             body.replace("t,force_x,force_y,angular_velocity", "t,fx,fy,w"),
             "/trials/0/force_x",
+            "lacks the `force_x` column",
         ),
-        (body.replacen("\n0.002,", "\n0.002x,", 1), "/trials/0/t/1"),
+        (
+            body.replacen("\n0.002,", "\n0.002x,", 1),
+            "/trials/0/t/1",
+            "`0.002x` is not a finite number",
+        ),
         (
             body.replace(
                 &csv,
                 &csv.replace(',', ";").replacen("\n0.002;", "\n0,002;", 1),
             ),
             "/trials/0/t/1",
+            "decimal comma; write a decimal point (`0.002`)",
         ),
     ] {
-        let req = axum::http::Request::post("/v1/fits")
-            .header(
-                "content-type",
-                format!("multipart/form-data; boundary={boundary}"),
-            )
-            .body(axum::body::Body::from(bad))
-            .unwrap();
-        send(&app, req).await.assert_problem(422, Some(field));
+        send(&app, upload(bad))
+            .await
+            .assert_problem_says(field, says);
     }
 }
 

@@ -29,7 +29,9 @@ pub enum ModelError {
     InvalidParameters(Vec<(&'static str, String)>),
     /// The mass matrix is not positive definite (numerically degenerate
     /// anatomy, e.g. masses spanning more than ~16 orders of magnitude).
-    #[error("the mass matrix is not positive definite for this anatomy")]
+    #[error(
+        "the mass matrix is not positive definite for this anatomy: the model's masses, lengths or inertias are degenerate or large enough to overflow"
+    )]
     Singular,
 }
 

@@ -137,7 +137,9 @@ pub enum SimError {
     #[error(transparent)]
     Integrate(#[from] IntegrateError),
     /// The mass matrix is not positive definite somewhere along the path.
-    #[error("the mass matrix is not positive definite")]
+    #[error(
+        "the mass matrix is not positive definite: the model's masses, lengths or inertias are degenerate or large enough to overflow"
+    )]
     Singular,
 }
 

@@ -119,7 +119,9 @@ pub struct SweepSummary {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SweepError {
     /// The mass matrix was not positive definite in some cell.
-    #[error("the mass matrix is not positive definite at C7 {c7_deg}°, OC {oc_deg}°")]
+    #[error(
+        "the mass matrix is not positive definite at C7 {c7_deg}°, OC {oc_deg}°: the model's masses, lengths or inertias are degenerate or large enough to overflow"
+    )]
     Singular {
         /// Where.
         c7_deg: f64,

@@ -72,7 +72,8 @@ pub struct ActivationResponse {
     /// `[level][duration]`: the same for |α|, rad/s².
     pub peak_angular_acceleration: Vec<Vec<f64>>,
     /// Per duration: mean over subjects of each subject's relaxed → tensed
-    /// reduction of the |ω| peak, % (positive: activation lowered it);
+    /// (activation 0 → 1, whatever `levels` holds) reduction of the |ω|
+    /// peak, % (positive: activation lowered it);
     /// `null` where a relaxed peak is zero (an impulse too small to move
     /// the head in floating point), so the ratio is undefined.
     pub reduction_velocity: Vec<Option<f64>>,
