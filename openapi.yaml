@@ -1371,7 +1371,10 @@ components:
           - number
           - 'null'
           format: double
-          description: Pulse start, s (default 0).
+          description: |-
+            Pulse start, s (default 0); before the last sample (of the
+            simulation, or of a fit trial's measurement), else the load would
+            never act and the request is refused.
         t:
           type:
           - array
@@ -1379,7 +1382,9 @@ components:
           items:
             type: number
             format: double
-          description: Trace sample times, s, strictly increasing, ≥ 0.
+          description: |-
+            Trace sample times, s, strictly increasing, ≥ 0, the first before
+            the last sample (as `start`).
         type:
           $ref: '#/components/schemas/ForceType'
           description: Force type.

@@ -228,7 +228,11 @@ async fn fit_bad_inputs_name_the_field() {
     backwards["trials"][0]["measured"]["t"][3] = json!(0.0);
     let mut bounds = good.clone();
     bounds["bounds"] = json!({"k": [10, 1]});
+    // A load starting after the 0.3 s measurement (60 ms sent as 60).
+    let mut late = good.clone();
+    late["trials"][1]["force"]["start"] = json!(60);
     for (body, field) in [
+        (late, "/trials/1/force/start"),
         (json!({"trials": []}), "/trials"),
         (mismatched, "/trials/0/measured/angular_velocity"),
         (backwards, "/trials/0/measured/t/3"),

@@ -255,6 +255,26 @@ async fn simulation_bad_inputs_name_the_field() {
         eprintln!("{name}: {}", r.text());
         r.assert_problem(422, Some(field));
     }
+    // A load that starts after the window would never act (a start in
+    // milliseconds, say): refused, not answered with a still head.
+    for (patch, field) in [
+        (
+            json!({"force": {"type": "half_sine", "peak": 180, "duration": 0.07, "start": 5}}),
+            "/force/start",
+        ),
+        (
+            json!({"force": {"type": "impulse", "impulse": 3, "duration": 0.01, "start": 0.3}}),
+            "/force/start",
+        ),
+        (
+            json!({"direction": null, "force": {"type": "trace", "t": [0.4, 0.5], "fx": [-100, -100], "fy": [0, 0]}}),
+            "/force/t/0",
+        ),
+    ] {
+        post(&app, "/v1/simulations", &with(patch))
+            .await
+            .assert_problem_says(field, "it would never act on the head (times are seconds)");
+    }
     // A name where an object is expected (`"model": "human"`, the
     // likeliest slip from curl) is answered with the object's shape, not
     // serde's bare "expected a JSON object".

@@ -410,6 +410,8 @@ def build_corpus(job_id):
     add(op, "sample_rate 2**70", "POST", p, JSON, sim(sample_rate=2 ** 70), {422})
     add(op, "duration 1e308", "POST", p, JSON, sim(duration=1e308), {422})
     add(op, "duration -1", "POST", p, JSON, sim(duration=-1), {422})
+    add(op, "pulse start 5 (ms sent as s: after the window)", "POST", p, JSON,
+        sim(force={"type": "half_sine", "peak": 180, "duration": 0.07, "start": 5}), {422})
     add(op, "duration \"0.3\" string", "POST", p, JSON, sim(duration="0.3"), {422})
     add(op, "duration bare Infinity", "POST", p, JSON,
         b'{"joints":{"subject":2},"force":{"type":"impulse","impulse":1,"duration":0.01},"duration":Infinity}', {400})

@@ -167,6 +167,10 @@ pub fn prepare(req: &FitRequest, max_samples: usize) -> ApiResult<(FitProblem, F
             );
             ok = false;
         }
+        if let (Some(f), true) = (&force, ok) {
+            let end = m.t[n - 1];
+            super::simulations::check_load_acts(f, &format!("{base}/force"), end, &mut issues);
+        }
         if let (Some(force), true) = (force, ok) {
             trials.push(Trial {
                 force,

@@ -72,10 +72,13 @@ pub struct ForceSpec {
     /// Pulse duration, s (half_sine, impulse).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub duration: Option<f64>,
-    /// Pulse start, s (default 0).
+    /// Pulse start, s (default 0); before the last sample (of the
+    /// simulation, or of a fit trial's measurement), else the load would
+    /// never act and the request is refused.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub start: Option<f64>,
-    /// Trace sample times, s, strictly increasing, ≥ 0.
+    /// Trace sample times, s, strictly increasing, ≥ 0, the first before
+    /// the last sample (as `start`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub t: Option<Vec<f64>>,
     /// Trace `F_x`, N, world frame.
@@ -424,6 +427,27 @@ struct Prepared {
     settings: SimulationSettings,
 }
 
+/// Refuse a load that begins at or after `end` (the last time simulated
+/// or measured, s): it would never act, and the answer would be a still
+/// head. Likeliest cause, a start in milliseconds.
+pub(crate) fn check_load_acts(force: &ForceProfile, base: &str, end: f64, issues: &mut Issues) {
+    let (start, _) = force.span();
+    if start >= end {
+        let field = match force {
+            ForceProfile::Trace { .. } => format!("{base}/t/0"),
+            ForceProfile::HalfSine { .. } => format!("{base}/start"),
+        };
+        issues.push(
+            field,
+            format!(
+                "the load starts at {} s, at or after the last time of the {} s window: it would never act on the head (times are seconds)",
+                crate::model::shown(start),
+                crate::model::shown(end)
+            ),
+        );
+    }
+}
+
 fn prepare(req: &SimulationRequest, limits: &crate::config::Limits) -> ApiResult<Prepared> {
     let mut issues = Issues::default();
     let model = resolve_model(&req.model, &mut issues);
@@ -449,6 +473,9 @@ fn prepare(req: &SimulationRequest, limits: &crate::config::Limits) -> ApiResult
         issues.push("/duration", "must be a positive finite time in s");
     } else if rate.is_finite() && rate > 0.0 {
         let n = sample_count(req.duration, rate);
+        if let Some(f) = &force {
+            check_load_acts(f, "/force", (n - 1.0) / rate, &mut issues);
+        }
         if n > limits.max_samples as f64 {
             issues.push(
                 "/duration",
