@@ -2108,7 +2108,7 @@ components:
         arc_length:
           type: number
           format: double
-          description: Arc length from the first vertex, m.
+          description: Arc length along the profile from its first vertex, m.
         fla:
           type: number
           format: double

@@ -4,6 +4,7 @@ mod common;
 
 use common::{app, app_with, post, post_raw, send};
 use headneck::config::Limits;
+use headneck::model::BuiltinProfile;
 use serde_json::{Value, json};
 
 fn f(v: &Value) -> f64 {
@@ -355,6 +356,23 @@ async fn profile_admittance_finds_the_minimum_and_encodes() {
     assert!(f(&pts[0]["fra"]) > 0.0 && f(&pts[49]["fra"]) < 0.0);
     assert!(k > 0 && k < 49);
     assert!((f(&pts[0]["arc_length"])).abs() < 1e-15);
+    // Samples equally spaced along the arc: their arc lengths are k·L/49
+    // along the polyline (not sums of chords between samples, which cut
+    // its corners), and one sample is the midpoint at L/2.
+    let face = BuiltinProfile::HumanFace.profile();
+    let total = face.length();
+    for (k, p) in pts.iter().enumerate() {
+        let want = total * k as f64 / 49.0;
+        assert!((f(&p["arc_length"]) - want).abs() < 1e-15, "{k}: {p}");
+    }
+    let one = post(
+        &app,
+        "/v1/profile-admittance",
+        &json!({"configuration": {"c7_deg": 5, "oc_deg": -5}, "samples": 1}),
+    )
+    .await
+    .json();
+    assert_eq!(f(&one["points"][0]["arc_length"]), 0.5 * total);
     // Default sampling: the profile's vertices.
     let r = post(
         &app,

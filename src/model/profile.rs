@@ -250,10 +250,36 @@ impl Profile {
             .sum()
     }
 
-    /// `n ≥ 2` points equally spaced along the arc length, both ends
-    /// included (`n = 1`: the arc-length midpoint).
-    pub fn resample(&self, n: usize) -> Vec<HeadPoint> {
+    /// Arc lengths from the first vertex of [`resample`](Self::resample)'s
+    /// `n` points, m: `i · L / (n − 1)` (`n = 1`: `L / 2`).
+    pub fn sample_arcs(&self, n: usize) -> Vec<f64> {
         let total = self.length();
+        (0..n)
+            .map(|i| {
+                if n == 1 {
+                    0.5 * total
+                } else {
+                    total * i as f64 / (n - 1) as f64
+                }
+            })
+            .collect()
+    }
+
+    /// Arc lengths of the vertices from the first, m.
+    pub fn vertex_arcs(&self) -> Vec<f64> {
+        let mut s = 0.0;
+        std::iter::once(0.0)
+            .chain(self.vertices.windows(2).map(|w| {
+                s += (w[1].x - w[0].x).hypot(w[1].y - w[0].y);
+                s
+            }))
+            .collect()
+    }
+
+    /// `n ≥ 2` points equally spaced along the arc length, both ends
+    /// included (`n = 1`: the arc-length midpoint), at
+    /// [`sample_arcs`](Self::sample_arcs).
+    pub fn resample(&self, n: usize) -> Vec<HeadPoint> {
         let seg: Vec<f64> = self
             .vertices
             .windows(2)
@@ -262,12 +288,7 @@ impl Profile {
         let mut out = Vec::with_capacity(n);
         let mut k = 0;
         let mut start = 0.0;
-        for i in 0..n {
-            let s = if n == 1 {
-                0.5 * total
-            } else {
-                total * i as f64 / (n - 1) as f64
-            };
+        for s in self.sample_arcs(n) {
             while k + 1 < seg.len() && start + seg[k] < s {
                 start += seg[k];
                 k += 1;
@@ -424,6 +445,9 @@ mod tests {
         assert_eq!(s[3], HeadPoint { x: 1.0, y: 2.0 });
         assert!((s[2].y - 1.0).abs() < 1e-15);
         assert_eq!(p.resample(1)[0], HeadPoint { x: 1.0, y: 0.5 });
+        assert_eq!(p.sample_arcs(4), vec![0.0, 1.0, 2.0, 3.0]);
+        assert_eq!(p.sample_arcs(1), vec![1.5]);
+        assert_eq!(p.vertex_arcs(), vec![0.0, 1.0, 3.0]);
     }
 
     #[test]

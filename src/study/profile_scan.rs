@@ -35,16 +35,14 @@ pub fn scan(
     u: &Direction,
     samples: Option<usize>,
 ) -> Result<Scan, ModelError> {
-    let pts: Vec<HeadPoint> = match samples {
-        Some(n) => profile.resample(n),
-        None => profile.vertices().to_vec(),
+    // Arc lengths along the profile itself: summing chords between the
+    // samples would cut its corners (and gave 0 for a single sample).
+    let (pts, arcs): (Vec<HeadPoint>, Vec<f64>) = match samples {
+        Some(n) => (profile.resample(n), profile.sample_arcs(n)),
+        None => (profile.vertices().to_vec(), profile.vertex_arcs()),
     };
     let mut points = Vec::with_capacity(pts.len());
-    let mut s = 0.0;
-    for (i, p) in pts.iter().enumerate() {
-        if i > 0 {
-            s += (p.x - pts[i - 1].x).hypot(p.y - pts[i - 1].y);
-        }
+    for (p, s) in pts.iter().zip(arcs) {
         points.push(ScanPoint {
             head: *p,
             arc_length: s,

@@ -64,7 +64,7 @@ pub struct ProfilePointOut {
     pub head: [f64; 2],
     /// World position, m (C7 at the origin).
     pub world: [f64; 2],
-    /// Arc length from the first vertex, m.
+    /// Arc length along the profile from its first vertex, m.
     pub arc_length: f64,
     /// FRA, rad/s² per N (signed; positive tips the head backward).
     pub fra: f64,
