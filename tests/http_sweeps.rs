@@ -335,6 +335,19 @@ async fn sweep_bad_inputs_name_the_field() {
             .await
             .assert_problem_says(field, hint);
     }
+    // A profile vertex beyond the bound is refused in the words a point
+    // gets (one check, `model::check_coordinate`), naming the vertex and
+    // its coordinate.
+    post(
+        &app,
+        "/v1/sweeps",
+        &json!({"c7_deg": ok_range, "oc_deg": ok_range, "contact": {"plane": {"normal": [-1, 0]}, "profile": [[0.09, -0.1], [0.08, -86.0]]}}),
+    )
+    .await
+    .assert_problem_says(
+        "/contact/profile",
+        "vertex 1 y must be within ±10 m of the head CoM (got -86): coordinates are metres",
+    );
 }
 
 #[tokio::test]

@@ -63,18 +63,12 @@ impl Issues {
     /// ±[`MAX_POINT_COORDINATE`](crate::model::MAX_POINT_COORDINATE).
     pub fn coordinate(&mut self, field: &str, v: f64) -> Option<f64> {
         let v = self.finite(field, v)?;
-        let max = crate::model::MAX_POINT_COORDINATE;
-        if v.abs() <= max {
-            Some(v)
-        } else {
-            self.push(
-                field,
-                format!(
-                    "must be within ±{max} m of the head CoM (got {}): coordinates are metres",
-                    crate::model::shown(v)
-                ),
-            );
-            None
+        match crate::model::check_coordinate(v) {
+            Ok(()) => Some(v),
+            Err(why) => {
+                self.push(field, why);
+                None
+            }
         }
     }
 

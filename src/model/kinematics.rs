@@ -51,6 +51,20 @@ impl Configuration {
 /// overflows `f64` in the admittance (|x| beyond ≈ 1e154 answered nulls).
 pub const MAX_POINT_COORDINATE: f64 = 10.0;
 
+/// Check one head-point coordinate or polar radius (m) against
+/// [`MAX_POINT_COORDINATE`]: the reason it is refused, in the words the
+/// API answers with, for a point's field or a profile vertex alike.
+pub fn check_coordinate(c: f64) -> Result<(), String> {
+    if c.abs() <= MAX_POINT_COORDINATE {
+        Ok(())
+    } else {
+        Err(format!(
+            "must be within ±{MAX_POINT_COORDINATE} m of the head CoM (got {}): coordinates are metres",
+            super::shown(c)
+        ))
+    }
+}
+
 /// A point fixed on the head, in the head frame: origin at the head CoM,
 /// `y` along OC → CoM, `x` anterior (MODEL.md §1). Metres.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

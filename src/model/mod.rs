@@ -16,6 +16,7 @@ pub use anatomy::{Anatomy, AnatomyParams, Preset, STANDARD_GRAVITY, Torso};
 pub use joints::{JointParams, SUBJECTS, Subject};
 pub use kinematics::{
     ANGULAR_JACOBIAN, Configuration, Direction, HeadPoint, MAX_POINT_COORDINATE, Pose,
+    check_coordinate,
 };
 pub use profile::{
     BuiltinProfile, Landmark, MAX_PROFILE_VERTICES, Profile, WOODPECKER_NOMINAL_DEG, landmarks,

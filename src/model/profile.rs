@@ -4,7 +4,7 @@
 
 use nalgebra::Vector2;
 
-use super::{Anatomy, Direction, HeadPoint, MAX_POINT_COORDINATE, ModelError, Pose, Preset, shown};
+use super::{Anatomy, Direction, HeadPoint, ModelError, Pose, Preset, check_coordinate};
 
 /// Head CoM relative to the tragion (ear canal) in Frankfort-plane axes,
 /// m: about 1 cm anterior and 3 cm superior. Beier et al. (1980), "Center
@@ -199,20 +199,15 @@ impl Profile {
                 format!("vertex {i} is not finite"),
             ));
         }
-        let far = |c: f64| c.abs() > MAX_POINT_COORDINATE;
-        if let Some((i, v)) = vertices
-            .iter()
-            .enumerate()
-            .find(|(_, v)| far(v.x) || far(v.y))
-        {
-            return Err(ModelError::invalid(
-                "profile",
-                format!(
-                    "vertex {i} ({}, {}) lies beyond ±{MAX_POINT_COORDINATE} m of the head CoM: coordinates are metres",
-                    shown(v.x),
-                    shown(v.y)
-                ),
-            ));
+        for (i, v) in vertices.iter().enumerate() {
+            for (axis, c) in [("x", v.x), ("y", v.y)] {
+                if let Err(why) = check_coordinate(c) {
+                    return Err(ModelError::invalid(
+                        "profile",
+                        format!("vertex {i} {axis} {why}"),
+                    ));
+                }
+            }
         }
         let p = Profile { vertices };
         let len = p.length();
@@ -244,10 +239,17 @@ impl Profile {
 
     /// Total arc length, m.
     pub fn length(&self) -> f64 {
+        self.segments().sum()
+    }
+
+    /// Lengths of the segments between consecutive vertices, m, in order:
+    /// [`length`](Self::length), [`vertex_arcs`](Self::vertex_arcs) and
+    /// [`resample`](Self::resample) all sum these, so they agree to the
+    /// bit.
+    fn segments(&self) -> impl Iterator<Item = f64> + '_ {
         self.vertices
             .windows(2)
             .map(|w| (w[1].x - w[0].x).hypot(w[1].y - w[0].y))
-            .sum()
     }
 
     /// Arc lengths from the first vertex of [`resample`](Self::resample)'s
@@ -269,8 +271,8 @@ impl Profile {
     pub fn vertex_arcs(&self) -> Vec<f64> {
         let mut s = 0.0;
         std::iter::once(0.0)
-            .chain(self.vertices.windows(2).map(|w| {
-                s += (w[1].x - w[0].x).hypot(w[1].y - w[0].y);
+            .chain(self.segments().map(|d| {
+                s += d;
                 s
             }))
             .collect()
@@ -280,11 +282,7 @@ impl Profile {
     /// included (`n = 1`: the arc-length midpoint), at
     /// [`sample_arcs`](Self::sample_arcs).
     pub fn resample(&self, n: usize) -> Vec<HeadPoint> {
-        let seg: Vec<f64> = self
-            .vertices
-            .windows(2)
-            .map(|w| (w[1].x - w[0].x).hypot(w[1].y - w[0].y))
-            .collect();
+        let seg: Vec<f64> = self.segments().collect();
         let mut out = Vec::with_capacity(n);
         let mut k = 0;
         let mut start = 0.0;

@@ -279,6 +279,30 @@ impl ForceProfile {
             ForceProfile::Trace { t, .. } => (t[0], t[t.len() - 1]),
         }
     }
+
+    /// Whether the load starts before `end`, the last time of the window
+    /// it is applied over (s). A load starting at or after it would
+    /// never act on the head: usually a time sent in milliseconds (a
+    /// start of 5 for 0.005 s). The error names the start's field
+    /// (`start`, or a trace's first time `t/0`).
+    pub fn acts_before(&self, end: f64) -> Result<(), ForceError> {
+        let (start, _) = self.span();
+        if start < end {
+            return Ok(());
+        }
+        let field = match self {
+            ForceProfile::Trace { .. } => "t/0",
+            ForceProfile::HalfSine { .. } => "start",
+        };
+        Err(err(
+            field,
+            format!(
+                "the load starts at {} s, at or after the last time of the {} s window: it would never act on the head (times are seconds)",
+                crate::model::shown(start),
+                crate::model::shown(end)
+            ),
+        ))
+    }
 }
 
 /// The load at each of `times` (s, non-decreasing), appended to `out` as
@@ -339,6 +363,30 @@ impl Kernel for Samples<'_> {
 mod tests {
     use super::*;
     use crate::sim::isa::Isa;
+
+    /// A load acts when it starts strictly before the window's last
+    /// time; at or after it, the error names the start's field.
+    #[test]
+    fn a_load_acts_only_if_it_starts_inside_the_window() {
+        let pulse =
+            |start| ForceProfile::half_sine(150.0, 0.01, start, Direction::BACKWARD).unwrap();
+        assert_eq!(pulse(0.0).acts_before(0.3), Ok(()));
+        assert_eq!(pulse(0.2999).acts_before(0.3), Ok(()));
+        for start in [0.3, 5.0] {
+            let e = pulse(start).acts_before(0.3).unwrap_err();
+            assert_eq!(e.field, "start");
+            assert!(e.message.contains("(times are seconds)"), "{}", e.message);
+            assert!(
+                e.message.contains(&format!("starts at {start} s")),
+                "{}",
+                e.message
+            );
+        }
+        let trace =
+            |t0| ForceProfile::trace(vec![t0, t0 + 1.0], vec![1.0, 0.0], vec![0.0, 0.0]).unwrap();
+        assert_eq!(trace(0.0).acts_before(0.1), Ok(()));
+        assert_eq!(trace(0.1).acts_before(0.1).unwrap_err().field, "t/0");
+    }
 
     /// [`Samples`] gives [`ForceProfile::at`]'s values to the bit on every
     /// instruction set the processor has: before, at the ends of, inside

@@ -427,24 +427,12 @@ struct Prepared {
     settings: SimulationSettings,
 }
 
-/// Refuse a load that begins at or after `end` (the last time simulated
-/// or measured, s): it would never act, and the answer would be a still
-/// head. Likeliest cause, a start in milliseconds.
+/// Refuse a load that never acts before `end` (the last time simulated
+/// or measured, s; [`ForceProfile::acts_before`]), at its field under
+/// `base`.
 pub(crate) fn check_load_acts(force: &ForceProfile, base: &str, end: f64, issues: &mut Issues) {
-    let (start, _) = force.span();
-    if start >= end {
-        let field = match force {
-            ForceProfile::Trace { .. } => format!("{base}/t/0"),
-            ForceProfile::HalfSine { .. } => format!("{base}/start"),
-        };
-        issues.push(
-            field,
-            format!(
-                "the load starts at {} s, at or after the last time of the {} s window: it would never act on the head (times are seconds)",
-                crate::model::shown(start),
-                crate::model::shown(end)
-            ),
-        );
+    if let Err(e) = force.acts_before(end) {
+        issues.push(format!("{base}/{}", e.field), e.message);
     }
 }
 
