@@ -1603,7 +1603,12 @@ components:
           items:
             type: number
             format: double
-          description: Sample times, s, strictly increasing.
+          description: |-
+            Sample times, s, strictly increasing. With an angular or linear
+            acceleration, on average at most 15 ms apart (HIC15's window; head
+            impacts are sampled at 10 kHz): coarser times, or times in
+            milliseconds, are refused, as HIC and DAMAGE would read near 0 or
+            wrong.
       additionalProperties: false
     LandmarkInfo:
       type: object
@@ -2311,7 +2316,11 @@ components:
           format: double
           description: |-
             Output samples per second, Hz (default 10 000): samples at
-            `i / sample_rate`, `i = 0 … round(duration · sample_rate)`.
+            `i / sample_rate`, `i = 0 … round(duration · sample_rate)`. Peaks
+            and metrics are read from these samples, so a coarse rate misses
+            a short blow's peaks (at 100 Hz, a 10 ms pulse's HIC15 reads about
+            1/100 of its value): keep 10 kHz, NHTSA's rate for head
+            accelerations, when they matter.
         tolerances:
           oneOf:
           - $ref: '#/components/schemas/TolerancesSpec'

@@ -406,6 +406,65 @@ async fn kinematics_metrics_json_and_csv() {
             .await
             .assert_problem(422, Some(field));
     }
+    // A bad item is the one error: the series it cut short is not also
+    // reported as too short.
+    let r = post(
+        &app,
+        "/v1/kinematics/metrics",
+        &json!({"t": [0.0, 0.001, 0.002], "linear_acceleration": [1, "x", 3]}),
+    )
+    .await;
+    r.assert_problem(422, Some("/linear_acceleration/1"));
+    assert_eq!(
+        r.json()["errors"].as_array().unwrap().len(),
+        1,
+        "{}",
+        r.text()
+    );
+    // Times in milliseconds (the same 10 kHz series, 0.1 apart) would
+    // read HIC15 = 0 (no two samples in a 15 ms window) and a wrong
+    // DAMAGE: refused at `/t` with the reason, for either acceleration,
+    // as JSON or CSV. An angular velocity alone (BrIC, a peak) needs no
+    // impact-rate sampling and is answered.
+    let ms: Vec<f64> = t.iter().map(|x| x * 1e3).collect();
+    for body in [
+        json!({"t": ms, "linear_acceleration": lin}),
+        json!({"t": ms, "angular_acceleration": a}),
+    ] {
+        post(&app, "/v1/kinematics/metrics", &body)
+            .await
+            .assert_problem_says(
+                "/t",
+                "samples are 0.1 s apart on average, wider than HIC15's 15 ms window",
+            );
+    }
+    let mut ms_csv = String::from("t,angular_acceleration\n");
+    for i in 0..t.len() {
+        ms_csv.push_str(&format!("{},{}\n", ms[i], a[i]));
+    }
+    let req = axum::http::Request::post("/v1/kinematics/metrics")
+        .header("content-type", "text/csv")
+        .body(axum::body::Body::from(ms_csv))
+        .unwrap();
+    send(&app, req)
+        .await
+        .assert_problem_says("/t", "a series in milliseconds reads 1000 times slow");
+    let r = post(
+        &app,
+        "/v1/kinematics/metrics",
+        &json!({"t": ms, "angular_velocity": w}),
+    )
+    .await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    assert_eq!(r.json()["bric"], all["bric"]);
+    // At the bound (15 ms apart on average) the metrics are computed.
+    let r = post(
+        &app,
+        "/v1/kinematics/metrics",
+        &json!({"t": [0.0, 0.015, 0.03], "linear_acceleration": [0, 300, 0]}),
+    )
+    .await;
+    assert_eq!(r.status, 200, "{}", r.text());
 }
 
 /// Paper Fig. 4b: for 10 ms, 150 N half-sines along the face, the

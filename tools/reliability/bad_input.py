@@ -485,6 +485,8 @@ def build_corpus(job_id):
     add(op, "JSON linear_acceleration [[1,2,3]]", "POST", p, JSON,
         b'{"t":[0,0.01],"linear_acceleration":[[1,2,3],[1,2,3]]}', {422})
     add(op, "JSON length mismatch", "POST", p, JSON, b'{"t":[0,0.01,0.02],"angular_velocity":[1,2]}', {422})
+    add(op, "JSON times in milliseconds with an acceleration", "POST", p, JSON,
+        b'{"t":[0,0.1,0.2,0.3],"linear_acceleration":[0,300,600,0]}', {422})
     add(op, "JSON t: 8M zeros", "POST", p, JSON, [b'{"t":', zeros_8m, b"}"], {422})
     add(op, "JSON unknown field", "POST", p, JSON, b'{"t":[0,0.01],"omega":[1,2]}', {422})
     add(op, "JSON 10000 nested arrays", "POST", p, JSON, b'{"t":' + nested_arrays + b"}", {400, 422})

@@ -226,7 +226,11 @@ pub struct SimulationRequest {
     /// Simulated time, s (> 0).
     pub duration: f64,
     /// Output samples per second, Hz (default 10 000): samples at
-    /// `i / sample_rate`, `i = 0 … round(duration · sample_rate)`.
+    /// `i / sample_rate`, `i = 0 … round(duration · sample_rate)`. Peaks
+    /// and metrics are read from these samples, so a coarse rate misses
+    /// a short blow's peaks (at 100 Hz, a 10 ms pulse's HIC15 reads about
+    /// 1/100 of its value): keep 10 kHz, NHTSA's rate for head
+    /// accelerations, when they matter.
     pub sample_rate: Option<f64>,
     /// Hold the initial posture against gravity with a constant preload
     /// `−G(q₀)` (default true; false lets gravity act from t = 0).
@@ -719,7 +723,11 @@ fn encode(tr: ImpactTrace, settings: SimulationSettings, format: Format) -> ApiR
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct KinematicsRequest {
-    /// Sample times, s, strictly increasing.
+    /// Sample times, s, strictly increasing. With an angular or linear
+    /// acceleration, on average at most 15 ms apart (HIC15's window; head
+    /// impacts are sampled at 10 kHz): coarser times, or times in
+    /// milliseconds, are refused, as HIC and DAMAGE would read near 0 or
+    /// wrong.
     pub t: Vec<f64>,
     /// Head angular velocity, rad/s (for BrIC and its peak).
     pub angular_velocity: Option<Vec<f64>>,
@@ -740,6 +748,32 @@ fn check_series(name: &str, v: &[f64], n: usize, issues: &mut Issues) {
         );
     } else if let Some(i) = v.iter().position(|x| !x.is_finite()) {
         issues.push(format!("/{name}/{i}"), "must be a finite number");
+    }
+}
+
+/// Longest mean sample interval HIC and DAMAGE are computed on, s: HIC15's
+/// window. Coarser, a 15 ms window holds at most one interval (HIC15 read
+/// 0 with times in milliseconds: a 10 kHz series 0.1 apart), and DAMAGE's
+/// oscillator (period 2π/√23493 s ≈ 41 ms) gets under three samples a
+/// period.
+const MAX_IMPACT_SAMPLE_INTERVAL: f64 = 0.015;
+
+/// Refuse sample times too coarse for HIC and DAMAGE (see
+/// [`MAX_IMPACT_SAMPLE_INTERVAL`]); `t` is valid (≥ 2 samples, strictly
+/// increasing).
+fn check_impact_sampling(t: &[f64], issues: &mut Issues) {
+    let n = t.len();
+    let mean = (t[n - 1] - t[0]) / (n - 1) as f64;
+    if mean > MAX_IMPACT_SAMPLE_INTERVAL {
+        issues.push(
+            "/t",
+            format!(
+                "samples are {} s apart on average, wider than HIC15's 15 ms window: HIC and DAMAGE need impact-rate \
+                 sampling (NHTSA asks 10 kHz for head accelerations). Times are seconds: a series in milliseconds reads \
+                 1000 times slow",
+                crate::model::shown(mean)
+            ),
+        );
     }
 }
 
@@ -789,7 +823,11 @@ fn metrics_of(req: &KinematicsRequest, max_samples: usize) -> ApiResult<MetricsO
                     }
                 }
             }
-            check_series("linear_acceleration", &out, n, &mut issues);
+            // After a bad item the series is cut short: its length says
+            // nothing more.
+            if out.len() == items.len() {
+                check_series("linear_acceleration", &out, n, &mut issues);
+            }
             Some(out)
         }
         Some(_) => {
@@ -800,6 +838,9 @@ fn metrics_of(req: &KinematicsRequest, max_samples: usize) -> ApiResult<MetricsO
             None
         }
     };
+    if issues.is_empty() && (req.angular_acceleration.is_some() || lin.is_some()) {
+        check_impact_sampling(&req.t, &mut issues);
+    }
     if req.angular_velocity.is_none() && req.angular_acceleration.is_none() && lin.is_none() {
         issues.push(
             "/",
