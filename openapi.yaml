@@ -874,7 +874,8 @@ components:
             type: object
           description: |-
             Subjects: numbers 1–5 of Table II, or `{"relaxed": <joints>,
-            "tensed": <joints>}` pairs of explicit values (default: all five).
+            "tensed": <joints>}` pairs of explicit values (default: all five),
+            each once (a repeat would count twice in the means).
       additionalProperties: false
     ActivationResponse:
       type: object

@@ -107,6 +107,37 @@ async fn activation_study_sync_and_as_a_job() {
             .await
             .assert_problem(422, Some(field));
     }
+    // A subject listed twice would count twice in the means: refused at
+    // the repeat, naming the first (as numbers, or as explicit joints).
+    let pair = json!({"relaxed": {"k_c7": 1, "k_oc": 1, "b_c7": 2, "b_oc": 1}, "tensed": {"k_c7": 20, "k_oc": 40, "b_c7": 3, "b_oc": 4}});
+    for (subjects, field, says) in [
+        (json!([1, 2, 1]), "/subjects/2", "repeats /subjects/0"),
+        (json!([pair, 3, pair]), "/subjects/2", "repeats /subjects/0"),
+        (json!([7, 4, 4]), "/subjects/2", "repeats /subjects/1"),
+    ] {
+        post(
+            &app,
+            "/v1/studies/activation",
+            &json!({"impulse": 6, "durations": [0.01], "subjects": subjects}),
+        )
+        .await
+        .assert_problem_says(field, says);
+    }
+    // Out-of-range durations and levels echo the value and the unit.
+    post(
+        &app,
+        "/v1/studies/activation",
+        &json!({"impulse": 6, "durations": [10]}),
+    )
+    .await
+    .assert_problem_says("/durations/0", "(got 10): durations are seconds");
+    post(
+        &app,
+        "/v1/studies/activation",
+        &json!({"impulse": 6, "durations": [0.01], "levels": [0, 50]}),
+    )
+    .await
+    .assert_problem_says("/levels/1", "(got 50): levels are fractions, not percent");
 }
 
 /// An impulse too small to move the head in floating point: the

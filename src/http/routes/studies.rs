@@ -42,7 +42,8 @@ pub struct ActivationRequest {
     /// The model (default `{"preset": "human"}`).
     pub model: Option<ModelSpec>,
     /// Subjects: numbers 1–5 of Table II, or `{"relaxed": <joints>,
-    /// "tensed": <joints>}` pairs of explicit values (default: all five).
+    /// "tensed": <joints>}` pairs of explicit values (default: all five),
+    /// each once (a repeat would count twice in the means).
     #[schema(value_type = Option<Vec<Object>>)]
     pub subjects: Option<Vec<serde_json::Value>>,
     /// Impulse of every impact, N·s (> 0).
@@ -85,6 +86,26 @@ pub struct ActivationResponse {
     pub simulations: usize,
 }
 
+/// Add subject `i` of the list to the study, or refuse it if the same
+/// joints are listed already (as a number or as explicit values): it
+/// would count twice in the means over subjects.
+fn push_once(
+    out: &mut Vec<(usize, SubjectPair)>,
+    i: usize,
+    pair: SubjectPair,
+    issues: &mut Issues,
+) {
+    match out.iter().find(|(_, p)| *p == pair) {
+        None => out.push((i, pair)),
+        Some((j, _)) => issues.push(
+            format!("/subjects/{i}"),
+            format!(
+                "repeats /subjects/{j} (the same relaxed and tensed joints): it would count twice in the means over subjects"
+            ),
+        ),
+    }
+}
+
 fn prepare(req: &ActivationRequest) -> ApiResult<ActivationStudy> {
     let mut issues = Issues::default();
     let model = resolve_model(&req.model, &mut issues);
@@ -105,10 +126,15 @@ fn prepare(req: &ActivationRequest) -> ApiResult<ActivationStudy> {
                 let base = format!("/subjects/{i}");
                 if let Some(n) = v.as_i64() {
                     match Subject::get(n) {
-                        Ok(s) => out.push(SubjectPair {
-                            relaxed: s.relaxed,
-                            tensed: s.tensed,
-                        }),
+                        Ok(s) => push_once(
+                            &mut out,
+                            i,
+                            SubjectPair {
+                                relaxed: s.relaxed,
+                                tensed: s.tensed,
+                            },
+                            &mut issues,
+                        ),
                         Err(_) => issues.push(base, format!("subject must be 1 to 5 (got {n})")),
                     }
                     continue;
@@ -140,10 +166,10 @@ fn prepare(req: &ActivationRequest) -> ApiResult<ActivationStudy> {
                 if let (Some(relaxed), Some(tensed)) =
                     (pair("relaxed", &mut issues), pair("tensed", &mut issues))
                 {
-                    out.push(SubjectPair { relaxed, tensed });
+                    push_once(&mut out, i, SubjectPair { relaxed, tensed }, &mut issues);
                 }
             }
-            out
+            out.into_iter().map(|(_, p)| p).collect()
         }
     };
     if !req.impulse.is_finite() || req.impulse <= 0.0 {
@@ -154,7 +180,13 @@ fn prepare(req: &ActivationRequest) -> ApiResult<ActivationStudy> {
     }
     for (i, d) in req.durations.iter().enumerate() {
         if !d.is_finite() || *d <= 0.0 || *d > 1.0 {
-            issues.push(format!("/durations/{i}"), "must be in (0, 1] s");
+            issues.push(
+                format!("/durations/{i}"),
+                format!(
+                    "must be in (0, 1] s (got {}): durations are seconds",
+                    crate::model::shown(*d)
+                ),
+            );
         }
     }
     let levels = req.levels.clone().unwrap_or_else(|| vec![0.0, 1.0]);
@@ -163,7 +195,13 @@ fn prepare(req: &ActivationRequest) -> ApiResult<ActivationStudy> {
     }
     for (i, l) in levels.iter().enumerate() {
         if !(0.0..=1.0).contains(l) {
-            issues.push(format!("/levels/{i}"), "must be within [0, 1]");
+            issues.push(
+                format!("/levels/{i}"),
+                format!(
+                    "must be within [0, 1] (got {}): levels are fractions, not percent",
+                    crate::model::shown(*l)
+                ),
+            );
         }
     }
     let initial = resolve_initial(&req.initial, "/initial", &mut issues);
