@@ -256,6 +256,15 @@ async fn fit_bad_inputs_name_the_field() {
     get(&app, "/v1/jobs?limit=0")
         .await
         .assert_problem(422, Some("?limit"));
+    // A parameter given twice is named (it read `?.`), and a number that
+    // is not a whole number says what was expected.
+    get(&app, "/v1/jobs?limit=1&limit=2")
+        .await
+        .assert_problem_says("?limit", "duplicate field `limit`");
+    get(&app, "/v1/jobs?offset=1e3").await.assert_problem_says(
+        "?offset",
+        "must be a whole number (invalid digit found in string: got `1e3`)",
+    );
 }
 
 /// A sweep above the synchronous limit becomes a job whose NPY grids equal

@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{app, app_with, post, send};
+use common::{app, app_with, post, post_raw, send};
 use headneck::{
     config::Limits,
     model::{Anatomy, BuiltinProfile, Configuration, Direction, Subject, admittance},
@@ -302,6 +302,23 @@ async fn simulation_bad_inputs_name_the_field() {
         r.assert_problem_says("/force", "the integration failed at t = ");
         r.assert_problem_says("/force", "or a /joints or /model value is extreme");
         assert!(r.text().len() < 800, "{}", r.text());
+    }
+    // A key given twice is named at its own field, not at its parent
+    // object (serde reports it at the parent).
+    let twice = |key: &str, inner: &str| {
+        lab().to_string().replacen(
+            &format!("\"{key}\":"),
+            &format!("\"{key}\":{inner},\"{key}\":"),
+            1,
+        )
+    };
+    for (body, field) in [
+        (twice("duration", "0.1"), "/duration"),
+        (twice("peak", "1"), "/force/peak"),
+    ] {
+        post_raw(&app, "/v1/simulations", body)
+            .await
+            .assert_problem_says(field, "duplicate field");
     }
     // The integrator's step bound also answers 422, never a hang.
     let app = app_with(Limits {

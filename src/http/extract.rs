@@ -81,6 +81,15 @@ pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
     Ok(value)
 }
 
+/// The field a serde message names after one of `prefixes`
+/// (`missing field `t``, …), if it starts with one.
+fn named_field<'m>(msg: &'m str, prefixes: &[&str]) -> Option<&'m str> {
+    prefixes
+        .iter()
+        .find_map(|p| msg.strip_prefix(p))
+        .and_then(|rest| rest.split('`').next())
+}
+
 fn json_error(pointer: String, e: &serde_json::Error) -> ApiError {
     use serde_json::error::Category;
     match e.classify() {
@@ -89,10 +98,9 @@ fn json_error(pointer: String, e: &serde_json::Error) -> ApiError {
         }
         Category::Data => {
             let msg = strip_position(&e.to_string());
-            // serde reports a missing field at its parent: name it.
-            let field = msg
-                .strip_prefix("missing field `")
-                .and_then(|rest| rest.split('`').next())
+            // serde reports a missing or repeated field at its parent:
+            // name it.
+            let field = named_field(&msg, &["missing field `", "duplicate field `"])
                 .map(|name| format!("{pointer}/{}", escape(name)))
                 .unwrap_or(pointer);
             let field = if field.is_empty() {
@@ -155,6 +163,14 @@ fn pointer_of(path: &serde_path_to_error::Path) -> String {
     out
 }
 
+/// `std::num::ParseIntError`'s messages, as serde_urlencoded passes them.
+const INTEGER_ERRORS: [&str; 4] = [
+    "invalid digit found in string",
+    "cannot parse integer from empty string",
+    "number too large to fit in target type",
+    "number too small to fit in target type",
+];
+
 /// Query string, with the parameter named in errors (`?name`).
 pub struct ApiQuery<T>(pub T);
 
@@ -168,13 +184,22 @@ impl<T: DeserializeOwned, S: Send + Sync> FromRequestParts<S> for ApiQuery<T> {
             .map(ApiQuery)
             .map_err(|e| {
                 let name = e.path().to_string();
-                let msg = e.into_inner().to_string();
-                let field = ["missing field `", "unknown field `"]
-                    .iter()
-                    .find_map(|p| msg.strip_prefix(p))
-                    .and_then(|rest| rest.split('`').next())
-                    .map(str::to_string)
-                    .unwrap_or(name);
+                let mut msg = e.into_inner().to_string();
+                let field = named_field(
+                    &msg,
+                    &["missing field `", "unknown field `", "duplicate field `"],
+                )
+                .map(str::to_string)
+                .unwrap_or(name);
+                // Rust's integer-parse messages ("invalid digit found in
+                // string") do not say what was expected.
+                if INTEGER_ERRORS.contains(&msg.as_str()) {
+                    let got = form_urlencoded::parse(q.as_bytes())
+                        .find(|(k, _)| *k == field)
+                        .map(|(_, v)| v.into_owned())
+                        .unwrap_or_default();
+                    msg = format!("must be a whole number ({msg}: got `{got}`)");
+                }
                 ApiError::invalid_field(format!("?{field}"), msg)
             })
     }
