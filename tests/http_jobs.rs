@@ -216,6 +216,35 @@ async fn multipart_trials_as_csv() {
             .await
             .assert_problem_says(field, says);
     }
+    // The settings part is read as a JSON body is: fields inside it are
+    // JSON pointers (they read `/options.generations`), a key given twice
+    // is refused (the last one won), and so is a second settings part (it
+    // replaced the first).
+    let settings = r#"{"seed": 5, "options": {"population": 8, "generations": 2}}"#;
+    for (replacement, field, says) in [
+        (
+            r#"{"seed": 5, "options": {"population": 8, "generations": "2"}}"#.to_string(),
+            "/options/generations",
+            "invalid type",
+        ),
+        (
+            r#"{"seed": 5, "options": {"population": 8, "generations": 2, "generations": 3}}"#
+                .to_string(),
+            "/options/generations",
+            "duplicate field `generations`",
+        ),
+        (
+            format!(
+                "{settings}\r\n--{boundary}\r\nContent-Disposition: form-data; name=\"settings\"\r\n\r\n{settings}"
+            ),
+            "/settings",
+            "given twice",
+        ),
+    ] {
+        send(&app, upload(body.replace(settings, &replacement)))
+            .await
+            .assert_problem_says(field, says);
+    }
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -398,7 +398,7 @@ async fn read_request(state: &AppState, req: Request) -> ApiResult<FitRequest> {
             .await
             .map_err(|e| ApiError::malformed(e.body_text()))?;
         let mut trials = Vec::new();
-        let mut settings: Option<serde_json::Value> = None;
+        let mut settings: Option<axum::body::Bytes> = None;
         while let Some(field) = mp
             .next_field()
             .await
@@ -414,7 +414,13 @@ async fn read_request(state: &AppState, req: Request) -> ApiResult<FitRequest> {
             })?;
             match name.as_str() {
                 "trial" => trials.push(trial_csv(trials.len(), &data)?),
-                "settings" => settings = Some(parse_json(&data)?),
+                "settings" if settings.is_some() => {
+                    return Err(ApiError::invalid_field(
+                        "/settings",
+                        "given twice; send one `settings` part",
+                    ));
+                }
+                "settings" => settings = Some(data),
                 other => {
                     return Err(ApiError::invalid_field(
                         format!("/{other}"),
@@ -423,26 +429,7 @@ async fn read_request(state: &AppState, req: Request) -> ApiResult<FitRequest> {
                 }
             }
         }
-        let mut v = settings.unwrap_or_else(|| serde_json::json!({}));
-        let Some(obj) = v.as_object_mut() else {
-            return Err(ApiError::invalid_field(
-                "/",
-                "the settings part must be a JSON object",
-            ));
-        };
-        if obj.contains_key("trials") {
-            return Err(ApiError::invalid_field(
-                "/trials",
-                "give trials as `trial` parts, not in settings",
-            ));
-        }
-        obj.insert(
-            "trials".into(),
-            serde_json::to_value(&trials).map_err(ApiError::internal)?,
-        );
-        serde_path_to_error::deserialize(v).map_err(|e| {
-            ApiError::invalid_field(format!("/{}", e.path()), e.into_inner().to_string())
-        })
+        with_trials(settings.as_deref().unwrap_or(b"{}"), &trials)
     } else if is_json(ct.as_ref()) {
         parse_json(&crate::http::extract::body_bytes(req, state).await?)
     } else {
@@ -450,6 +437,38 @@ async fn read_request(state: &AppState, req: Request) -> ApiResult<FitRequest> {
             "expected `application/json` or `multipart/form-data`",
         ))
     }
+}
+
+/// The fit request of a multipart upload: the `settings` part's JSON
+/// object with the `trial` parts' trials spliced in as its `trials`, read
+/// as a JSON body is (the same field names, including inside the object,
+/// and a key given twice refused at its field).
+fn with_trials(settings: &[u8], trials: &[FitTrialSpec]) -> ApiResult<FitRequest> {
+    let v: serde_json::Value = parse_json(settings)?;
+    let Some(obj) = v.as_object() else {
+        return Err(ApiError::invalid_field(
+            "/",
+            "the settings part must be a JSON object",
+        ));
+    };
+    if obj.contains_key("trials") {
+        return Err(ApiError::invalid_field(
+            "/trials",
+            "give trials as `trial` parts, not in settings",
+        ));
+    }
+    // `settings` parsed as an object: its first non-blank byte is `{`.
+    let open = settings
+        .iter()
+        .position(|b| *b == b'{')
+        .ok_or_else(|| ApiError::internal("settings object without `{`"))?;
+    let mut body = b"{\"trials\":".to_vec();
+    serde_json::to_writer(&mut body, trials).map_err(ApiError::internal)?;
+    if !obj.is_empty() {
+        body.push(b',');
+    }
+    body.extend_from_slice(&settings[open + 1..]);
+    parse_json(&body)
 }
 
 /// Submit a fit; answers 202 with the job and its `Location`.
