@@ -287,6 +287,11 @@ async fn fit_bad_inputs_name_the_field() {
         .assert_problem(422, Some("?limit"));
     // A parameter given twice is named (it read `?.`), and a number that
     // is not a whole number says what was expected.
+    let mut seed = fit_body(3);
+    seed["seed"] = json!(-1);
+    post(&app, "/v1/fits", &seed)
+        .await
+        .assert_problem_says("/seed", "expected a whole number ≥ 0");
     get(&app, "/v1/jobs?limit=1&limit=2")
         .await
         .assert_problem_says("?limit", "duplicate field `limit`");

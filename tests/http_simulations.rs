@@ -320,6 +320,15 @@ async fn simulation_bad_inputs_name_the_field() {
             .await
             .assert_problem_says(field, "duplicate field");
     }
+    // A wrong type is answered in JSON's words, not Rust's (`expected f64`).
+    let mut text = lab();
+    text["sample_rate"] = json!("10 kHz");
+    let r = post(&app, "/v1/simulations", &text).await;
+    r.assert_problem_says(
+        "/sample_rate",
+        "invalid type: string \"10 kHz\", expected a number",
+    );
+    assert!(!r.text().contains("f64"), "{}", r.text());
     // The integrator's step bound also answers 422, never a hang.
     let app = app_with(Limits {
         max_integrator_steps: 20,
@@ -328,6 +337,14 @@ async fn simulation_bad_inputs_name_the_field() {
     post(&app, "/v1/simulations", &lab())
         .await
         .assert_problem(422, Some("/duration"));
+}
+
+/// `POST /v1/kinematics/metrics` of a CSV table.
+fn metrics_csv(table: impl Into<axum::body::Body>) -> axum::http::Request<axum::body::Body> {
+    axum::http::Request::post("/v1/kinematics/metrics")
+        .header("content-type", "text/csv")
+        .body(table.into())
+        .unwrap()
 }
 
 #[tokio::test]
@@ -369,39 +386,27 @@ async fn kinematics_metrics_json_and_csv() {
             t[i], w[i], a[i], lin[i][0], lin[i][1]
         ));
     }
-    let req = axum::http::Request::post("/v1/kinematics/metrics")
-        .header("content-type", "text/csv")
-        .body(axum::body::Body::from(csv.clone()))
-        .unwrap();
+    let req = metrics_csv(csv.clone());
     let c = send(&app, req).await;
     assert_eq!(c.status, 200, "{}", c.text());
     assert_eq!(c.json(), all);
     // Tab- and semicolon-separated tables (lab software, spreadsheets in
     // many locales) are read by the separator of their header row.
     for sep in ["\t", ";"] {
-        let req = axum::http::Request::post("/v1/kinematics/metrics")
-            .header("content-type", "text/csv")
-            .body(axum::body::Body::from(csv.replace(',', sep)))
-            .unwrap();
+        let req = metrics_csv(csv.replace(',', sep));
         let c = send(&app, req).await;
         assert_eq!(c.status, 200, "{sep:?}: {}", c.text());
         assert_eq!(c.json(), all, "{sep:?}");
     }
     // A decimal comma is refused with the fix, not misread.
     let semicolons = csv.replace(',', ";").replacen("\n0.0001;", "\n0,0001;", 1);
-    let req = axum::http::Request::post("/v1/kinematics/metrics")
-        .header("content-type", "text/csv")
-        .body(axum::body::Body::from(semicolons))
-        .unwrap();
+    let req = metrics_csv(semicolons);
     send(&app, req)
         .await
         .assert_problem_says("/t/1", "decimal comma; write a decimal point (`0.0001`)");
     // A bad cell names its column and row.
     let bad = csv.replacen("\n0.0001,", "\n0.0001x,", 1);
-    let req = axum::http::Request::post("/v1/kinematics/metrics")
-        .header("content-type", "text/csv")
-        .body(axum::body::Body::from(bad))
-        .unwrap();
+    let req = metrics_csv(bad);
     send(&app, req).await.assert_problem(422, Some("/t/1"));
     for (body, field) in [
         (
@@ -459,10 +464,7 @@ async fn kinematics_metrics_json_and_csv() {
     for i in 0..t.len() {
         ms_csv.push_str(&format!("{},{}\n", ms[i], a[i]));
     }
-    let req = axum::http::Request::post("/v1/kinematics/metrics")
-        .header("content-type", "text/csv")
-        .body(axum::body::Body::from(ms_csv))
-        .unwrap();
+    let req = metrics_csv(ms_csv);
     send(&app, req)
         .await
         .assert_problem_says("/t", "a series in milliseconds reads 1000 times slow");

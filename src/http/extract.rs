@@ -133,7 +133,34 @@ fn strip_position(msg: &str) -> String {
         rest = &after[skip + name_len..];
     }
     out.push_str(rest);
-    out
+    rust_numbers_in_words(out)
+}
+
+/// serde names the Rust number type it expected (`expected u64`), which
+/// means nothing to a client: say it in JSON's words.
+fn rust_numbers_in_words(msg: String) -> String {
+    const WORDS: [(&str, &str); 10] = [
+        ("u8", "a whole number ≥ 0"),
+        ("u16", "a whole number ≥ 0"),
+        ("u32", "a whole number ≥ 0"),
+        ("u64", "a whole number ≥ 0"),
+        ("usize", "a whole number ≥ 0"),
+        ("i32", "a whole number"),
+        ("i64", "a whole number"),
+        ("isize", "a whole number"),
+        ("f32", "a number"),
+        ("f64", "a number"),
+    ];
+    match msg.rfind(", expected ") {
+        Some(i) => {
+            let (head, tail) = msg.split_at(i + ", expected ".len());
+            match WORDS.iter().find(|(ty, _)| *ty == tail) {
+                Some((_, words)) => format!("{head}{words}"),
+                None => msg,
+            }
+        }
+        None => msg,
+    }
 }
 
 fn escape(s: &str) -> String {
