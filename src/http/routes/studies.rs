@@ -1,6 +1,8 @@
 //! `POST /v1/studies/activation` (paper Fig. 5a/b); large studies become
 //! `activation_study` jobs.
 
+use std::collections::{HashMap, hash_map::Entry};
+
 use axum::{
     Json, Router,
     extract::State,
@@ -86,23 +88,40 @@ pub struct ActivationResponse {
     pub simulations: usize,
 }
 
-/// Add subject `i` of the list to the study, or refuse it if the same
-/// joints are listed already (as a number or as explicit values): it
-/// would count twice in the means over subjects.
-fn push_once(
-    out: &mut Vec<(usize, SubjectPair)>,
-    i: usize,
-    pair: SubjectPair,
-    issues: &mut Issues,
-) {
-    match out.iter().find(|(_, p)| *p == pair) {
-        None => out.push((i, pair)),
-        Some((j, _)) => issues.push(
-            format!("/subjects/{i}"),
-            format!(
-                "repeats /subjects/{j} (the same relaxed and tensed joints): it would count twice in the means over subjects"
+/// The subjects of a study, each once, with the index of the list entry
+/// each was first given at.
+#[derive(Default)]
+struct Distinct {
+    pairs: Vec<SubjectPair>,
+    /// Bits of each pair's eight joint values → its list index: a lookup,
+    /// so a list of many explicit pairs costs linear time (a scan of the
+    /// pairs so far took 7.6 s for 80 000 of them).
+    seen: HashMap<[u64; 8], usize>,
+}
+
+impl Distinct {
+    /// Add subject `i` of the list, or refuse it if the same joints are
+    /// listed already (as a number or as explicit values): it would count
+    /// twice in the means over subjects.
+    fn push(&mut self, i: usize, pair: SubjectPair, issues: &mut Issues) {
+        let (r, t) = (pair.relaxed, pair.tensed);
+        let key = [
+            r.k_c7, r.k_oc, r.b_c7, r.b_oc, t.k_c7, t.k_oc, t.b_c7, t.b_oc,
+        ]
+        .map(f64::to_bits);
+        match self.seen.entry(key) {
+            Entry::Vacant(e) => {
+                e.insert(i);
+                self.pairs.push(pair);
+            }
+            Entry::Occupied(e) => issues.push(
+                format!("/subjects/{i}"),
+                format!(
+                    "repeats /subjects/{} (the same relaxed and tensed joints): it would count twice in the means over subjects",
+                    e.get()
+                ),
             ),
-        ),
+        }
     }
 }
 
@@ -121,13 +140,12 @@ fn prepare(req: &ActivationRequest) -> ApiResult<ActivationStudy> {
             if list.is_empty() {
                 issues.push("/subjects", "needs at least one subject");
             }
-            let mut out = Vec::new();
+            let mut out = Distinct::default();
             for (i, v) in list.iter().enumerate() {
                 let base = format!("/subjects/{i}");
                 if let Some(n) = v.as_i64() {
                     match Subject::get(n) {
-                        Ok(s) => push_once(
-                            &mut out,
+                        Ok(s) => out.push(
                             i,
                             SubjectPair {
                                 relaxed: s.relaxed,
@@ -166,10 +184,10 @@ fn prepare(req: &ActivationRequest) -> ApiResult<ActivationStudy> {
                 if let (Some(relaxed), Some(tensed)) =
                     (pair("relaxed", &mut issues), pair("tensed", &mut issues))
                 {
-                    push_once(&mut out, i, SubjectPair { relaxed, tensed }, &mut issues);
+                    out.push(i, SubjectPair { relaxed, tensed }, &mut issues);
                 }
             }
-            out.into_iter().map(|(_, p)| p).collect()
+            out.pairs
         }
     };
     if !req.impulse.is_finite() || req.impulse <= 0.0 {
