@@ -1704,7 +1704,9 @@ components:
           format: double
           description: |-
             HIC15 (windows ≤ 15 ms; FMVSS 208 limit 700), from the resultant
-            linear acceleration in g, exact over sample pairs.
+            linear acceleration in g, exact over sample pairs. Absent when no
+            two samples lie within 15 ms of each other (a simulation's
+            `sample_rate` under 66.7 Hz): it cannot be computed from them.
         hic15_window:
           type:
           - array
@@ -1718,7 +1720,9 @@ components:
           - number
           - 'null'
           format: double
-          description: HIC36 (windows ≤ 36 ms; limit 1000).
+          description: |-
+            HIC36 (windows ≤ 36 ms; limit 1000); absent when no two samples
+            lie within 36 ms (a `sample_rate` under 27.8 Hz).
         hic36_window:
           type:
           - array

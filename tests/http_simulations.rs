@@ -104,6 +104,39 @@ async fn simulation_encodings() {
     assert_eq!(&r.body[..4], b"\x89PNG");
 }
 
+/// At a rate whose samples are farther apart than a HIC window, that HIC
+/// is left out (it read 0, window [0, 0], "no injury"), and the other
+/// metrics are still answered.
+#[tokio::test]
+async fn hic_is_absent_when_the_samples_are_sparser_than_its_window() {
+    let app = app();
+    let at = |rate: f64| {
+        let mut req = lab();
+        req["sample_rate"] = json!(rate);
+        req
+    };
+    let m = |v: &Value| v["metrics"].clone();
+    // 50 Hz: 20 ms apart, wider than 15 ms, within 36 ms.
+    let v = post(&app, "/v1/simulations", &at(50.0)).await;
+    assert_eq!(v.status, 200, "{}", v.text());
+    let v = m(&v.json());
+    for k in ["hic15", "hic15_window"] {
+        assert!(v.get(k).is_none(), "{k} answered from 20 ms samples: {v}");
+    }
+    assert!(f(&v["hic36"]) > 0.0, "{v}");
+    // 20 Hz: 50 ms apart, neither.
+    let v = m(&post(&app, "/v1/simulations", &at(20.0)).await.json());
+    for k in ["hic15", "hic36", "hic15_window", "hic36_window"] {
+        assert!(v.get(k).is_none(), "{k} answered from 50 ms samples: {v}");
+    }
+    for k in ["bric", "damage", "concussion_probability"] {
+        assert!(v[k].is_number(), "{k} missing: {v}");
+    }
+    // 100 Hz: 10 ms apart, both.
+    let v = m(&post(&app, "/v1/simulations", &at(100.0)).await.json());
+    assert!(f(&v["hic15"]) > 0.0 && f(&v["hic36"]) > 0.0, "{v}");
+}
+
 #[tokio::test]
 async fn impulse_trace_fixed_torso_and_switches() {
     let app = app();

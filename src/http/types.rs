@@ -30,6 +30,11 @@ impl Issues {
             .extend(super::error::model_error(base, e).errors().iter().cloned());
     }
 
+    /// Record a force error under `base`, the force object's pointer.
+    pub fn force(&mut self, base: &str, e: crate::sim::ForceError) {
+        self.push(format!("{base}/{}", e.field), e.message);
+    }
+
     /// Number of problems recorded.
     pub fn len(&self) -> usize {
         self.0.len()

@@ -78,7 +78,10 @@ pub fn peak(t: &[f64], v: &[f64]) -> Option<Peak> {
 /// HIC (MODEL.md §7): the maximum over sample pairs `t₁ < t₂` with
 /// `t₂ − t₁ ≤ window` of `(t₂−t₁)·[∫a dt / (t₂−t₁)]^2.5`, `a` the resultant
 /// acceleration in g, the integral by the trapezoid rule on the samples.
-/// Exact over all sample pairs (O(n · samples per window)).
+/// Exact over all sample pairs (O(n · samples per window)). `None` when
+/// no two samples lie within `window` of each other (fewer than two
+/// samples, or samples sparser than the window): HIC cannot be computed
+/// from them, and 0 would read as "no injury".
 pub fn hic(t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
     hic_on(Isa::best(), t, a_g, window)
 }
@@ -103,6 +106,9 @@ fn hic_on(isa: Isa, t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
             e += 1;
         }
         *slot = e;
+    }
+    if end.iter().enumerate().all(|(i, &e)| e <= i + 1) {
+        return None;
     }
     // amax[i]: max of a over [i, end[i]) (at least 0), smax[i]: max of the
     // integral s there. For any end j of a window from i, with
@@ -310,6 +316,23 @@ pub fn kinematic_metrics(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Samples sparser than the window hold no window to integrate over:
+    /// no HIC, not a HIC of 0. One pair exactly at the window's width is
+    /// a window.
+    #[test]
+    fn hic_needs_two_samples_within_the_window() {
+        let a = [0.0, 80.0, 80.0, 0.0];
+        let sparse = [0.0, 0.02, 0.04, 0.06];
+        assert_eq!(hic(&sparse, &a, 0.015), None);
+        assert!(hic(&sparse, &a, 0.036).is_some_and(|h| h.value > 0.0));
+        let at_width = [0.0, 0.015, 0.03, 0.045];
+        let h = hic(&at_width, &a, 0.015).unwrap();
+        // The trapezoid over [0.015, 0.03] at 80 g: 0.015 · 80^2.5.
+        assert!((h.value - 0.015 * 80f64.powf(2.5)).abs() < 1e-9 * h.value);
+        assert_eq!((h.t1, h.t2), (0.015, 0.03));
+        assert_eq!(hic(&[0.0], &[80.0], 0.015), None);
+    }
 
     /// A rectangular pulse of `A` g lasting `D ≤ window`: HIC = D·A^2.5.
     #[test]

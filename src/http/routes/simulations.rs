@@ -183,7 +183,7 @@ impl ForceSpec {
         match result? {
             Ok(f) => Some(f),
             Err(e) => {
-                issues.push(format!("{base}/{}", e.field), e.message);
+                issues.force(base, e);
                 None
             }
         }
@@ -275,13 +275,16 @@ pub struct MetricsOut {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub peak_linear_acceleration_g: Option<f64>,
     /// HIC15 (windows ≤ 15 ms; FMVSS 208 limit 700), from the resultant
-    /// linear acceleration in g, exact over sample pairs.
+    /// linear acceleration in g, exact over sample pairs. Absent when no
+    /// two samples lie within 15 ms of each other (a simulation's
+    /// `sample_rate` under 66.7 Hz): it cannot be computed from them.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub hic15: Option<f64>,
     /// `[t1, t2]` of the HIC15 window, s.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub hic15_window: Option<[f64; 2]>,
-    /// HIC36 (windows ≤ 36 ms; limit 1000).
+    /// HIC36 (windows ≤ 36 ms; limit 1000); absent when no two samples
+    /// lie within 36 ms (a `sample_rate` under 27.8 Hz).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub hic36: Option<f64>,
     /// `[t1, t2]` of the HIC36 window, s.
@@ -436,7 +439,7 @@ struct Prepared {
 /// `base`.
 pub(crate) fn check_load_acts(force: &ForceProfile, base: &str, end: f64, issues: &mut Issues) {
     if let Err(e) = force.acts_before(end) {
-        issues.push(format!("{base}/{}", e.field), e.message);
+        issues.force(base, e);
     }
 }
 
