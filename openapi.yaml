@@ -1479,7 +1479,10 @@ components:
           description: Random UUID.
         kind:
           type: string
-          description: 'Kind: `fit`.'
+          description: |-
+            Kind: `fit` (`POST /v1/fits`), `sweep` (a `POST /v1/sweeps` grid
+            above `--max-grid-cells`) or `activation_study` (a
+            `POST /v1/studies/activation` over its simulation limit).
         progress:
           type: number
           format: double
@@ -2249,7 +2252,9 @@ components:
         steps:
           type: integer
           format: int64
-          description: 'Number of grid points, ends included, ≥ 1 (1: just `from`).'
+          description: |-
+            Number of grid points, ends included, ≥ 1 (1: just `from`); more
+            than 1 needs `to` ≠ `from`, the points at least 1e-9° apart.
         to:
           type: number
           format: double
@@ -2740,6 +2745,6 @@ tags:
 - name: simulation
   description: Impact simulation and injury metrics (paper Figs. 2, 4b, 5c–e)
 - name: jobs
-  description: 'Background jobs: subject-specific fits (paper §II.C)'
+  description: 'Background jobs: subject-specific fits (paper §II.C), large sweeps and large activation studies'
 - name: studies
   description: Posture sweeps and profile scans (paper Figs. 3, 4a, 6)

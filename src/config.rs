@@ -144,7 +144,7 @@ pub struct Limits {
     #[arg(long, env = "HEADNECK_MAX_BATCH", default_value_t = 100_000)]
     pub max_batch: usize,
     /// Most cells in a synchronous sweep (`c7 steps × oc steps`); larger
-    /// grids get 422 naming the limit.
+    /// grids run as a background job (202), up to `--max-job-grid-cells`.
     #[arg(long, env = "HEADNECK_MAX_GRID_CELLS", default_value_t = 2_000_000)]
     pub max_grid_cells: usize,
     /// Most cells of a sweep run as a background job (larger than

@@ -260,7 +260,14 @@ async fn fit_bad_inputs_name_the_field() {
     // A load starting after the 0.3 s measurement (60 ms sent as 60).
     let mut late = good.clone();
     late["trials"][1]["force"]["start"] = json!(60);
+    // A direction with a trace force was taken and ignored (a simulation
+    // refuses it).
+    let mut traced = good.clone();
+    traced["trials"][1]["force"] =
+        json!({"type": "trace", "t": [0, 0.01, 0.02], "fx": [0, -100, 0], "fy": [0, 0, 0]});
+    traced["trials"][1]["direction"] = json!([1, 0]);
     for (body, field) in [
+        (traced, "/trials/1/direction"),
         (late, "/trials/1/force/start"),
         (json!({"trials": []}), "/trials"),
         (mismatched, "/trials/0/measured/angular_velocity"),

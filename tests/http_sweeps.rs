@@ -203,6 +203,32 @@ async fn sweep_bad_inputs_name_the_field() {
             "/c7_deg/steps",
         ),
         (
+            // Named at the longer axis: the one to shorten.
+            "cells over limit, oc the longer axis",
+            json!({"c7_deg": {"from": 0, "to": 1, "steps": 2}, "oc_deg": {"from": 0, "to": 1, "steps": 9000}, "contact": point}),
+            "",
+            "/oc_deg/steps",
+        ),
+        (
+            // It answered [5, 5, 5] in JSON and a 500 as a heatmap.
+            "an axis repeating one angle",
+            json!({"c7_deg": ok_range, "oc_deg": {"from": 5, "to": 5, "steps": 3}, "contact": point}),
+            "",
+            "/oc_deg/steps",
+        ),
+        (
+            "an axis repeating one angle, as a heatmap",
+            json!({"c7_deg": {"from": 5, "to": 5, "steps": 2}, "oc_deg": ok_range, "contact": point}),
+            "?format=png",
+            "/c7_deg/steps",
+        ),
+        (
+            "points closer than the grid resolves",
+            json!({"c7_deg": ok_range, "oc_deg": {"from": 5, "to": 5.000000000000001, "steps": 3}, "contact": point}),
+            "?format=svg",
+            "/oc_deg/steps",
+        ),
+        (
             "angle out of range",
             json!({"c7_deg": {"from": -200, "to": 1, "steps": 3}, "oc_deg": ok_range, "contact": point}),
             "",
@@ -335,6 +361,16 @@ async fn sweep_bad_inputs_name_the_field() {
             .await
             .assert_problem_says(field, hint);
     }
+    post(
+        &app,
+        "/v1/sweeps",
+        &json!({"c7_deg": ok_range, "oc_deg": {"from": 5, "to": 5, "steps": 3}, "contact": point}),
+    )
+    .await
+    .assert_problem_says(
+        "/oc_deg/steps",
+        "from and to are both 5°: 3 steps would repeat one angle; use steps 1",
+    );
     // A profile vertex beyond the bound is refused in the words a point
     // gets (one check, `model::check_coordinate`), naming the vertex and
     // its coordinate.

@@ -45,7 +45,7 @@ OC → CoM, `x` anterior. Errors are RFC 9457 `application/problem+json`; valida
         (name = "system", description = "Health, readiness, metrics, this document"),
         (name = "model", description = "Presets and admittances of the linkage model"),
         (name = "simulation", description = "Impact simulation and injury metrics (paper Figs. 2, 4b, 5c–e)"),
-        (name = "jobs", description = "Background jobs: subject-specific fits (paper §II.C)"),
+        (name = "jobs", description = "Background jobs: subject-specific fits (paper §II.C), large sweeps and large activation studies"),
         (name = "studies", description = "Posture sweeps and profile scans (paper Figs. 3, 4a, 6)"),
     )
 )]

@@ -98,7 +98,7 @@ pub enum JobError {
     #[error("no job with id {0}")]
     NotFound(String),
     /// The job has already ended.
-    #[error("the job has already {0}")]
+    #[error("the job has already ended ({0})")]
     Finished(&'static str),
     /// The store failed.
     #[error("job store: {0}")]

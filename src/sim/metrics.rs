@@ -121,7 +121,13 @@ fn hic_on(isa: Isa, t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
         *v = v.max(0.0);
     }
     let smax = sliding_max(&s, &end);
-    let mut best = Hic::default();
+    // A record with no positive integral has HIC 0; its window is then the
+    // record's first instant (not t = 0, which may lie outside it).
+    let mut best = Hic {
+        value: 0.0,
+        t1: t[0],
+        t2: t[0],
+    };
     let scan = |i: usize, best: &mut Hic| {
         isa.run(Scan {
             s: &s,
@@ -332,6 +338,10 @@ mod tests {
         assert!((h.value - 0.015 * 80f64.powf(2.5)).abs() < 1e-9 * h.value);
         assert_eq!((h.t1, h.t2), (0.015, 0.03));
         assert_eq!(hic(&[0.0], &[80.0], 0.015), None);
+        // No acceleration: HIC 0, at the record's first instant.
+        let late = [1.0, 1.001, 1.002];
+        let h = hic(&late, &[0.0; 3], 0.015).unwrap();
+        assert_eq!((h.value, h.t1, h.t2), (0.0, 1.0, 1.0));
     }
 
     /// A rectangular pulse of `A` g lasting `D ≤ window`: HIC = D·A^2.5.

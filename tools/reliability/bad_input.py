@@ -370,6 +370,9 @@ def build_corpus(job_id):
     add(op, "plane normal: 8M zeros", "POST", p, JSON,
         [b'{"c7_deg":{"from":0,"to":1,"steps":1},"oc_deg":{"from":0,"to":1,"steps":1},'
          b'"contact":{"plane":{"normal":', zeros_8m, b"}}}"], {422})
+    # An axis repeating one angle answered a 500 as a heatmap.
+    add(op, "from = to with steps 3, as PNG", "POST", p + "?format=png", JSON,
+        sweep(oc_deg={"from": 5, "to": 5, "steps": 3}), {422})
     add(op, "?format=bogus", "POST", p + "?format=bogus", JSON, j(SWEEP_OK), {422})
     add(op, "?format=npy&field=bogus", "POST", p + "?format=npy&field=bogus", JSON, j(SWEEP_OK), {422})
     add(op, "unknown query parameter", "POST", p + "?colour=red", JSON, j(SWEEP_OK), {422})

@@ -122,6 +122,12 @@ pub fn prepare(req: &FitRequest, max_samples: usize) -> ApiResult<(FitProblem, F
     for (i, tr) in req.trials.iter().enumerate().take(MAX_TRIALS) {
         let base = format!("/trials/{i}");
         let dir = resolve_direction(tr.direction, &format!("{base}/direction"), &mut issues);
+        super::simulations::check_direction_used(
+            tr.direction,
+            &tr.force,
+            &format!("{base}/direction"),
+            &mut issues,
+        );
         let force = tr.force.resolve(&format!("{base}/force"), dir, &mut issues);
         let m = &tr.measured;
         let n = m.t.len();

@@ -14,7 +14,7 @@ use crate::{
     jobs::{Executor, Job, JobError, Status, rfc3339},
 };
 
-/// Runs the service's job kinds: `fit` and `sweep`.
+/// Runs the service's job kinds: `fit`, `sweep` and `activation_study`.
 pub struct JobExecutor {
     /// Limits applied to stored requests.
     pub limits: Limits,
@@ -46,7 +46,9 @@ pub fn router() -> Router<AppState> {
 pub struct JobOut {
     /// Random UUID.
     pub id: String,
-    /// Kind: `fit`.
+    /// Kind: `fit` (`POST /v1/fits`), `sweep` (a `POST /v1/sweeps` grid
+    /// above `--max-grid-cells`) or `activation_study` (a
+    /// `POST /v1/studies/activation` over its simulation limit).
     pub kind: String,
     /// State.
     pub status: Status,
@@ -115,9 +117,9 @@ pub fn accepted(
 pub fn job_error(e: JobError) -> ApiError {
     match e {
         JobError::NotFound(id) => ApiError::not_found(format!("no job with id {id}")),
-        JobError::Finished(s) => {
-            ApiError::conflict(format!("the job has already {s}; nothing to cancel"))
-        }
+        JobError::Finished(s) => ApiError::conflict(format!(
+            "the job has already ended ({s}); nothing to cancel"
+        )),
         JobError::Store(m) => {
             tracing::error!(error = %m, "job store failed");
             ApiError::busy(5, "the job store is unavailable; retry later")

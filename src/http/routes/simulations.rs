@@ -434,6 +434,22 @@ struct Prepared {
     settings: SimulationSettings,
 }
 
+/// Refuse a `direction` given with a trace force (at `field`), which
+/// would ignore it: a trace's `fx`, `fy` are its world components.
+pub(crate) fn check_direction_used(
+    direction: Option<[f64; 2]>,
+    force: &ForceSpec,
+    field: &str,
+    issues: &mut Issues,
+) {
+    if direction.is_some() && force.kind == ForceType::Trace {
+        issues.push(
+            field,
+            "not used by a trace force (its fx, fy are world components)",
+        );
+    }
+}
+
 /// Refuse a load that never acts before `end` (the last time simulated
 /// or measured, s; [`ForceProfile::acts_before`]), at its field under
 /// `base`.
@@ -453,12 +469,7 @@ fn prepare(req: &SimulationRequest, limits: &crate::config::Limits) -> ApiResult
         None => initial,
     };
     let direction = resolve_direction(req.direction, "/direction", &mut issues);
-    if req.direction.is_some() && req.force.kind == ForceType::Trace {
-        issues.push(
-            "/direction",
-            "not used by a trace force (its fx, fy are world components)",
-        );
-    }
+    check_direction_used(req.direction, &req.force, "/direction", &mut issues);
     let force = req.force.resolve("/force", direction, &mut issues);
     let rate = req.sample_rate.unwrap_or(10_000.0);
     if !rate.is_finite() || rate <= 0.0 {

@@ -37,7 +37,8 @@ pub struct RangeSpec {
     /// Last angle, degrees in [-180, 180]; may be below `from` (the axis
     /// then descends).
     pub to: f64,
-    /// Number of grid points, ends included, ≥ 1 (1: just `from`).
+    /// Number of grid points, ends included, ≥ 1 (1: just `from`); more
+    /// than 1 needs `to` ≠ `from`, the points at least 1e-9° apart.
     pub steps: i64,
 }
 
@@ -227,6 +228,11 @@ struct Prepared {
     settings: SweepSettings,
 }
 
+/// Closest grid points, degrees: far above the rounding of `from + (to −
+/// from)·i/(n − 1)` within ±180° (≈ 1e-13°), so the axis is strictly
+/// monotonic, as its plots and every reader of a grid assume.
+const MIN_SPACING_DEG: f64 = 1e-9;
+
 fn range(
     r: &RangeSpec,
     base: &str,
@@ -255,6 +261,34 @@ fn range(
     }
     from?;
     to?;
+    let (from, to) = (r.from, r.to);
+    if r.steps > 1 {
+        let spacing = (to - from).abs() / (r.steps - 1) as f64;
+        if from == to {
+            issues.push(
+                format!("{base}/steps"),
+                format!(
+                    "from and to are both {}°: {} steps would repeat one angle; use steps 1",
+                    crate::model::shown(from),
+                    r.steps
+                ),
+            );
+            return None;
+        } else if spacing < MIN_SPACING_DEG {
+            issues.push(
+                format!("{base}/steps"),
+                format!(
+                    "{} steps from {}° to {}° are {}° apart, under the {MIN_SPACING_DEG}° the grid resolves; use \
+                     fewer steps",
+                    r.steps,
+                    crate::model::shown(from),
+                    crate::model::shown(to),
+                    crate::model::shown(spacing)
+                ),
+            );
+            return None;
+        }
+    }
     Some(AngleRange {
         from: r.from,
         to: r.to,
@@ -270,8 +304,14 @@ fn prepare(req: &SweepRequest, max_cells: usize, flag: &str) -> ApiResult<Prepar
     if let (Some(c7), Some(oc)) = (c7, oc) {
         let cells = c7.steps as u128 * oc.steps as u128;
         if cells > max_cells as u128 {
+            // Named at the longer axis (the one to shorten first).
+            let field = if oc.steps > c7.steps {
+                "/oc_deg/steps"
+            } else {
+                "/c7_deg/steps"
+            };
             issues.push(
-                "/c7_deg/steps",
+                field,
                 format!(
                     "{} × {} = {cells} cells exceed the grid limit of {max_cells} ({flag})",
                     c7.steps, oc.steps
