@@ -9,6 +9,55 @@ use common::{app, app_with, get, post};
 use headneck::config::Limits;
 use serde_json::json;
 
+/// Each distinct simulation runs once: relaxed and tensed are not run
+/// again when they are among the levels (every study ran them twice), and
+/// a repeated level or duration is answered from the same run. The count
+/// answered (and the job threshold) is of simulations run.
+#[tokio::test]
+async fn a_study_runs_each_distinct_simulation_once() {
+    let app = app();
+    let study = |extra: serde_json::Value| {
+        let mut b = json!({"impulse": 6, "durations": [0.005, 0.16], "subjects": [1, 2]});
+        b.as_object_mut()
+            .unwrap()
+            .extend(extra.as_object().unwrap().clone());
+        b
+    };
+    let plain = post(&app, "/v1/studies/activation", &study(json!({}))).await;
+    assert_eq!(plain.status, 200, "{}", plain.text());
+    let plain = plain.json();
+    // 2 subjects × 2 durations × levels 0 and 1 (it said 16).
+    assert_eq!(plain["simulations"], 8, "{plain}");
+    let half = post(
+        &app,
+        "/v1/studies/activation",
+        &study(json!({"levels": [0.5]})),
+    )
+    .await
+    .json();
+    assert_eq!(half["simulations"], 12, "{half}");
+    // Repeats: the same runs, answered at each entry, to the bit.
+    let r = post(
+        &app,
+        "/v1/studies/activation",
+        &study(json!({"levels": [1, 0, 1], "durations": [0.005, 0.16, 0.005]})),
+    )
+    .await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    let v = r.json();
+    assert_eq!(v["simulations"], 8, "{v}");
+    for key in ["peak_angular_velocity", "peak_angular_acceleration"] {
+        for (l, want) in [(0, 1), (1, 0), (2, 1)] {
+            for (d, from) in [(0, 0), (1, 1), (2, 0)] {
+                assert_eq!(v[key][l][d], plain[key][want][from], "{key}[{l}][{d}]");
+            }
+        }
+    }
+    for key in ["reduction_velocity", "reduction_acceleration"] {
+        assert_eq!(v[key], json!([plain[key][0], plain[key][1], plain[key][0]]));
+    }
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn activation_study_sync_and_as_a_job() {
     let app = app_with(Limits {

@@ -60,10 +60,72 @@ pub struct ActivationResult {
 }
 
 impl ActivationStudy {
-    /// Number of simulations the study runs.
+    /// Number of simulations the study runs: each subject at each distinct
+    /// duration and each distinct level, relaxed (0) and tensed (1)
+    /// included once whether or not they were asked for.
     pub fn simulations(&self) -> usize {
-        self.subjects.len() * self.durations.len() * (self.levels.len() + 2)
+        let plan = Plan::of(self);
+        self.subjects.len() * plan.durations.len() * plan.levels.len()
     }
+}
+
+/// The distinct simulations of a study per subject: each level and
+/// duration once, however often it is listed (a repeat gives the same
+/// joints and load, so the same answer).
+struct Plan {
+    /// Distinct levels, the requested ones first, then 0 and 1 where not
+    /// requested.
+    levels: Vec<f64>,
+    /// For each requested level, its index in `levels`.
+    level_of: Vec<usize>,
+    /// Indices of levels 0 and 1 in `levels`.
+    relaxed: usize,
+    tensed: usize,
+    /// Distinct durations, in first-listed order.
+    durations: Vec<f64>,
+    /// For each requested duration, its index in `durations`.
+    duration_of: Vec<usize>,
+}
+
+impl Plan {
+    fn of(study: &ActivationStudy) -> Plan {
+        let (mut levels, level_of) = distinct(&study.levels);
+        let mut index_of = |x: f64| match levels.iter().position(|&l| l == x) {
+            Some(i) => i,
+            None => {
+                levels.push(x);
+                levels.len() - 1
+            }
+        };
+        let (relaxed, tensed) = (index_of(0.0), index_of(1.0));
+        let (durations, duration_of) = distinct(&study.durations);
+        Plan {
+            levels,
+            level_of,
+            relaxed,
+            tensed,
+            durations,
+            duration_of,
+        }
+    }
+}
+
+/// The distinct values of `xs` (by value, so `-0.0` is `0.0`) in
+/// first-seen order, and each entry's index among them.
+fn distinct(xs: &[f64]) -> (Vec<f64>, Vec<usize>) {
+    let mut seen = std::collections::HashMap::with_capacity(xs.len());
+    let mut values = Vec::new();
+    let index = xs
+        .iter()
+        .map(|&x| {
+            // `+ 0.0` turns -0.0 into 0.0, so the two share a key.
+            *seen.entry((x + 0.0).to_bits()).or_insert_with(|| {
+                values.push(x);
+                values.len() - 1
+            })
+        })
+        .collect();
+    (values, index)
 }
 
 /// Peaks `(|ω|max, |α|max)` of one impact from its start to 150 ms after
@@ -104,13 +166,11 @@ pub fn run(
     study: &ActivationStudy,
     progress: &mut dyn FnMut(f64) -> bool,
 ) -> Result<Option<ActivationResult>, SimError> {
-    // Tasks: (subject, level index or relaxed/tensed, duration index).
-    let nl = study.levels.len();
-    let levels: Vec<f64> = study.levels.iter().copied().chain([0.0, 1.0]).collect();
+    // Tasks: (subject, distinct level, distinct duration).
+    let plan = Plan::of(study);
+    let (nl, nd) = (plan.levels.len(), plan.durations.len());
     let tasks: Vec<(usize, usize, usize)> = (0..study.subjects.len())
-        .flat_map(|s| {
-            (0..levels.len()).flat_map(move |l| (0..study.durations.len()).map(move |d| (s, l, d)))
-        })
+        .flat_map(|s| (0..nl).flat_map(move |l| (0..nd).map(move |d| (s, l, d))))
         .collect();
     let mut out = vec![(0.0, 0.0); tasks.len()];
     let block = 64;
@@ -124,16 +184,15 @@ pub fn run(
                 let pair = &study.subjects[s];
                 peaks(
                     study,
-                    pair.relaxed.lerp(&pair.tensed, levels[l]),
-                    study.durations[d],
+                    pair.relaxed.lerp(&pair.tensed, plan.levels[l]),
+                    plan.durations[d],
                 )
             })
             .collect();
         out[b * block..b * block + chunk.len()].copy_from_slice(&res?);
     }
-    let nd = study.durations.len();
     let ns = study.subjects.len() as f64;
-    let at = |s: usize, l: usize, d: usize| out[(s * levels.len() + l) * nd + d];
+    let at = |s: usize, l: usize, d: usize| out[(s * nl + l) * nd + d];
     let mean = |l: usize, d: usize, pick: fn((f64, f64)) -> f64| {
         (0..study.subjects.len())
             .map(|s| pick(at(s, l, d)))
@@ -143,21 +202,30 @@ pub fn run(
     let reduction = |d: usize, pick: fn((f64, f64)) -> f64| {
         (0..study.subjects.len())
             .map(|s| {
-                let (r, t) = (pick(at(s, nl, d)), pick(at(s, nl + 1, d)));
+                let (r, t) = (pick(at(s, plan.relaxed, d)), pick(at(s, plan.tensed, d)));
                 100.0 * (r - t) / r
             })
             .sum::<f64>()
             / ns
     };
     progress(1.0);
+    // Answered per requested entry, repeats included.
+    let grid = |pick: fn((f64, f64)) -> f64| {
+        plan.level_of
+            .iter()
+            .map(|&l| plan.duration_of.iter().map(|&d| mean(l, d, pick)).collect())
+            .collect()
+    };
+    let per_duration = |pick: fn((f64, f64)) -> f64| {
+        plan.duration_of
+            .iter()
+            .map(|&d| reduction(d, pick))
+            .collect()
+    };
     Ok(Some(ActivationResult {
-        peak_angular_velocity: (0..nl)
-            .map(|l| (0..nd).map(|d| mean(l, d, |p| p.0)).collect())
-            .collect(),
-        peak_angular_acceleration: (0..nl)
-            .map(|l| (0..nd).map(|d| mean(l, d, |p| p.1)).collect())
-            .collect(),
-        reduction_velocity: (0..nd).map(|d| reduction(d, |p| p.0)).collect(),
-        reduction_acceleration: (0..nd).map(|d| reduction(d, |p| p.1)).collect(),
+        peak_angular_velocity: grid(|p| p.0),
+        peak_angular_acceleration: grid(|p| p.1),
+        reduction_velocity: per_duration(|p| p.0),
+        reduction_acceleration: per_duration(|p| p.1),
     }))
 }
