@@ -340,7 +340,7 @@ paths:
       - jobs
       summary: |-
         A result file of a finished job (sweep jobs: `fra.npy`, `fla.npy`,
-        `ratio.npy`).
+        `ratio.npy`, and `contact.npy` in plane mode).
       operationId: result_file
       parameters:
       - name: id
@@ -351,13 +351,13 @@ paths:
           type: string
       - name: file
         in: path
-        description: '`fra.npy`, `fla.npy` or `ratio.npy`'
+        description: '`fra.npy`, `fla.npy`, `ratio.npy` or (plane contact) `contact.npy`'
         required: true
         schema:
           type: string
       responses:
         '200':
-          description: NumPy `.npy`, `<f8`, shape `[c7 steps, oc steps]`
+          description: 'NumPy `.npy`, `<f8`: shape `[c7 steps, oc steps]`, or for `contact.npy` `[c7 steps, oc steps, 2]` (each cell''s contact point `[x, y]`, head frame, m)'
           content:
             application/octet-stream:
               schema:

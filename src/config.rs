@@ -148,7 +148,8 @@ pub struct Limits {
     #[arg(long, env = "HEADNECK_MAX_GRID_CELLS", default_value_t = 2_000_000)]
     pub max_grid_cells: usize,
     /// Most cells of a sweep run as a background job (larger than
-    /// `--max-grid-cells`); larger grids get 422. Memory: ~28 bytes a cell.
+    /// `--max-grid-cells`); larger grids get 422. Memory: ~28 bytes a cell (44 in plane mode
+    /// while the contact file is written).
     #[arg(
         long,
         env = "HEADNECK_MAX_JOB_GRID_CELLS",

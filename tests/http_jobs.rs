@@ -338,6 +338,36 @@ async fn large_sweeps_run_as_jobs() {
         job_npy.body, sync_npy.body,
         "job and synchronous grids differ"
     );
+    // Plane mode: each cell's contact point, as the synchronous JSON gives
+    // it, to the bit (a job answered none).
+    assert_eq!(
+        done["result"]["files"]
+            .as_object()
+            .unwrap()
+            .keys()
+            .collect::<Vec<_>>(),
+        ["contact", "fla", "fra", "ratio"]
+    );
+    let url = done["result"]["files"]["contact"].as_str().unwrap();
+    let npy = get(&small, url).await;
+    assert_eq!(npy.status, 200);
+    let header_len = u16::from_le_bytes([npy.body[8], npy.body[9]]) as usize;
+    let header = std::str::from_utf8(&npy.body[10..10 + header_len]).unwrap();
+    assert!(header.contains("'shape': (60, 50, 2)"), "{header}");
+    let xy: Vec<f64> = npy.body[10 + header_len..]
+        .chunks_exact(8)
+        .map(|b| f64::from_le_bytes(b.try_into().unwrap()))
+        .collect();
+    let sync = post(&big, "/v1/sweeps", &body).await.json();
+    let want: Vec<f64> = sync["contact"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|row| row.as_array().unwrap().iter())
+        .flat_map(|p| [p[0].as_f64().unwrap(), p[1].as_f64().unwrap()])
+        .collect();
+    assert_eq!(xy.len(), 60 * 50 * 2);
+    assert_eq!(xy, want);
     get(&small, &format!("/v1/jobs/{id}/result/other.npy"))
         .await
         .assert_problem(404, None);

@@ -29,7 +29,7 @@ mod ticks;
 mod timeplot;
 
 pub use color::gradient_color;
-pub use npy::npy_f64;
+pub use npy::{npy_f64, npy_f64_of};
 
 /// Errors from rendering pictures or encoding arrays.
 #[derive(Debug, thiserror::Error)]

@@ -10,16 +10,19 @@ use super::RenderError;
 /// or if the header would not fit the 1.0 format's u16 length field.
 /// An empty `shape` encodes a 0-d array and needs exactly one value.
 pub fn npy_f64(shape: &[usize], data: &[f64]) -> Result<Vec<u8>, RenderError> {
+    npy_f64_of(shape, data.iter().copied())
+}
+
+/// [`npy_f64`] of values made on the fly (no copy of them is kept beside
+/// the encoding), in C order.
+pub fn npy_f64_of(
+    shape: &[usize],
+    data: impl IntoIterator<Item = f64>,
+) -> Result<Vec<u8>, RenderError> {
     let count = shape
         .iter()
         .try_fold(1usize, |acc, &d| acc.checked_mul(d))
         .ok_or_else(|| RenderError::InvalidInput("shape product overflows".to_string()))?;
-    if count != data.len() {
-        return Err(RenderError::InvalidInput(format!(
-            "shape {shape:?} holds {count} values but {} were given",
-            data.len()
-        )));
-    }
     let dims = match shape {
         [] => "()".to_string(),
         [n] => format!("({n},)"),
@@ -37,13 +40,25 @@ pub fn npy_f64(shape: &[usize], data: &[f64]) -> Result<Vec<u8>, RenderError> {
     let header_len = u16::try_from(dict.len())
         .map_err(|_| RenderError::InvalidInput("npy header too long for format 1.0".to_string()))?;
 
-    let mut out = Vec::with_capacity(10 + dict.len() + data.len() * 8);
+    let start = 10 + dict.len();
+    let data = data.into_iter();
+    // Room for what the values say they are (exact for a slice or a mapped
+    // range), never more than the shape holds.
+    let hint = data.size_hint().0.min(count);
+    let mut out = Vec::with_capacity(start + hint * 8);
     out.extend_from_slice(b"\x93NUMPY");
     out.extend_from_slice(&[1, 0]);
     out.extend_from_slice(&header_len.to_le_bytes());
     out.extend_from_slice(dict.as_bytes());
-    for v in data {
+    for v in data.take(count.saturating_add(1)) {
         out.extend_from_slice(&v.to_le_bytes());
+    }
+    let given = (out.len() - start) / 8;
+    if given != count {
+        let more = if given > count { " or more" } else { "" };
+        return Err(RenderError::InvalidInput(format!(
+            "shape {shape:?} holds {count} values but {given}{more} were given"
+        )));
     }
     Ok(out)
 }
@@ -99,5 +114,11 @@ mod tests {
     fn shape_mismatch_is_an_error() {
         assert!(npy_f64(&[2, 2], &[1.0, 2.0, 3.0]).is_err());
         assert!(npy_f64(&[usize::MAX, 3], &[]).is_err());
+        assert!(npy_f64(&[2], &[1.0, 2.0, 3.0]).is_err());
+        let made = npy_f64_of(&[2, 2], (0..4).map(f64::from)).expect("valid");
+        assert_eq!(
+            made,
+            npy_f64(&[2, 2], &[0.0, 1.0, 2.0, 3.0]).expect("valid")
+        );
     }
 }

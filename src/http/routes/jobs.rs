@@ -238,11 +238,11 @@ pub async fn cancel(
 }
 
 /// A result file of a finished job (sweep jobs: `fra.npy`, `fla.npy`,
-/// `ratio.npy`).
+/// `ratio.npy`, and `contact.npy` in plane mode).
 #[utoipa::path(get, path = "/v1/jobs/{id}/result/{file}", tag = "jobs",
-    params(("id" = String, Path, description = "Job id"), ("file" = String, Path, description = "`fra.npy`, `fla.npy` or `ratio.npy`")),
+    params(("id" = String, Path, description = "Job id"), ("file" = String, Path, description = "`fra.npy`, `fla.npy`, `ratio.npy` or (plane contact) `contact.npy`")),
     responses(
-        (status = 200, description = "NumPy `.npy`, `<f8`, shape `[c7 steps, oc steps]`", body = Vec<u8>, content_type = "application/octet-stream"),
+        (status = 200, description = "NumPy `.npy`, `<f8`: shape `[c7 steps, oc steps]`, or for `contact.npy` `[c7 steps, oc steps, 2]` (each cell's contact point `[x, y]`, head frame, m)", body = Vec<u8>, content_type = "application/octet-stream"),
         (status = 404, description = "No such job or file", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 409, description = "The job has not succeeded", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 503, description = "The job store (SQLite or PostgreSQL) is unavailable; retry after `Retry-After` seconds", body = crate::http::error::Problem, content_type = "application/problem+json"),
@@ -251,9 +251,9 @@ pub async fn result_file(
     State(state): State<AppState>,
     Path((id, file)): Path<(String, String)>,
 ) -> ApiResult<axum::response::Response> {
-    if !["fra.npy", "fla.npy", "ratio.npy"].contains(&file.as_str()) {
+    if !["fra.npy", "fla.npy", "ratio.npy", "contact.npy"].contains(&file.as_str()) {
         return Err(ApiError::not_found(format!(
-            "no result file {file}; sweep jobs have fra.npy, fla.npy, ratio.npy"
+            "no result file {file}; sweep jobs have fra.npy, fla.npy, ratio.npy, and contact.npy in plane mode"
         )));
     }
     let pool = state.pool.clone();

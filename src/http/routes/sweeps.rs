@@ -490,7 +490,10 @@ pub struct SweepJobResult {
     pub summary: SweepSummaryOut,
     /// Resolved settings.
     pub settings: SweepSettings,
-    /// URLs of the grids as NumPy `.npy` (`<f8`, C order).
+    /// URLs of the grids as NumPy `.npy` (`<f8`, C order): `fra`, `fla`,
+    /// `ratio` of shape `[c7 steps, oc steps]`, and in plane mode `contact`,
+    /// each cell's contact point `[x, y]` (head frame, m), shape `[c7
+    /// steps, oc steps, 2]`.
     pub files: std::collections::BTreeMap<String, String>,
 }
 
@@ -545,6 +548,23 @@ pub fn run_job(
         files.insert(
             name.to_string(),
             format!("/v1/jobs/{}/result/{name}.npy", job.id),
+        );
+    }
+    // Plane mode: each cell's contact point, as the synchronous answer
+    // gives it (head frame, m), made from the vertex indices as written.
+    if let (Some(idx), Contact::Plane { profile, .. }) = (&all.contact, &p.spec.contact) {
+        let v = profile.vertices();
+        let xy = (0..2 * idx.len()).map(|i| {
+            let p = v[idx[i / 2] as usize];
+            if i % 2 == 0 { p.x } else { p.y }
+        });
+        let bytes = render::npy_f64_of(&[nr, nc, 2], xy).map_err(|e| e.to_string())?;
+        store
+            .put_file(&job.id, "contact.npy", &bytes)
+            .map_err(|e| format!("cannot keep results: {e}"))?;
+        files.insert(
+            "contact".to_string(),
+            format!("/v1/jobs/{}/result/contact.npy", job.id),
         );
     }
     metrics::counter!("headneck_sweep_cells_total").increment((nr * nc) as u64);
