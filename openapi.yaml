@@ -79,6 +79,16 @@ paths:
       - model
       summary: FRA, FLA and ratio at head points in given postures.
       operationId: admittance
+      parameters:
+      - name: format
+        in: query
+        description: |-
+          Encoding: `json` only (the default). Another is a 422, and an
+          `Accept` that refuses JSON a 406, rather than a JSON body the
+          caller did not ask for.
+        required: false
+        schema:
+          $ref: '#/components/schemas/Format'
       requestBody:
         content:
           application/json:
@@ -100,6 +110,12 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '401':
           description: 'No or a wrong `Authorization: Bearer <token>` (only when a token is configured)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '406':
+          description: The `Accept` header refuses JSON, the only encoding here
           content:
             application/problem+json:
               schema:
@@ -131,6 +147,16 @@ paths:
       - jobs
       summary: Submit a fit; answers 202 with the job and its `Location`.
       operationId: submit
+      parameters:
+      - name: format
+        in: query
+        description: |-
+          Encoding: `json` only (the default). Another is a 422, and an
+          `Accept` that refuses JSON a 406, rather than a JSON body the
+          caller did not ask for.
+        required: false
+        schema:
+          $ref: '#/components/schemas/Format'
       requestBody:
         description: JSON, or `multipart/form-data` with one part named `trial` per CSV file (columns `t,force_x,force_y,angular_velocity`, separated by commas, tabs or semicolons as the header row is, numbers with a decimal point; the force columns become a trace force) and an optional part `settings` holding the JSON fields other than `trials`.
         content:
@@ -161,6 +187,12 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '401':
           description: 'No or a wrong `Authorization: Bearer <token>` (only when a token is configured)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '406':
+          description: The `Accept` header refuses JSON, the only encoding here
           content:
             application/problem+json:
               schema:
@@ -219,6 +251,12 @@ paths:
         schema:
           type: integer
           format: int64
+      - name: format
+        in: query
+        description: 'Encoding: `json` only (the default).'
+        required: false
+        schema:
+          $ref: '#/components/schemas/Format'
       responses:
         '200':
           description: A page of jobs
@@ -232,8 +270,14 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '406':
+          description: The `Accept` header refuses JSON, the only encoding here
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '422':
-          description: Bad status, limit or offset
+          description: Bad status, limit, offset or format
           content:
             application/problem+json:
               schema:
@@ -260,6 +304,15 @@ paths:
         required: true
         schema:
           type: string
+      - name: format
+        in: query
+        description: |-
+          Encoding: `json` only (the default). Another is a 422, and an
+          `Accept` that refuses JSON a 406, rather than a JSON body the
+          caller did not ask for.
+        required: false
+        schema:
+          $ref: '#/components/schemas/Format'
       responses:
         '200':
           description: The job
@@ -275,6 +328,18 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such job
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '406':
+          description: The `Accept` header refuses JSON, the only encoding here
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: '`?format` other than `json`, or an unknown query parameter'
           content:
             application/problem+json:
               schema:
@@ -300,6 +365,15 @@ paths:
         required: true
         schema:
           type: string
+      - name: format
+        in: query
+        description: |-
+          Encoding: `json` only (the default). Another is a 422, and an
+          `Accept` that refuses JSON a 406, rather than a JSON body the
+          caller did not ask for.
+        required: false
+        schema:
+          $ref: '#/components/schemas/Format'
       responses:
         '200':
           description: The job, now cancelled
@@ -319,8 +393,20 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '406':
+          description: The `Accept` header refuses JSON, the only encoding here
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '409':
           description: The job has already finished
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: '`?format` other than `json`, or an unknown query parameter'
           content:
             application/problem+json:
               schema:
@@ -399,6 +485,16 @@ paths:
       - simulation
       summary: Injury metrics of measured kinematics.
       operationId: kinematics_metrics
+      parameters:
+      - name: format
+        in: query
+        description: |-
+          Encoding: `json` only (the default). Another is a 422, and an
+          `Accept` that refuses JSON a 406, rather than a JSON body the
+          caller did not ask for.
+        required: false
+        schema:
+          $ref: '#/components/schemas/Format'
       requestBody:
         description: 'JSON, or `text/csv` with a header row naming the columns: `t` and any of `angular_velocity`, `angular_acceleration`, `linear_acceleration_x` + `linear_acceleration_y` or `linear_acceleration`; one row per sample. Separated by commas, tabs or semicolons (taken from the header row); numbers with a decimal point.'
         content:
@@ -424,6 +520,12 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '401':
           description: 'No or a wrong `Authorization: Bearer <token>` (only when a token is configured)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '406':
+          description: The `Accept` header refuses JSON, the only encoding here
           content:
             application/problem+json:
               schema:
@@ -455,6 +557,16 @@ paths:
       - model
       summary: Built-in models, subjects, defaults and limits.
       operationId: presets
+      parameters:
+      - name: format
+        in: query
+        description: |-
+          Encoding: `json` only (the default). Another is a 422, and an
+          `Accept` that refuses JSON a 406, rather than a JSON body the
+          caller did not ask for.
+        required: false
+        schema:
+          $ref: '#/components/schemas/Format'
       responses:
         '200':
           description: Presets
@@ -464,6 +576,18 @@ paths:
                 $ref: '#/components/schemas/PresetsResponse'
         '401':
           description: 'No or a wrong `Authorization: Bearer <token>` (only when a token is configured)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '406':
+          description: The `Accept` header refuses JSON, the only encoding here
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: '`?format` other than `json`, or an unknown query parameter'
           content:
             application/problem+json:
               schema:
@@ -642,6 +766,16 @@ paths:
         the given impulse from t = 0, simulated to 150 ms after its end at
         10 kHz, preload on.
       operationId: activation
+      parameters:
+      - name: format
+        in: query
+        description: |-
+          Encoding: `json` only (the default). Another is a 422, and an
+          `Accept` that refuses JSON a 406, rather than a JSON body the
+          caller did not ask for.
+        required: false
+        schema:
+          $ref: '#/components/schemas/Format'
       requestBody:
         content:
           application/json:
@@ -674,6 +808,12 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '401':
           description: 'No or a wrong `Authorization: Bearer <token>` (only when a token is configured)'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '406':
+          description: The `Accept` header refuses JSON, the only encoding here
           content:
             application/problem+json:
               schema:

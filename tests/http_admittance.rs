@@ -235,7 +235,7 @@ async fn bad_inputs_are_problems_naming_the_field() {
         ),
         (
             "missing point",
-            json!({"cases": [{"configuration": {"c7_deg": 0, "oc_deg": 0}}]}),
+            json!({"cases": [{"configuration": {"c7_deg": 0, "oc_deg": 0}, "point": {"landmark": "com"}}]}),
             422,
             Some("/cases/0/point"),
         ),
@@ -494,4 +494,84 @@ async fn readiness_fails_when_the_data_directory_is_unusable() {
     r.assert_problem(503, None);
     assert!(r.headers.get("retry-after").is_some());
     std::fs::remove_file(dir).unwrap();
+}
+
+/// Endpoints that answer JSON only say so: `?format=csv` is a 422 on
+/// `?format`, an `Accept` refusing JSON a 406, an unknown query parameter
+/// a 422 naming it (each answered a JSON 200 before, which a CSV-expecting
+/// pipeline took as its table). `?format=json` and an `Accept` that takes
+/// JSON at any weight are answered.
+#[tokio::test]
+async fn json_only_endpoints_refuse_other_encodings() {
+    use axum::{
+        body::Body,
+        http::{Method, Request, header},
+    };
+    let app = app();
+    let id = common::uuid_like();
+    let admittance = json!({"cases": [{"configuration": {"c7_deg": 0, "oc_deg": 0}, "point": {"landmark": "com"}}]}).to_string();
+    let metrics = json!({"t": [0, 0.001, 0.002], "angular_velocity": [0, 1, 0]}).to_string();
+    let study = json!({"impulse": 6, "durations": [0.01], "subjects": [1]}).to_string();
+    let fit = json!({"trials": []}).to_string();
+    let endpoints: Vec<(Method, String, Option<String>)> = vec![
+        (Method::POST, "/v1/admittance".into(), Some(admittance)),
+        (Method::POST, "/v1/kinematics/metrics".into(), Some(metrics)),
+        (Method::POST, "/v1/studies/activation".into(), Some(study)),
+        (Method::POST, "/v1/fits".into(), Some(fit)),
+        (Method::GET, "/v1/presets".into(), None),
+        (Method::GET, "/v1/jobs".into(), None),
+        (Method::GET, format!("/v1/jobs/{id}"), None),
+        (Method::DELETE, format!("/v1/jobs/{id}"), None),
+    ];
+    for (method, path, body) in &endpoints {
+        let call = |query: &str, accept: Option<&str>| {
+            let mut req = Request::builder()
+                .method(method.clone())
+                .uri(format!("{path}{query}"));
+            if let Some(a) = accept {
+                req = req.header(header::ACCEPT, a);
+            }
+            let req = match body {
+                Some(b) => req
+                    .header(header::CONTENT_TYPE, "application/json")
+                    .body(Body::from(b.clone())),
+                None => req.body(Body::empty()),
+            };
+            send(&app, req.unwrap())
+        };
+        let what = format!("{method} {path}");
+        call("?format=csv", None)
+            .await
+            .assert_problem_says("?format", "`csv` is not offered here; choose one of json");
+        call("?colour=red", None)
+            .await
+            .assert_problem(422, Some("?colour"));
+        for accept in ["text/csv", "image/png, text/*", "application/json;q=0, */*"] {
+            let r = call("", Some(accept)).await;
+            assert_eq!(r.status, 406, "{what} Accept: {accept}: {}", r.text());
+        }
+        // Taken: JSON asked for, or acceptable at some weight. (The job
+        // id is unknown and the fit has no trials: those answer their own
+        // 404 and 422, past the encoding.)
+        for (query, accept) in [
+            ("?format=json", None),
+            ("", Some("text/csv, application/json;q=0.1")),
+            ("", Some("*/*")),
+            ("", Some("application/*")),
+        ] {
+            let r = call(query, accept).await;
+            assert!(
+                ![406, 500].contains(&r.status.as_u16())
+                    && (r.status.is_success() || !r.text().contains("?format")),
+                "{what}{query} Accept {accept:?}: {} {}",
+                r.status,
+                r.text()
+            );
+            assert!(
+                r.content_type.contains("json"),
+                "{what}: {}",
+                r.content_type
+            );
+        }
+    }
 }

@@ -102,6 +102,21 @@ async fn simulation_encodings() {
     assert_eq!(r.content_type, "image/svg+xml");
     let r = post(&app, "/v1/simulations?format=png", &lab()).await;
     assert_eq!(&r.body[..4], b"\x89PNG");
+    // By `Accept`, weights honoured (q = 0 refused PNG, yet PNG came).
+    for (accept, want) in [
+        ("image/png;q=0, application/json", "application/json"),
+        ("image/svg+xml;q=0.2, image/png;q=0.9", "image/png"),
+        ("text/*", "text/csv; charset=utf-8"),
+    ] {
+        let req = axum::http::Request::post("/v1/simulations")
+            .header("content-type", "application/json")
+            .header("accept", accept)
+            .body(axum::body::Body::from(lab().to_string()))
+            .unwrap();
+        let r = send(&app, req).await;
+        assert_eq!(r.status, 200, "{accept}: {}", r.text());
+        assert_eq!(r.content_type, want, "Accept: {accept}");
+    }
 }
 
 /// At a rate whose samples are farther apart than a HIC window, that HIC

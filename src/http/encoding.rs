@@ -52,22 +52,96 @@ impl Format {
         }
     }
 
-    fn from_media(m: &str) -> Option<Format> {
-        match m {
-            "application/json" | "application/*" => Some(Format::Json),
-            "text/csv" => Some(Format::Csv),
-            "application/x-npy" | "application/octet-stream" => Some(Format::Npy),
-            "image/svg+xml" => Some(Format::Svg),
-            "image/png" => Some(Format::Png),
-            _ => None,
+    /// The media types answered as this encoding (`type/subtype`).
+    fn media(self) -> &'static [&'static str] {
+        match self {
+            Format::Json => &["application/json"],
+            Format::Csv => &["text/csv"],
+            Format::Npy => &["application/x-npy", "application/octet-stream"],
+            Format::Svg => &["image/svg+xml"],
+            Format::Png => &["image/png"],
         }
     }
 }
 
-/// Choose the encoding: `?format=` wins; else the first `Accept` media
-/// type this endpoint offers; else JSON. A `?format=` the endpoint does not
-/// offer is a 422 on `?format`; an `Accept` naming none of them (and no
-/// wildcard) is a 406.
+/// One element of an `Accept` header: a media range and its weight.
+struct Range<'a> {
+    /// `type`, or `*`.
+    kind: &'a str,
+    /// `subtype`, or `*`.
+    sub: &'a str,
+    /// Weight in thousandths (`q=0.5` is 500).
+    q: u16,
+}
+
+impl<'a> Range<'a> {
+    /// Parse `type/subtype;params` (case-insensitive names are compared
+    /// lower-cased by the caller); `None` if it is not a media range or its
+    /// `q` is malformed (RFC 9110 §12.4.2: `0`–`1`, at most 3 decimals).
+    fn parse(part: &'a str) -> Option<Range<'a>> {
+        let mut params = part.split(';');
+        let (kind, sub) = params.next()?.trim().split_once('/')?;
+        let (kind, sub) = (kind.trim(), sub.trim());
+        if kind.is_empty() || sub.is_empty() || (kind == "*" && sub != "*") {
+            return None;
+        }
+        let mut q = 1000;
+        for p in params {
+            if let Some((name, value)) = p.split_once('=')
+                && name.trim() == "q"
+            {
+                q = qvalue(value.trim())?;
+                break; // parameters after q are accept-ext
+            }
+        }
+        Some(Range { kind, sub, q })
+    }
+
+    /// How specifically this range names `media` (`type/subtype`): 2 for
+    /// itself, 1 for `type/*`, 0 for `*/*`; `None` if it does not.
+    fn specificity(&self, media: &str) -> Option<u8> {
+        let (kind, sub) = media.split_once('/')?;
+        if self.kind == "*" {
+            Some(0)
+        } else if self.kind != kind {
+            None
+        } else if self.sub == "*" {
+            Some(1)
+        } else {
+            (self.sub == sub).then_some(2)
+        }
+    }
+}
+
+/// An RFC 9110 qvalue as thousandths.
+fn qvalue(v: &str) -> Option<u16> {
+    let (int, frac) = v.split_once('.').unwrap_or((v, ""));
+    if frac.len() > 3 || !frac.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    let scale = [1000, 100, 10, 1][frac.len()];
+    let frac: u16 = if frac.is_empty() {
+        0
+    } else {
+        frac.parse().ok()?
+    };
+    match int {
+        "0" => Some(frac * scale),
+        "1" if frac == 0 => Some(1000),
+        _ => None,
+    }
+}
+
+/// Choose the encoding: `?format=` wins; else by `Accept` (RFC 9110
+/// §12.5.1); else JSON. A `?format=` the endpoint does not offer is a 422
+/// on `?format`.
+///
+/// Each offered encoding takes the weight of the most specific media range
+/// naming it (`text/csv` over `text/*` over `*/*`; `q=0` refuses it); the
+/// heaviest wins, on a tie the one named more specifically, then the one
+/// named first, then the endpoint's order (JSON first). An `Accept` that
+/// leaves none of them acceptable is a 406; an empty one, or one without a
+/// single well-formed media range, is ignored.
 pub fn negotiate(
     query: Option<Format>,
     headers: &HeaderMap,
@@ -94,33 +168,57 @@ pub fn negotiate(
             ))
         };
     }
+    let default = allowed.first().copied().unwrap_or(Format::Json);
     let Some(accept) = headers.get(header::ACCEPT).and_then(|v| v.to_str().ok()) else {
-        return Ok(Format::Json);
+        return Ok(default);
     };
-    let mut any = false;
-    for part in accept.split(',') {
-        let media = part
-            .split(';')
-            .next()
-            .unwrap_or("")
-            .trim()
-            .to_ascii_lowercase();
-        if media == "*/*" || media.is_empty() {
-            any = true;
-            continue;
+    let accept = accept.to_ascii_lowercase();
+    let ranges: Vec<Range> = accept.split(',').filter_map(Range::parse).collect();
+    if ranges.is_empty() {
+        return Ok(default);
+    }
+    // Per encoding: (weight, specificity, −position of its range, −order).
+    let mut best: Option<((u16, u8, isize, isize), Format)> = None;
+    for (order, &f) in allowed.iter().enumerate() {
+        let mut chosen: Option<(u8, usize, u16)> = None;
+        for media in f.media() {
+            for (pos, r) in ranges.iter().enumerate() {
+                if let Some(spec) = r.specificity(media)
+                    && chosen.is_none_or(|(s, p, _)| spec > s || (spec == s && pos < p))
+                {
+                    chosen = Some((spec, pos, r.q));
+                }
+            }
         }
-        if let Some(f) = Format::from_media(&media).filter(|f| allowed.contains(f)) {
-            return Ok(f);
+        if let Some((spec, pos, q)) = chosen.filter(|c| c.2 > 0) {
+            let key = (q, spec, -(pos as isize), -(order as isize));
+            if best.is_none_or(|(k, _)| key > k) {
+                best = Some((key, f));
+            }
         }
     }
-    if any {
-        Ok(Format::Json)
-    } else {
-        Err(ApiError::not_acceptable(format!(
+    best.map(|(_, f)| f).ok_or_else(|| {
+        ApiError::not_acceptable(format!(
             "none of the Accept media types is offered here; this endpoint offers {} (or use ?format=)",
             names()
-        )))
-    }
+        ))
+    })
+}
+
+/// Query of an endpoint that answers JSON only.
+#[derive(Debug, Deserialize, utoipa::IntoParams)]
+#[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
+pub struct JsonOnlyQuery {
+    /// Encoding: `json` only (the default). Another is a 422, and an
+    /// `Accept` that refuses JSON a 406, rather than a JSON body the
+    /// caller did not ask for.
+    pub format: Option<Format>,
+}
+
+/// Check that the caller accepts the JSON this endpoint answers.
+pub fn json_only(query: &JsonOnlyQuery, headers: &HeaderMap) -> Result<(), ApiError> {
+    negotiate(query.format, headers, &[Format::Json]).map(|_| ())
 }
 
 /// A response body with its media type.
@@ -202,4 +300,84 @@ pub fn push_csv_row(out: &mut String, cells: &[f64]) {
         push_csv_num(out, v);
     }
     out.push('\n');
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const ALL: [Format; 5] = [
+        Format::Json,
+        Format::Csv,
+        Format::Npy,
+        Format::Svg,
+        Format::Png,
+    ];
+
+    fn pick(accept: &str, allowed: &[Format]) -> Option<Format> {
+        let mut h = HeaderMap::new();
+        h.insert(header::ACCEPT, HeaderValue::from_str(accept).unwrap());
+        negotiate(None, &h, allowed).ok()
+    }
+
+    #[test]
+    fn weights_and_ranges_choose_the_encoding() {
+        use Format::*;
+        let sim = [Json, Csv, Svg, Png];
+        for (accept, want) in [
+            // q = 0 refuses a type; the heaviest wins.
+            ("image/png;q=0, application/json", Some(Json)),
+            ("text/csv;q=0", None),
+            ("image/svg+xml;q=0.2, image/png;q=0.9", Some(Png)),
+            ("text/csv;q=0.1, application/json", Some(Json)),
+            ("text/csv;q=0.1, */*;q=0.05", Some(Csv)),
+            // Ranges: type/* and */*, the most specific range deciding.
+            ("text/*", Some(Csv)),
+            ("image/*", Some(Svg)),
+            ("image/*, image/png", Some(Png)),
+            ("*/*", Some(Json)),
+            ("*/*;q=0.5, text/csv;q=0", Some(Json)),
+            ("text/*;q=0.9, text/csv;q=0", None),
+            // Equal weights: the first named.
+            ("text/csv, application/json", Some(Csv)),
+            ("image/png, image/svg+xml", Some(Png)),
+            // Case, spaces, other parameters, accept-ext after q.
+            ("TEXT/CSV ; charset=utf-8", Some(Csv)),
+            ("image/png; q=0.5; level=1, text/csv; q=0.4", Some(Png)),
+            // Offered nowhere: 406.
+            ("image/gif", None),
+            ("application/xml", None),
+            ("application/*;q=0, text/csv;q=0, image/*;q=0", None),
+            // Nothing well-formed: ignored, JSON.
+            ("", Some(Json)),
+            ("garbage", Some(Json)),
+            ("text/csv;q=2", Some(Json)),
+            ("*/csv", Some(Json)),
+        ] {
+            assert_eq!(pick(accept, &sim), want, "Accept: {accept}");
+        }
+        assert_eq!(pick("application/*", &ALL), Some(Json));
+        assert_eq!(pick("application/octet-stream", &ALL), Some(Npy));
+        assert_eq!(pick("application/x-npy", &ALL), Some(Npy));
+        assert_eq!(pick("application/json;q=0, */*", &[Json]), None);
+    }
+
+    #[test]
+    fn qvalues_follow_the_rfc() {
+        for (v, q) in [
+            ("1", Some(1000)),
+            ("1.000", Some(1000)),
+            ("0", Some(0)),
+            ("0.5", Some(500)),
+            ("0.05", Some(50)),
+            ("0.001", Some(1)),
+            ("1.5", None),
+            ("0.0001", None),
+            ("-0.5", None),
+            ("0.a", None),
+            ("2", None),
+        ] {
+            assert_eq!(qvalue(v), q, "q={v}");
+        }
+    }
 }

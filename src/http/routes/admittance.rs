@@ -1,5 +1,10 @@
 //! `POST /v1/admittance`: FRA, FLA and their ratio for a batch of cases.
 
+use crate::http::{
+    encoding::{self, JsonOnlyQuery},
+    extract::ApiQuery,
+};
+use axum::http::HeaderMap;
 use axum::{Json, Router, extract::State, routing::post};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -100,17 +105,22 @@ pub fn to_result(a: &model::Admittance, p: &HeadPoint, u: &Direction) -> Admitta
 /// FRA, FLA and ratio at head points in given postures.
 #[utoipa::path(post, path = "/v1/admittance", tag = "model",
     request_body = AdmittanceRequest,
+    params(JsonOnlyQuery),
     responses(
         (status = 200, description = "One result per case, in order", body = AdmittanceResponse),
         (status = 400, description = "Body is not valid JSON", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over the size limit", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 406, description = "The `Accept` header refuses JSON, the only encoding here", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 415, description = "Content-Type is not JSON", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid values; `errors` names each field", body = crate::http::error::Problem, content_type = "application/problem+json"),
     ))]
 pub async fn admittance(
     State(state): State<AppState>,
+    ApiQuery(format): ApiQuery<JsonOnlyQuery>,
+    headers: HeaderMap,
     ApiJson(req): ApiJson<AdmittanceRequest>,
 ) -> ApiResult<Json<AdmittanceResponse>> {
+    encoding::json_only(&format, &headers)?;
     let max = state.limits.max_batch;
     if req.cases.len() > max {
         return Err(ApiError::invalid_field(

@@ -1,6 +1,11 @@
 //! `POST /v1/fits`: fit neck stiffness and damping to measured trials, as
 //! a background job (JSON, or multipart with one CSV per trial).
 
+use crate::http::{
+    encoding::{self, JsonOnlyQuery},
+    extract::ApiQuery,
+};
+use axum::http::HeaderMap;
 use std::sync::Arc;
 
 use axum::{
@@ -483,16 +488,24 @@ fn with_trials(settings: &[u8], trials: &[FitTrialSpec]) -> ApiResult<FitRequest
         description = "JSON, or `multipart/form-data` with one part named `trial` per CSV file (columns `t,force_x,force_y,angular_velocity`, separated by commas, tabs or semicolons as the header row is, numbers with a decimal point; the force columns become a trace force) and an optional part `settings` holding the JSON fields other than `trials`.",
         content((FitRequest = "application/json"), (String = "multipart/form-data"))
     ),
+    params(JsonOnlyQuery),
     responses(
         (status = 202, description = "Queued; poll `Location` (`GET /v1/jobs/{id}`)", body = JobOut,
          headers(("Location" = String, description = "The job's URL"))),
         (status = 400, description = "Body not parseable", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 406, description = "The `Accept` header refuses JSON, the only encoding here", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over the size limit", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 415, description = "Content-Type not JSON or multipart", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid values; `errors` names each field", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 503, description = "The job queue is full; retry after `Retry-After` seconds", body = crate::http::error::Problem, content_type = "application/problem+json"),
     ))]
-pub async fn submit(State(state): State<AppState>, req: Request) -> ApiResult<Response> {
+pub async fn submit(
+    State(state): State<AppState>,
+    ApiQuery(format): ApiQuery<JsonOnlyQuery>,
+    headers: HeaderMap,
+    req: Request,
+) -> ApiResult<Response> {
+    encoding::json_only(&format, &headers)?;
     let fit_req = read_request(&state, req).await?;
     let max = state.limits.max_samples;
     let pool: Arc<crate::jobs::Pool> = state.pool.clone();

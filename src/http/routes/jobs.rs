@@ -1,5 +1,7 @@
 //! `GET /v1/jobs`, `GET /v1/jobs/{id}`, `DELETE /v1/jobs/{id}`.
 
+use crate::http::encoding::JsonOnlyQuery;
+use axum::http::HeaderMap;
 use axum::{
     Json, Router,
     extract::{Path, State},
@@ -138,6 +140,8 @@ pub struct ListQuery {
     pub limit: Option<i64>,
     /// Jobs to skip (default 0).
     pub offset: Option<i64>,
+    /// Encoding: `json` only (the default).
+    pub format: Option<encoding::Format>,
 }
 
 /// A page of jobs.
@@ -157,13 +161,16 @@ pub struct JobList {
 #[utoipa::path(get, path = "/v1/jobs", tag = "jobs", params(ListQuery),
     responses(
         (status = 200, description = "A page of jobs", body = JobList),
-        (status = 422, description = "Bad status, limit or offset", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 406, description = "The `Accept` header refuses JSON, the only encoding here", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Bad status, limit, offset or format", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 503, description = "The job store (SQLite or PostgreSQL) is unavailable; retry after `Retry-After` seconds", body = crate::http::error::Problem, content_type = "application/problem+json"),
     ))]
 pub async fn list(
     State(state): State<AppState>,
     ApiQuery(q): ApiQuery<ListQuery>,
+    headers: HeaderMap,
 ) -> ApiResult<Json<JobList>> {
+    encoding::json_only(&JsonOnlyQuery { format: q.format }, &headers)?;
     let status = match q.status.as_deref() {
         None => None,
         Some(s) => Some(Status::from_name(s).ok_or_else(|| {
@@ -198,16 +205,21 @@ pub async fn list(
 
 /// One job, with its progress, and its result when done.
 #[utoipa::path(get, path = "/v1/jobs/{id}", tag = "jobs",
-    params(("id" = String, Path, description = "Job id")),
+    params(("id" = String, Path, description = "Job id"), JsonOnlyQuery),
     responses(
         (status = 200, description = "The job", body = JobOut),
+        (status = 406, description = "The `Accept` header refuses JSON, the only encoding here", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 422, description = "`?format` other than `json`, or an unknown query parameter", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such job", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 503, description = "The job store (SQLite or PostgreSQL) is unavailable; retry after `Retry-After` seconds", body = crate::http::error::Problem, content_type = "application/problem+json"),
     ))]
 pub async fn show(
     State(state): State<AppState>,
     Path(id): Path<String>,
+    ApiQuery(format): ApiQuery<JsonOnlyQuery>,
+    headers: HeaderMap,
 ) -> ApiResult<Json<JobOut>> {
+    encoding::json_only(&format, &headers)?;
     let pool = state.pool.clone();
     let job = tokio::task::spawn_blocking(move || pool.store().get(&id))
         .await
@@ -218,9 +230,11 @@ pub async fn show(
 
 /// Cancel a queued job at once or a running one within a second.
 #[utoipa::path(delete, path = "/v1/jobs/{id}", tag = "jobs",
-    params(("id" = String, Path, description = "Job id")),
+    params(("id" = String, Path, description = "Job id"), JsonOnlyQuery),
     responses(
         (status = 200, description = "The job, now cancelled", body = JobOut),
+        (status = 406, description = "The `Accept` header refuses JSON, the only encoding here", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 422, description = "`?format` other than `json`, or an unknown query parameter", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such job", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 409, description = "The job has already finished", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 503, description = "The job store (SQLite or PostgreSQL) is unavailable; retry after `Retry-After` seconds", body = crate::http::error::Problem, content_type = "application/problem+json"),
@@ -228,7 +242,10 @@ pub async fn show(
 pub async fn cancel(
     State(state): State<AppState>,
     Path(id): Path<String>,
+    ApiQuery(format): ApiQuery<JsonOnlyQuery>,
+    headers: HeaderMap,
 ) -> ApiResult<Json<JobOut>> {
+    encoding::json_only(&format, &headers)?;
     let pool = state.pool.clone();
     let job = tokio::task::spawn_blocking(move || pool.cancel(&id))
         .await

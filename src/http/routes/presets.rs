@@ -1,6 +1,11 @@
 //! `GET /v1/presets`: built-in models and their landmarks, the subjects of
 //! paper Table II, defaults and limits.
 
+use crate::http::{
+    encoding::{self, JsonOnlyQuery},
+    extract::ApiQuery,
+};
+use axum::http::HeaderMap;
 use axum::{Json, Router, extract::State, routing::get};
 use serde::Serialize;
 use utoipa::ToSchema;
@@ -165,8 +170,18 @@ pub struct PresetsResponse {
 
 /// Built-in models, subjects, defaults and limits.
 #[utoipa::path(get, path = "/v1/presets", tag = "model",
-    responses((status = 200, description = "Presets", body = PresetsResponse)))]
-pub async fn presets(State(state): State<AppState>) -> Json<PresetsResponse> {
+    params(JsonOnlyQuery),
+    responses(
+        (status = 200, description = "Presets", body = PresetsResponse),
+        (status = 406, description = "The `Accept` header refuses JSON, the only encoding here", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 422, description = "`?format` other than `json`, or an unknown query parameter", body = crate::http::error::Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn presets(
+    State(state): State<AppState>,
+    ApiQuery(format): ApiQuery<JsonOnlyQuery>,
+    headers: HeaderMap,
+) -> crate::http::ApiResult<Json<PresetsResponse>> {
+    encoding::json_only(&format, &headers)?;
     let models = Preset::ALL
         .into_iter()
         .map(|preset| {
@@ -227,7 +242,7 @@ pub async fn presets(State(state): State<AppState>) -> Json<PresetsResponse> {
         derivation: "beak 79° from the vertical trunk, i.e. 11° below horizontal, along the head's anterior axis: \
                      θ + φ = −11°; lower link assumed leaning back 30° (θ = 30°), so φ = −41° (the paper gives no split)",
     }];
-    Json(PresetsResponse {
+    Ok(Json(PresetsResponse {
         models,
         profiles,
         nominal_postures,
@@ -243,5 +258,5 @@ pub async fn presets(State(state): State<AppState>) -> Json<PresetsResponse> {
             max_batch: state.limits.max_batch,
             max_grid_cells: state.limits.max_grid_cells,
         },
-    })
+    }))
 }

@@ -1,6 +1,7 @@
 //! `POST /v1/simulations` (impact simulation) and
 //! `POST /v1/kinematics/metrics` (injury metrics of measured kinematics).
 
+use crate::http::encoding::JsonOnlyQuery;
 use std::time::Duration;
 
 use axum::{
@@ -956,17 +957,22 @@ fn parse_csv(bytes: &[u8]) -> ApiResult<KinematicsRequest> {
             (String = "text/csv"),
         )
     ),
+    params(JsonOnlyQuery),
     responses(
         (status = 200, description = "The metrics object, each metric present when its inputs are", body = MetricsOut),
         (status = 400, description = "Body is not valid JSON or CSV", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 406, description = "The `Accept` header refuses JSON, the only encoding here", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over the size limit", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 415, description = "Content-Type is neither JSON nor CSV", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid values; `errors` names each field (for CSV, `/column/row`)", body = crate::http::error::Problem, content_type = "application/problem+json"),
     ))]
 pub async fn kinematics_metrics(
     State(state): State<AppState>,
+    ApiQuery(format): ApiQuery<JsonOnlyQuery>,
+    headers: HeaderMap,
     req: axum::extract::Request,
 ) -> ApiResult<Response> {
+    encoding::json_only(&format, &headers)?;
     let ct = req.headers().get(header::CONTENT_TYPE).cloned();
     let ct = ct.as_ref();
     let is_csv = ct.and_then(|v| v.to_str().ok()).is_some_and(|v| {

@@ -1,6 +1,11 @@
 //! `POST /v1/studies/activation` (paper Fig. 5a/b); large studies become
 //! `activation_study` jobs.
 
+use crate::http::{
+    encoding::{self, JsonOnlyQuery},
+    extract::ApiQuery,
+};
+use axum::http::HeaderMap;
 use std::collections::{HashMap, hash_map::Entry};
 
 use axum::{
@@ -286,11 +291,13 @@ pub fn run_job(job: &Job, progress: &mut dyn FnMut(f64) -> bool) -> Result<Strin
 /// 10 kHz, preload on.
 #[utoipa::path(post, path = "/v1/studies/activation", tag = "studies",
     request_body = ActivationRequest,
+    params(JsonOnlyQuery),
     responses(
         (status = 200, description = "The study", body = ActivationResponse),
         (status = 202, description = "More than 200 simulations: queued as an `activation_study` job (result: the same object)", body = JobOut,
          headers(("Location" = String, description = "The job's URL"))),
         (status = 400, description = "Body is not valid JSON", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 406, description = "The `Accept` header refuses JSON, the only encoding here", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over the size limit", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 415, description = "Content-Type is not JSON", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid values; `errors` names each field", body = crate::http::error::Problem, content_type = "application/problem+json"),
@@ -298,8 +305,11 @@ pub fn run_job(job: &Job, progress: &mut dyn FnMut(f64) -> bool) -> Result<Strin
     ))]
 pub async fn activation(
     State(state): State<AppState>,
+    ApiQuery(format): ApiQuery<JsonOnlyQuery>,
+    headers: HeaderMap,
     ApiJson(req): ApiJson<ActivationRequest>,
 ) -> ApiResult<Response> {
+    encoding::json_only(&format, &headers)?;
     let pool = state.pool.clone();
     state
         .blocking_cancellable(move |cancel| {
