@@ -51,7 +51,10 @@ pub struct RangeSpec {
 pub struct PlaneSpec {
     /// Unit normal `[nx, ny]` (normalised by the service), world frame,
     /// pointing from the plane toward the head. `[-1, 0]`: a vertical
-    /// plane in front of the face.
+    /// plane in front of the face. The contact is sought on the profile
+    /// only: `human_face` runs vertex → forehead → chin, so a plane behind
+    /// the head (`nx > 0`) meets its vertex point, not the occiput, which
+    /// no built-in profile holds (give a `profile` that does).
     pub normal: [f64; 2],
 }
 
