@@ -235,7 +235,7 @@ async fn bad_inputs_are_problems_naming_the_field() {
         ),
         (
             "missing point",
-            json!({"cases": [{"configuration": {"c7_deg": 0, "oc_deg": 0}, "point": {"landmark": "com"}}]}),
+            json!({"cases": [{"configuration": {"c7_deg": 0, "oc_deg": 0}}]}),
             422,
             Some("/cases/0/point"),
         ),
