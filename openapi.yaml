@@ -1029,6 +1029,7 @@ components:
       - reduction_acceleration
       - subjects
       - simulations
+      - settings
       properties:
         durations:
           type: array
@@ -1081,6 +1082,11 @@ components:
             peak, % (positive: activation lowered it);
             `null` where a relaxed peak is zero (an impulse too small to move
             the head in floating point), so the ratio is undefined.
+        settings:
+          $ref: '#/components/schemas/ModelChoices'
+          description: |-
+            Model choices of every simulation (the preload always holds the
+            initial posture; 10 kHz samples, to 150 ms after each pulse).
         simulations:
           type: integer
           description: Simulations run.
@@ -1442,6 +1448,67 @@ components:
             $ref: '#/components/schemas/FitTrialSpec'
           description: Trials of one activation level, 1–20.
       additionalProperties: false
+    FitResultOut:
+      type: object
+      description: Result of a fit job.
+      required:
+      - joints
+      - vaf
+      - mean_vaf
+      - cost
+      - evaluations
+      - generations
+      - elapsed_s
+      - parameters
+      - seed
+      - method
+      - settings
+      properties:
+        cost:
+          type: number
+          format: double
+          description: '`Σ (ω_sim − ω_exp)²` over all trials, (rad/s)².'
+        elapsed_s:
+          type: number
+          format: double
+          description: Wall time of the fit, s.
+        evaluations:
+          type: integer
+          description: Objective evaluations (each simulates every trial).
+          minimum: 0
+        generations:
+          type: integer
+          description: Generations of the global stage.
+          minimum: 0
+        joints:
+          $ref: '#/components/schemas/JointsOut'
+          description: Best joint parameters.
+        mean_vaf:
+          type: number
+          format: double
+          description: Mean VAF, %.
+        method:
+          type: string
+          description: Method.
+        parameters:
+          type: array
+          items:
+            $ref: '#/components/schemas/ParameterOut'
+          description: Parameters with intervals and determinacy.
+        seed:
+          type: integer
+          format: int64
+          description: Seed used.
+          minimum: 0
+        settings:
+          $ref: '#/components/schemas/ModelChoices'
+          description: Model choices of every trial's simulation.
+        vaf:
+          type: array
+          items:
+            type: number
+            format: double
+          description: VAF of each trial, %.
     FitTrialSpec:
       type: object
       description: 'One trial: the load and the measured response.'
@@ -1631,7 +1698,10 @@ components:
           type:
           - object
           - 'null'
-          description: 'The result, when succeeded (for fits: `FitResultOut`).'
+          description: |-
+            The result, when succeeded: for a `fit`, a `FitResultOut`; for a
+            `sweep`, a `SweepJobResult`; for an `activation_study`, an
+            `ActivationResponse` (schemas below).
         started_at:
           type:
           - string
@@ -1895,6 +1965,41 @@ components:
           - 'null'
           format: double
           description: The same in g (9.80665 m/s²).
+    ModelChoices:
+      type: object
+      description: |-
+        The model choices a fit or study was computed with (MODEL.md §3: the
+        gravity and preload defaults are switchable, and the choice is stated
+        in every response).
+      required:
+      - gravity
+      - gravity_preload
+      - torso
+      - point
+      - initial_deg
+      properties:
+        gravity:
+          type: number
+          format: double
+          description: Gravity, m/s² (0 = off).
+        gravity_preload:
+          type: boolean
+          description: Whether a constant preload `−G(q₀)` held the initial posture.
+        initial_deg:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Posture at t = 0, `[c7_deg, oc_deg]`.
+        point:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Point of application of every load, head frame `[x, y]`, m.
+        torso:
+          type: string
+          description: 'Torso: `sliding` or `fixed`.'
     ModelPreset:
       type: object
       description: A built-in anatomy.
@@ -2046,6 +2151,35 @@ components:
         preset:
           type: string
           description: Model preset.
+    ParameterOut:
+      type: object
+      description: One parameter of a fit result.
+      required:
+      - name
+      - value
+      - interval
+      - determined
+      properties:
+        determined:
+          type: boolean
+          description: |-
+            Whether the data determine it (interval half-width under half the
+            value).
+        interval:
+          type: array
+          items:
+            type: number
+            format: double
+          description: |-
+            Approximate 95 % interval `[lo, hi]` (Gauss–Newton, inflated for
+            correlated residuals), clipped to the bounds.
+        name:
+          type: string
+          description: '`k_c7`, `k_oc`, `b_c7` or `b_oc`.'
+        value:
+          type: number
+          format: double
+          description: Best value (N·m/rad or N·m·s/rad).
     PeakOut:
       type: object
       description: 'A peak: the largest magnitude and when.'
@@ -2327,7 +2461,8 @@ components:
           format: int64
           description: |-
             Evaluate at this many points equally spaced along the arc length,
-            ends included (1 to 100 000); default: at the profile's vertices.
+            ends included (1 to 100 000; 1 is the midpoint); default: at the
+            profile's vertices.
       additionalProperties: false
     ProfileResponse:
       type: object
@@ -2684,6 +2819,52 @@ components:
           type: number
           format: double
           description: VAF of the tensed fit, %.
+    SweepJobResult:
+      type: object
+      description: 'Result of a sweep job: the grids are files (`GET /v1/jobs/{id}/result/fra.npy`, …).'
+      required:
+      - shape
+      - c7_deg
+      - oc_deg
+      - summary
+      - settings
+      - files
+      properties:
+        c7_deg:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Row angles (C7), degrees.
+        files:
+          type: object
+          description: |-
+            URLs of the grids as NumPy `.npy` (`<f8`, C order): `fra`, `fla`,
+            `ratio` of shape `[c7 steps, oc steps]`, and in plane mode `contact`,
+            each cell's contact point `[x, y]` (head frame, m), shape `[c7
+            steps, oc steps, 2]`.
+          additionalProperties:
+            type: string
+          propertyNames:
+            type: string
+        oc_deg:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Column angles (OC), degrees.
+        settings:
+          $ref: '#/components/schemas/SweepSettings'
+          description: Resolved settings.
+        shape:
+          type: array
+          items:
+            type: integer
+            minimum: 0
+          description: '`[c7 steps, oc steps]`.'
+        summary:
+          $ref: '#/components/schemas/SweepSummaryOut'
+          description: Extremes.
     SweepRequest:
       type: object
       description: Request of `POST /v1/sweeps`.

@@ -496,6 +496,35 @@ async fn readiness_fails_when_the_data_directory_is_unusable() {
     std::fs::remove_file(dir).unwrap();
 }
 
+/// A 422 lists at most 100 field errors and counts the rest: 8 million
+/// bad items answered a 750 MB body after 38 s.
+#[tokio::test]
+async fn a_422_lists_at_most_100_errors() {
+    let case = json!({"configuration": {"c7_deg": 500, "oc_deg": 0}, "point": {"landmark": "com"}});
+    let body = json!({"cases": vec![case; 300]});
+    let p = post(&app(), "/v1/admittance", &body)
+        .await
+        .assert_problem(422, Some("/cases/0/configuration/c7_deg"));
+    assert_eq!(p["errors"].as_array().unwrap().len(), 100, "{p}");
+    assert_eq!(
+        p["detail"],
+        "100 fields are invalid" /* the batch stops judging at 100 */
+    );
+    // A study's over-long list is one error, its items not judged.
+    let p = post(
+        &app(),
+        "/v1/studies/activation",
+        &json!({"impulse": 6, "durations": vec![0.0; 5000]}),
+    )
+    .await
+    .assert_problem(422, Some("/durations"));
+    assert_eq!(p["errors"].as_array().unwrap().len(), 1, "{p}");
+    assert_eq!(
+        p["errors"][0]["message"],
+        "needs 1 to 100 durations (got 5000)"
+    );
+}
+
 /// Endpoints that answer JSON only say so: `?format=csv` is a 422 on
 /// `?format`, an `Accept` refusing JSON a 406, an unknown query parameter
 /// a 422 naming it (each answered a JSON 200 before, which a CSV-expecting

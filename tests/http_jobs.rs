@@ -55,6 +55,13 @@ async fn a_fit_runs_to_a_result() {
     assert_eq!(done["status"], "succeeded", "{done}");
     assert_eq!(done["progress"], 1.0);
     let res = &done["result"];
+    // The model choices are stated (MODEL.md §3), as a simulation's are.
+    assert_eq!(
+        res["settings"],
+        json!({"gravity": 9.81, "gravity_preload": true, "torso": "sliding",
+               "point": [0.0, 0.0], "initial_deg": [0.0, 0.0]}),
+        "{res}"
+    );
     assert_eq!(res["vaf"].as_array().unwrap().len(), 2);
     assert!(res["mean_vaf"].as_f64().unwrap() > 50.0, "{res}");
     assert_eq!(res["parameters"].as_array().unwrap().len(), 4);
@@ -266,7 +273,12 @@ async fn fit_bad_inputs_name_the_field() {
     traced["trials"][1]["force"] =
         json!({"type": "trace", "t": [0, 0.01, 0.02], "fx": [0, -100, 0], "fy": [0, 0, 0]});
     traced["trials"][1]["direction"] = json!([1, 0]);
+    // A zero load was fitted (to a random candidate, VAF 0).
+    let mut zero = good.clone();
+    zero["trials"][0]["force"] =
+        json!({"type": "trace", "t": [0, 0.01, 0.02], "fx": [0, 0, 0], "fy": [0, 0, 0]});
     for (body, field) in [
+        (zero, "/trials/0/force"),
         (traced, "/trials/1/direction"),
         (late, "/trials/1/force/start"),
         (json!({"trials": []}), "/trials"),

@@ -73,6 +73,8 @@ async fn activation_study_sync_and_as_a_job() {
     assert_eq!(r.status, 200, "{}", r.text());
     let v = r.json();
     assert_eq!(v["levels"], json!([0.0, 1.0]));
+    assert_eq!(v["settings"]["gravity_preload"], true, "{v}");
+    assert_eq!(v["settings"]["torso"], "sliding", "{v}");
     assert_eq!(v["peak_angular_velocity"].as_array().unwrap().len(), 2);
     assert_eq!(v["peak_angular_velocity"][0].as_array().unwrap().len(), 2);
     let red_v = v["reduction_velocity"].as_array().unwrap();

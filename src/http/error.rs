@@ -57,6 +57,11 @@ pub struct ApiError {
 /// Result type of handlers.
 pub type ApiResult<T> = Result<T, ApiError>;
 
+/// Most field errors one 422 lists; the rest are counted in its detail. A
+/// list of millions of bad items (8 million zero durations) answered a
+/// 750 MB body, 38 s in the making.
+pub const MAX_LISTED_ERRORS: usize = 100;
+
 impl ApiError {
     fn new(
         status: StatusCode,
@@ -106,9 +111,18 @@ impl ApiError {
 
     /// 422: invalid values, one entry per field.
     pub fn invalid(errors: Vec<FieldError>) -> Self {
+        Self::invalid_counted(errors, 0)
+    }
+
+    /// 422 listing at most [`MAX_LISTED_ERRORS`] of `errors`, the rest and
+    /// `unlisted` more counted in the detail.
+    pub fn invalid_counted(mut errors: Vec<FieldError>, unlisted: usize) -> Self {
+        let total = errors.len() + unlisted;
+        errors.truncate(MAX_LISTED_ERRORS);
         let detail = match errors.as_slice() {
-            [one] => format!("{}: {}", one.field, one.message),
-            many => format!("{} fields are invalid", many.len()),
+            [one] if total == 1 => format!("{}: {}", one.field, one.message),
+            many if many.len() == total => format!("{total} fields are invalid"),
+            _ => format!("{total} fields are invalid; the first {MAX_LISTED_ERRORS} are listed"),
         };
         let mut e = Self::new(
             StatusCode::UNPROCESSABLE_ENTITY,

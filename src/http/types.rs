@@ -12,22 +12,32 @@ use crate::model::{
 
 /// Collects field errors while a request is converted, so that one response
 /// lists every problem.
+/// The first [`MAX_LISTED_ERRORS`](super::error::MAX_LISTED_ERRORS) are
+/// kept, the rest counted.
 #[derive(Debug, Default)]
-pub struct Issues(Vec<FieldError>);
+pub struct Issues {
+    list: Vec<FieldError>,
+    unlisted: usize,
+}
 
 impl Issues {
     /// Record a problem at `field` (a JSON pointer).
     pub fn push(&mut self, field: impl Into<String>, message: impl Into<String>) {
-        self.0.push(FieldError {
-            field: field.into(),
-            message: message.into(),
-        });
+        if self.list.len() < super::error::MAX_LISTED_ERRORS {
+            self.list.push(FieldError {
+                field: field.into(),
+                message: message.into(),
+            });
+        } else {
+            self.unlisted += 1;
+        }
     }
 
     /// Record a model error found under `base`.
     pub fn model(&mut self, base: &str, e: crate::model::ModelError) {
-        self.0
-            .extend(super::error::model_error(base, e).errors().iter().cloned());
+        for e in super::error::model_error(base, e).errors() {
+            self.push(e.field.clone(), e.message.clone());
+        }
     }
 
     /// Record a force error under `base`, the force object's pointer.
@@ -37,20 +47,20 @@ impl Issues {
 
     /// Number of problems recorded.
     pub fn len(&self) -> usize {
-        self.0.len()
+        self.list.len() + self.unlisted
     }
 
     /// Whether nothing was recorded.
     pub fn is_empty(&self) -> bool {
-        self.0.is_empty()
+        self.list.is_empty()
     }
 
     /// `Ok(value)` when nothing was recorded, else the 422 listing all.
     pub fn finish<T>(self, value: Option<T>) -> ApiResult<T> {
-        match (self.0.is_empty(), value) {
+        match (self.list.is_empty(), value) {
             (true, Some(v)) => Ok(v),
             (true, None) => Err(ApiError::internal("conversion failed without an issue")),
-            (false, _) => Err(ApiError::invalid(self.0)),
+            (false, _) => Err(ApiError::invalid_counted(self.list, self.unlisted)),
         }
     }
 
@@ -609,5 +619,61 @@ pub fn resolve_profile(
                 }
             }
         }
+    }
+}
+
+/// The model choices a fit or study was computed with (MODEL.md §3: the
+/// gravity and preload defaults are switchable, and the choice is stated
+/// in every response).
+#[derive(Debug, Clone, Copy, serde::Serialize, utoipa::ToSchema)]
+pub struct ModelChoices {
+    /// Gravity, m/s² (0 = off).
+    pub gravity: f64,
+    /// Whether a constant preload `−G(q₀)` held the initial posture.
+    pub gravity_preload: bool,
+    /// Torso: `sliding` or `fixed`.
+    pub torso: &'static str,
+    /// Point of application of every load, head frame `[x, y]`, m.
+    pub point: [f64; 2],
+    /// Posture at t = 0, `[c7_deg, oc_deg]`.
+    pub initial_deg: [f64; 2],
+}
+
+impl ModelChoices {
+    /// The choices of a run on `anatomy` from `initial`, loaded at `point`.
+    pub fn new(
+        anatomy: &crate::model::Anatomy,
+        preload: crate::sim::Preload,
+        point: &crate::model::HeadPoint,
+        initial: &crate::model::Configuration,
+    ) -> Self {
+        ModelChoices {
+            gravity: anatomy.g(),
+            gravity_preload: preload == crate::sim::Preload::Gravity,
+            torso: anatomy.torso().name(),
+            point: [point.x, point.y],
+            initial_deg: [initial.theta.to_degrees(), initial.phi.to_degrees()],
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn issues_list_the_first_100_and_count_the_rest() {
+        let mut issues = Issues::default();
+        for i in 0..300 {
+            issues.push(format!("/durations/{i}"), "must be positive");
+        }
+        assert_eq!(issues.len(), 300);
+        let e = issues.finish::<()>(None).unwrap_err();
+        assert_eq!(e.errors().len(), 100);
+        assert_eq!(e.errors()[99].field, "/durations/99");
+        assert_eq!(
+            e.problem().detail,
+            "300 fields are invalid; the first 100 are listed"
+        );
     }
 }

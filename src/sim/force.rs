@@ -280,6 +280,15 @@ impl ForceProfile {
         }
     }
 
+    /// Whether the force is zero at every time (a trace of zero samples; a
+    /// half-sine's peak is positive).
+    pub fn is_zero(&self) -> bool {
+        match self {
+            ForceProfile::Trace { fx, fy, .. } => fx.iter().chain(fy.iter()).all(|&f| f == 0.0),
+            ForceProfile::HalfSine { peak, .. } => *peak == 0.0,
+        }
+    }
+
     /// Whether the load starts before `end`, the last time of the window
     /// it is applied over (s). A load starting at or after it would
     /// never act on the head: usually a time sent in milliseconds (a

@@ -164,7 +164,14 @@ def part_schemathesis(args, report):
             st_bin, "run", f"{s.base}/openapi.yaml",
             "--checks", "not_a_server_error,response_schema_conformance,"
             "status_code_conformance,content_type_conformance",
-            "--max-examples", str(args.examples), "--seed", "1", "--workers", "2",
+            # One worker: with two, schemathesis's threads call ast.parse
+            # at once (hypothesis describing filter lambdas), and CPython
+            # 3.11.7 (this machine's) races on the AST constructor's depth
+            # counter, crashing the run with "SystemError: AST constructor
+            # recursion depth mismatch" (CPython gh-106905, fixed in later
+            # releases). It crashed one run, in its coverage phase, after
+            # 16 539 cases had passed.
+            "--max-examples", str(args.examples), "--seed", "1", "--workers", "1",
             "--request-timeout", "30", "--no-color", "--max-time", str(args.schemathesis_seconds),
         ]
         t0 = time.time()
@@ -194,7 +201,7 @@ def part_schemathesis(args, report):
             "lines": [
                 f"`{version}`, checks not_a_server_error, response_schema_conformance, "
                 f"status_code_conformance, content_type_conformance; seed 1, "
-                f"{args.examples} examples per operation, 2 workers, a {args.schemathesis_seconds} s budget.",
+                f"{args.examples} examples per operation, 1 worker, a {args.schemathesis_seconds} s budget.",
                 f"Operations tested: {tested} of {total}; test cases generated: {generated}; "
                 f"failures: {failures}; server alive after: {'yes' if alive else 'no'}; "
                 f"{elapsed:.0f} s.",

@@ -178,6 +178,21 @@ pub fn prepare(req: &FitRequest, max_samples: usize) -> ApiResult<(FitProblem, F
             );
             ok = false;
         }
+        // A zero load leaves a held head still whatever the joints: every
+        // candidate fits equally badly, and the "fit" is a random one.
+        let held = req.gravity_preload.unwrap_or(true)
+            || model.as_ref().is_some_and(|m| m.anatomy.g() == 0.0);
+        if let Some(f) = &force
+            && held
+            && f.is_zero()
+        {
+            issues.push(
+                format!("{base}/force"),
+                "is zero at every sample: the head, held in its posture by the preload, stays still whatever the \
+                 joints, so there is nothing to fit",
+            );
+            ok = false;
+        }
         if let (Some(f), true) = (&force, ok) {
             let end = m.t[n - 1];
             super::simulations::check_load_acts(f, &format!("{base}/force"), end, &mut issues);
@@ -299,6 +314,8 @@ pub struct FitResultOut {
     pub seed: u64,
     /// Method.
     pub method: String,
+    /// Model choices of every trial's simulation.
+    pub settings: crate::http::types::ModelChoices,
 }
 
 /// Run a stored `fit` job.
@@ -336,6 +353,12 @@ pub fn run_job(
             seed: options.seed,
             method: "differential evolution (DE/rand/1/bin, seeded) then Levenberg–Marquardt"
                 .into(),
+            settings: crate::http::types::ModelChoices::new(
+                &problem.anatomy,
+                problem.preload,
+                &problem.point,
+                &problem.initial,
+            ),
         };
         serde_json::to_string(&out).map_err(|e| e.to_string())
     }

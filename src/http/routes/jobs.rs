@@ -64,7 +64,9 @@ pub struct JobOut {
     pub finished_at: Option<String>,
     /// Attempts started (a job left running by a crash is retried, at most 3 times).
     pub attempts: u32,
-    /// The result, when succeeded (for fits: `FitResultOut`).
+    /// The result, when succeeded: for a `fit`, a `FitResultOut`; for a
+    /// `sweep`, a `SweepJobResult`; for an `activation_study`, an
+    /// `ActivationResponse` (schemas below).
     #[serde(skip_serializing_if = "Option::is_none")]
     #[schema(value_type = Option<Object>)]
     pub result: Option<serde_json::Value>,

@@ -42,7 +42,8 @@ pub struct ProfileRequest {
     /// `[-1, 0]`.
     pub direction: Option<[f64; 2]>,
     /// Evaluate at this many points equally spaced along the arc length,
-    /// ends included (1 to 100 000); default: at the profile's vertices.
+    /// ends included (1 to 100 000; 1 is the midpoint); default: at the
+    /// profile's vertices.
     pub samples: Option<i64>,
 }
 

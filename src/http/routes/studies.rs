@@ -91,6 +91,9 @@ pub struct ActivationResponse {
     pub subjects: usize,
     /// Simulations run.
     pub simulations: usize,
+    /// Model choices of every simulation (the preload always holds the
+    /// initial posture; 10 kHz samples, to 150 ms after each pulse).
+    pub settings: crate::http::types::ModelChoices,
 }
 
 /// The subjects of a study, each once, with the index of the list entry
@@ -198,10 +201,12 @@ fn prepare(req: &ActivationRequest) -> ApiResult<ActivationStudy> {
     if !req.impulse.is_finite() || req.impulse <= 0.0 {
         issues.push("/impulse", "must be a positive finite impulse in N·s");
     }
-    if req.durations.is_empty() || req.durations.len() > 100 {
-        issues.push("/durations", "needs 1 to 100 durations");
+    let n = req.durations.len();
+    if n == 0 || n > 100 {
+        issues.push("/durations", format!("needs 1 to 100 durations (got {n})"));
     }
-    for (i, d) in req.durations.iter().enumerate() {
+    // Items are judged only in a list of acceptable length.
+    for (i, d) in req.durations.iter().enumerate().take_while(|_| n <= 100) {
         if !d.is_finite() || *d <= 0.0 || *d > 1.0 {
             issues.push(
                 format!("/durations/{i}"),
@@ -213,10 +218,11 @@ fn prepare(req: &ActivationRequest) -> ApiResult<ActivationStudy> {
         }
     }
     let levels = req.levels.clone().unwrap_or_else(|| vec![0.0, 1.0]);
-    if levels.is_empty() || levels.len() > 21 {
-        issues.push("/levels", "needs 1 to 21 levels");
+    let n = levels.len();
+    if n == 0 || n > 21 {
+        issues.push("/levels", format!("needs 1 to 21 levels (got {n})"));
     }
-    for (i, l) in levels.iter().enumerate() {
+    for (i, l) in levels.iter().enumerate().take_while(|_| n <= 21) {
         if !(0.0..=1.0).contains(l) {
             issues.push(
                 format!("/levels/{i}"),
@@ -273,6 +279,12 @@ fn execute(
         reduction_acceleration: finite(r.reduction_acceleration),
         subjects: study.subjects.len(),
         simulations: study.simulations(),
+        settings: crate::http::types::ModelChoices::new(
+            &study.anatomy,
+            crate::sim::Preload::Gravity,
+            &study.point,
+            &study.initial,
+        ),
     }))
 }
 
