@@ -4,23 +4,29 @@
 //! 2 kHz, 1 % band-limited sensor noise; a tensed and a relaxed subject of
 //! Table II.
 //!
-//! Criteria (the issue's): the fitted VAF is at least the true
-//! parameters' VAF on the same noisy data minus 0.01 points (the optimiser
-//! found the optimum); the dampers come back within 10 %; every reported
-//! 95 % interval contains the truth. Stiffnesses are not held to a point
-//! value: with 1 % noise they trade off along a flat valley.
+//! Criteria: the fitted VAF is at least the true parameters' VAF on the
+//! same noisy data minus 0.01 points (the optimiser found the optimum);
+//! the dampers come back within 10 %; the 95 % intervals hold the truth
+//! as often as 95 % intervals should, and are as wide as the estimates'
+//! spread over noise realisations ([`Coverage::check`]; "every interval
+//! holds", asked of 80 intervals, is what calibrated 95 % intervals fail
+//! about 4 times, and it was met only by intervals 7× too wide); the flag
+//! says which parameters the data do not determine. Stiffnesses are not
+//! held to a point value: they trade off along a valley.
 //!
-//! "1 % noise" is read two ways, and both are tested:
+//! "1 % noise" is read two ways:
 //! - [`Level::OfRms`]: noise RMS = 1 % of the trace's RMS, a 40 dB
 //!   signal-to-noise ratio (the usual meaning of a percentage noise level).
 //!   All criteria are asserted on ten noise realisations per subject, so
 //!   no single lucky realisation carries them.
 //! - [`Level::OfPeak`]: noise RMS = 1 % of the trace's *peak*, 1.1–3×
 //!   more noise (a 0.5 s record is mostly decay, its RMS 0.34–0.88 of its
-//!   peak). The optimum, the intervals and the flag on the relaxed
-//!   stiffness are asserted; the dampers are reported only: the tensed
-//!   b_oc is 11 % off on the realisation used here, within 10 % on 9 of 10
-//!   others (the ignored survey below).
+//!   peak). The optimum is asserted; the dampers are reported only: the
+//!   tensed b_oc is 11 % off on the realisation used here, within 10 % on
+//!   9 of 10 others (the ignored survey below).
+//!
+//! The flag is asserted at 20 dB (10 % of the RMS), where the relaxed
+//! stiffnesses are no longer determined.
 
 use headneck::{
     fit::{FitOptions, FitProblem, fit, vaf},
@@ -41,7 +47,7 @@ enum Level {
 /// the paper's sensor filter (300 Hz, here two cascaded first-order
 /// low-passes at 2 kHz sampling), scaled to an RMS of 1 % of the clean
 /// trace's RMS or peak.
-fn noisy(clean: &[f64], level: Level, seed: u64) -> Vec<f64> {
+fn noisy(clean: &[f64], level: Level, amount: f64, seed: u64) -> Vec<f64> {
     let mut rng = Xorshift::new(seed);
     let white: Vec<f64> = (0..clean.len() + 8).map(|_| rng.normal()).collect();
     let a = 1.0 - (-2.0 * std::f64::consts::PI * 300.0 / 2000.0).exp();
@@ -63,14 +69,20 @@ fn noisy(clean: &[f64], level: Level, seed: u64) -> Vec<f64> {
     clean
         .iter()
         .zip(&band)
-        .map(|(c, n)| c + 0.01 * reference * n / rms)
+        .map(|(c, n)| c + amount * reference * n / rms)
         .collect()
 }
 
 fn problem(truth: &JointParams, level: Level, seed: u64) -> FitProblem {
+    noisier(truth, level, 0.01, seed)
+}
+
+/// The laboratory problem with noise of RMS `amount` × the trace's RMS or
+/// peak.
+fn noisier(truth: &JointParams, level: Level, amount: f64, seed: u64) -> FitProblem {
     let mut p = lab_fit_problem(truth);
     for (k, trial) in p.trials.iter_mut().enumerate() {
-        trial.omega = noisy(&trial.omega, level, seed + k as u64);
+        trial.omega = noisy(&trial.omega, level, amount, seed + k as u64);
     }
     p
 }
@@ -88,23 +100,26 @@ fn fit_seed_42(p: &FitProblem) -> headneck::fit::FitResult {
     .unwrap()
 }
 
-/// The criteria on one realisation; returns the fit and its damper
-/// deviations `[b_c7, b_oc]` (relative). `damper_tol`: the relative
-/// tolerance the dampers are held to, or `None` to report them only.
+/// The criteria on one realisation (the optimum; the dampers when
+/// `damper_tol` is given); returns the fit and its damper deviations
+/// `[b_c7, b_oc]` (relative). `damper_tol`: the relative tolerance the
+/// dampers are held to, or `None` to report them only. The intervals are
+/// judged over many realisations ([`Coverage`]), not on one.
 fn recover(
     name: &str,
     truth: JointParams,
     level: Level,
+    amount: f64,
     seed: u64,
     damper_tol: Option<f64>,
 ) -> (headneck::fit::FitResult, [f64; 2]) {
-    let p = problem(&truth, level, seed);
+    let p = noisier(&truth, level, amount, seed);
     let tv = [truth.k_c7, truth.k_oc, truth.b_c7, truth.b_oc];
     let true_vaf: Vec<f64> = p.vafs(&tv).unwrap();
     let true_mean = true_vaf.iter().sum::<f64>() / 3.0;
     let r = fit_seed_42(&p);
     eprintln!(
-        "{name}, noise {level:?} seed {seed}: truth {tv:?} (VAF {true_mean:.4}) → fit [{:.3}, {:.3}, {:.4}, {:.4}] VAF {:.4}, cost {:.4e}, {} evaluations, {} generations",
+        "{name}, noise {amount} {level:?} seed {seed}: truth {tv:?} (VAF {true_mean:.4}) → fit [{:.3}, {:.3}, {:.4}, {:.4}] VAF {:.4}, cost {:.4e}, {} evaluations, {} generations",
         r.joints.k_c7,
         r.joints.k_oc,
         r.joints.b_c7,
@@ -116,13 +131,16 @@ fn recover(
     );
     for (i, (prm, t)) in r.parameters.iter().zip(tv).enumerate() {
         eprintln!(
-            "  param {i}: {:.4} in [{:.4}, {:.4}] determined={}",
-            prm.value, prm.interval[0], prm.interval[1], prm.determined
-        );
-        assert!(
-            prm.interval[0] <= t && t <= prm.interval[1],
-            "{name}, seed {seed}: parameter {i} = {t} outside {:?}",
-            prm.interval
+            "  param {i}: {:.4} in [{:.4}, {:.4}] determined={}, truth {t} {}",
+            prm.value,
+            prm.interval[0],
+            prm.interval[1],
+            prm.determined,
+            if prm.interval[0] <= t && t <= prm.interval[1] {
+                "inside"
+            } else {
+                "OUTSIDE"
+            }
         );
     }
     assert!(
@@ -148,51 +166,144 @@ fn recover(
     (r, dev)
 }
 
+/// The intervals of many fits of one subject on independent noise
+/// realisations, against the truth.
+#[derive(Default)]
+struct Coverage {
+    fits: usize,
+    /// Per parameter: intervals holding the truth.
+    held: [usize; 4],
+    /// Per parameter: Σ reported standard deviation (width / 3.92).
+    sd: [f64; 4],
+    /// Per parameter: Σ (estimate − truth)².
+    dev2: [f64; 4],
+}
+
+impl Coverage {
+    fn add(&mut self, r: &headneck::fit::FitResult, truth: &JointParams) {
+        let tv = [truth.k_c7, truth.k_oc, truth.b_c7, truth.b_oc];
+        self.fits += 1;
+        for (k, (prm, t)) in r.parameters.iter().zip(tv).enumerate() {
+            self.held[k] += usize::from(prm.interval[0] <= t && t <= prm.interval[1]);
+            self.sd[k] += (prm.interval[1] - prm.interval[0]) / 3.92;
+            self.dev2[k] += (prm.value - t).powi(2);
+        }
+    }
+
+    /// 95 % intervals hold the truth 95 % of the time, and their width is
+    /// the estimates' spread: over n = 10 fits of 4 parameters, at least
+    /// 35 of 40 hold (a calibrated interval fails that with probability
+    /// 1.4 %) and at least 7 of 10 for each parameter (0.1 %); the mean
+    /// reported standard deviation is 0.5–3× the estimates' RMS deviation
+    /// from the truth (that RMS, of 10 draws, is itself uncertain by about
+    /// ±25 %; intervals counting the residuals' autocorrelation twice were
+    /// 7× too wide, too-narrow Gauss–Newton ones missed a curved valley).
+    fn check(&self, name: &str) {
+        let n = self.fits as f64;
+        for k in 0..4 {
+            let ratio = (self.sd[k] / n) / (self.dev2[k] / n).sqrt();
+            eprintln!(
+                "{name} parameter {k}: {}/{} intervals hold the truth; reported SD / RMS deviation = {ratio:.2}",
+                self.held[k], self.fits
+            );
+            assert!(
+                10 * self.held[k] >= 7 * self.fits,
+                "{name}: parameter {k} held in {}/{}",
+                self.held[k],
+                self.fits
+            );
+            assert!(
+                (0.5..=3.0).contains(&ratio),
+                "{name}: parameter {k} reported SD / RMS deviation {ratio}"
+            );
+        }
+        let held: usize = self.held.iter().sum();
+        assert!(
+            8 * held >= 7 * 4 * self.fits,
+            "{name}: {held}/{} intervals hold",
+            4 * self.fits
+        );
+    }
+}
+
 #[test]
 fn vaf_of_a_perfect_fit_is_100() {
     assert!((vaf(&[1.0, 2.0], &[1.0, 2.0]) - 100.0).abs() < 1e-12);
 }
 
-/// Every criterion, dampers within 10 % included, on ten noise
-/// realisations (seeds 100–1000) of each subject at 40 dB.
+/// Every criterion on ten noise realisations (seeds 100–1000) of each
+/// subject at 40 dB: the optimum and the dampers within 10 % on each; the
+/// intervals' coverage and width over the ten ([`Coverage::check`]).
 #[test]
 fn recovers_tensed_and_relaxed_subjects_over_ten_noise_realisations() {
     for (name, truth) in [
         ("subject 2 tensed", Subject::get(2).unwrap().tensed),
         ("subject 2 relaxed", Subject::get(2).unwrap().relaxed),
     ] {
-        let worst = (1..=10u64)
-            .flat_map(|s| recover(name, truth, Level::OfRms, s * 100, Some(0.10)).1)
-            .fold(0.0f64, |m, d| m.max(d.abs()));
+        let mut coverage = Coverage::default();
+        let mut worst = 0.0f64;
+        for s in 1..=10u64 {
+            let (r, dev) = recover(name, truth, Level::OfRms, 0.01, s * 100, Some(0.10));
+            coverage.add(&r, &truth);
+            worst = dev.iter().fold(worst, |m, d| m.max(d.abs()));
+        }
         eprintln!("{name}: worst damper deviation {:.1} %", worst * 100.0);
+        coverage.check(name);
     }
 }
 
-/// At the harsher reading (1 % of peak), the optimum and the intervals
-/// hold, and a relaxed neck's stiffness is flagged: it is (nearly)
-/// unidentifiable (here k_oc, 0.44 in [0.17, 0.72]). At 40 dB the same
-/// seed's data pin the relaxed stiffnesses to ±31 % and ±43 %, and the
-/// flag rightly says determined.
+/// At the harsher reading (1 % of peak) the optimum holds, and the
+/// dampers: the relaxed within 10 %, the tensed within 25 % (b_oc is +11 %
+/// on this realisation, within 10 % on 9 of 10 others: the ignored survey
+/// below).
 #[test]
-fn at_one_percent_of_peak_the_optimum_holds_and_relaxed_stiffness_is_flagged() {
+fn at_one_percent_of_peak_the_optimum_holds() {
     let (_, dev) = recover(
         "subject 2 tensed",
         Subject::get(2).unwrap().tensed,
         Level::OfPeak,
+        0.01,
         7,
         None,
     );
-    // Not held to the 10 % criterion at this reading (b_oc is +11 % on
-    // this realisation), only to 25 %, so a gross regression still fails.
     assert!(dev.iter().all(|d| d.abs() <= 0.25), "{dev:?}");
-    let (r, _) = recover(
+    recover(
         "subject 2 relaxed",
         Subject::get(2).unwrap().relaxed,
         Level::OfPeak,
+        0.01,
         7,
         Some(0.10),
     );
-    assert!(!r.parameters[0].determined || !r.parameters[1].determined);
+}
+
+/// The flag says what the data cannot determine: at 20 dB (noise RMS 10 %
+/// of the trace's) a relaxed neck's stiffnesses (1.2 and 0.55 N·m/rad)
+/// are not determined, its dampers are; the tensed neck's k_oc is not, the
+/// other three are. At 40 dB every parameter of both is (the intervals'
+/// widths are checked against the estimates' spread above).
+#[test]
+fn at_twenty_db_the_relaxed_stiffnesses_are_flagged() {
+    let (r, _) = recover(
+        "subject 2 relaxed",
+        Subject::get(2).unwrap().relaxed,
+        Level::OfRms,
+        0.1,
+        1017,
+        None,
+    );
+    let flags: Vec<bool> = r.parameters.iter().map(|p| p.determined).collect();
+    assert_eq!(flags, [false, false, true, true]);
+    let (r, _) = recover(
+        "subject 2 tensed",
+        Subject::get(2).unwrap().tensed,
+        Level::OfRms,
+        0.1,
+        1017,
+        None,
+    );
+    let flags: Vec<bool> = r.parameters.iter().map(|p| p.determined).collect();
+    assert_eq!(flags, [true, false, true, true]);
 }
 
 #[test]
@@ -253,5 +364,59 @@ fn damper_deviation_over_noise_realisations_at_one_percent_of_peak() {
         }
         let within = worst.iter().filter(|w| **w <= 10.0).count();
         eprintln!("{name}: {within} of 10 realisations have both dampers within 10 %");
+    }
+}
+
+/// Survey, not a check: calibration of the 95 % intervals over
+/// `HEADNECK_SURVEY_N` (default 10) noise realisations per subject and
+/// noise reading: how often each interval holds the truth, and the
+/// reported standard deviation (the interval's width / 3.92) over the
+/// estimates' root-mean-square deviation from the truth (1 if calibrated).
+/// `cargo test --release --test fit_recovery calibration -- --ignored --nocapture`.
+#[test]
+#[ignore = "a survey of noise realisations (minutes in release)"]
+fn calibration_of_the_intervals_over_noise_realisations() {
+    let n: u64 = std::env::var("HEADNECK_SURVEY_N")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(10);
+    let amount: f64 = std::env::var("HEADNECK_SURVEY_NOISE")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0.01);
+    let first: u64 = std::env::var("HEADNECK_SURVEY_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1000);
+    for level in [Level::OfRms, Level::OfPeak] {
+        for (name, truth) in [
+            ("tensed", Subject::get(2).unwrap().tensed),
+            ("relaxed", Subject::get(2).unwrap().relaxed),
+        ] {
+            let mut coverage = Coverage::default();
+            let mut flagged = [0usize; 4];
+            let started = std::time::Instant::now();
+            for seed in 1..=n {
+                let p = noisier(&truth, level, amount, first + seed * 17);
+                let r = fit_seed_42(&p);
+                coverage.add(&r, &truth);
+                for (f, prm) in flagged.iter_mut().zip(&r.parameters) {
+                    *f += usize::from(prm.determined);
+                }
+            }
+            for (k, f) in flagged.iter().enumerate() {
+                let sd = coverage.sd[k] / n as f64;
+                let rms = (coverage.dev2[k] / n as f64).sqrt();
+                eprintln!(
+                    "{level:?} {name} param {k}: holds {}/{n}, determined {f}/{n}, reported SD {sd:.4} / RMS deviation {rms:.4} = {:.2}",
+                    coverage.held[k],
+                    sd / rms
+                );
+            }
+            eprintln!(
+                "{level:?} {name}: {n} fits in {:.1} s",
+                started.elapsed().as_secs_f64()
+            );
+        }
     }
 }

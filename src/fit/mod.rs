@@ -2,7 +2,7 @@
 //! (MODEL.md §6, paper §II.C): the least-squares objective over all trials
 //! of one activation, a seeded global stage (differential evolution), a
 //! local Levenberg–Marquardt refinement, VAF per trial, and approximate
-//! 95 % intervals from the Gauss–Newton Hessian at the optimum.
+//! 95 % intervals by profiling the cost about the optimum.
 //!
 //! The optimiser is a value you can step (`next_generation`), observe
 //! (`progress`, `best`) and stop, so a job can report progress and honour

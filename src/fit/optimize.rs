@@ -1,7 +1,8 @@
 //! Differential evolution (global) then Levenberg–Marquardt (local) on the
-//! fitting objective, and the Gauss–Newton uncertainty at the optimum.
+//! fitting objective, and the uncertainty by profiling the cost about the
+//! optimum.
 
-use nalgebra::{DMatrix, DVector, Matrix4, Vector4};
+use nalgebra::{DMatrix, DVector, Matrix4};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
 use rayon::prelude::*;
@@ -41,8 +42,9 @@ pub struct Parameter {
     pub value: f64,
     /// 95 % interval `[lo, hi]`, clipped to the bounds.
     pub interval: [f64; 2],
-    /// Whether the data determine it: the interval's half-width is under
-    /// half the value (a relaxed subject's near-zero stiffness is not).
+    /// Whether the data determine it: the interval is narrower than the
+    /// value's magnitude (±50 % when symmetric; a relaxed subject's
+    /// near-zero stiffness is not, nor is any value at 0).
     pub determined: bool,
 }
 
@@ -186,12 +188,18 @@ impl DifferentialEvolution {
     }
 }
 
-/// Forward-difference Jacobian of the residuals (N × 4), columns in
-/// parallel; steps inward at an upper bound.
-fn jacobian(problem: &FitProblem, p: &[f64; 4], r0: &[f64]) -> Option<DMatrix<f64>> {
-    let cols: Vec<Option<Vec<f64>>> = (0..4)
-        .into_par_iter()
-        .map(|k| {
+/// Forward-difference Jacobian of the residuals in the parameters `free`
+/// (N × `free.len()`), columns in parallel; steps inward at an upper
+/// bound.
+fn jacobian(
+    problem: &FitProblem,
+    p: &[f64; 4],
+    r0: &[f64],
+    free: &[usize],
+) -> Option<DMatrix<f64>> {
+    let cols: Vec<Option<Vec<f64>>> = free
+        .par_iter()
+        .map(|&k| {
             let scale = (problem.upper[k] - problem.lower[k]).max(1e-12);
             let mut h = 1e-6 * p[k].abs().max(1e-3 * scale);
             if p[k] + h > problem.upper[k] {
@@ -204,64 +212,70 @@ fn jacobian(problem: &FitProblem, p: &[f64; 4], r0: &[f64]) -> Option<DMatrix<f6
         })
         .collect();
     let n = r0.len();
-    let mut j = DMatrix::zeros(n, 4);
-    for (k, c) in cols.into_iter().enumerate() {
-        j.set_column(k, &DVector::from_vec(c?));
+    let mut j = DMatrix::zeros(n, free.len());
+    for (c, col) in cols.into_iter().enumerate() {
+        j.set_column(c, &DVector::from_vec(col?));
     }
     Some(j)
 }
 
-/// Levenberg–Marquardt within the bounds (projected steps); `None` when
-/// `go_on` says stop.
+/// Every parameter free.
+const ALL: [usize; 4] = [0, 1, 2, 3];
+
+/// Levenberg–Marquardt within the bounds (projected steps) over the
+/// parameters `free`, the others held; stops when an accepted step gains
+/// less than `gain` of the cost. Returns the point and its cost, or `None`
+/// when `go_on` says stop.
 fn refine(
     problem: &FitProblem,
     mut p: [f64; 4],
+    free: &[usize],
     iterations: usize,
+    gain: f64,
     evaluations: &mut usize,
     go_on: &mut dyn FnMut() -> bool,
-) -> Option<[f64; 4]> {
+) -> Option<([f64; 4], f64)> {
     let Some(mut r) = problem.residuals(&p) else {
-        return Some(p);
+        return Some((p, f64::INFINITY));
     };
     *evaluations += 1;
     let mut cost: f64 = r.iter().map(|x| x * x).sum();
     let mut lambda = 1e-3;
+    let m = free.len();
     for _ in 0..iterations {
         if !go_on() {
             return None;
         }
-        let Some(j) = jacobian(problem, &p, &r) else {
+        let Some(j) = jacobian(problem, &p, &r, free) else {
             break;
         };
-        *evaluations += 4;
-        let jtj: Matrix4<f64> = Matrix4::from_iterator((j.transpose() * &j).iter().copied());
-        let jtr: Vector4<f64> = Vector4::from_iterator(
-            (j.transpose() * DVector::from_vec(r.clone()))
-                .iter()
-                .copied(),
-        );
+        *evaluations += m;
+        let jtj = j.transpose() * &j;
+        let jtr = j.transpose() * DVector::from_column_slice(&r);
         let mut improved = false;
         for _ in 0..10 {
-            let mut a = jtj;
-            for d in 0..4 {
+            let mut a = jtj.clone();
+            for d in 0..m {
                 a[(d, d)] += lambda * jtj[(d, d)].max(1e-12);
             }
-            let Some(step) = a.cholesky().map(|c| c.solve(&(-jtr))) else {
+            let Some(step) = a.cholesky().map(|c| c.solve(&(-&jtr))) else {
                 lambda *= 10.0;
                 continue;
             };
-            let q: [f64; 4] =
-                std::array::from_fn(|d| (p[d] + step[d]).clamp(problem.lower[d], problem.upper[d]));
+            let mut q = p;
+            for (c, &k) in free.iter().enumerate() {
+                q[k] = (p[k] + step[c]).clamp(problem.lower[k], problem.upper[k]);
+            }
             *evaluations += 1;
             if let Some(rq) = problem.residuals(&q) {
                 let cq: f64 = rq.iter().map(|x| x * x).sum();
                 if cq < cost {
-                    let gain = (cost - cq) / cost.max(1e-300);
+                    let gained = (cost - cq) / cost.max(1e-300);
                     p = q;
                     r = rq;
                     cost = cq;
                     lambda = (lambda * 0.3).max(1e-12);
-                    improved = gain > 1e-12;
+                    improved = gained > gain;
                     break;
                 }
             }
@@ -271,54 +285,199 @@ fn refine(
             break;
         }
     }
-    Some(p)
+    Some((p, cost))
 }
 
-/// Approximate 95 % intervals: `cov = s² (JᵀJ)⁻¹` with `s²` the residual
-/// variance, inflated by the residuals' lag-1 autocorrelation (band-limited
-/// sensor noise and model error are not white: an AR(1) effective sample
-/// size `N (1 − ρ)/(1 + ρ)` replaces `N`).
-fn intervals(problem: &FitProblem, p: &[f64; 4], evaluations: &mut usize) -> [Parameter; 4] {
+/// `χ²₁` at 0.95: the rise of `Σr²/σ²` that bounds a 95 % profile
+/// interval of one parameter (1.96²).
+const CHI2_1_95: f64 = 3.841_458_820_694_124;
+
+/// Approximate 95 % intervals by profiling the cost: for each parameter
+/// `k` and side, the value `v` at which the cost minimised over the other
+/// three parameters (with `k` held at `v`) has risen by
+/// `χ²₁(0.95)·σ²·N/N_eff` above the optimum's. `σ² = Σr²/(N − 4)` is the
+/// residual variance and `N/N_eff` the variance inflation of residuals
+/// that are not white (band-limited sensor noise, model error): an AR(1)
+/// effective sample size `N_eff = N (1 − ρ)/(1 + ρ)`, `ρ` the residuals'
+/// lag-1 autocorrelation.
+///
+/// A profile follows the valley in which the parameters trade off (a
+/// relaxed neck's stiffnesses lie on a curved one), where the Gauss–Newton
+/// interval `±1.96 √(σ² N/N_eff (JᵀJ)⁻¹ₖₖ)` is too narrow; that interval
+/// is only the search's first guess. An interval reaching a bound is
+/// clipped there. `progress(fraction)` runs at every profile point, its
+/// fraction from 0.92 to 1 over the eight ends; `None` when it says stop.
+fn intervals(
+    problem: &FitProblem,
+    p: &[f64; 4],
+    cost: f64,
+    evaluations: &mut usize,
+    progress: &mut dyn FnMut(f64) -> bool,
+) -> Option<[Parameter; 4]> {
     let undetermined = |k: usize| Parameter {
         value: p[k],
         interval: [problem.lower[k], problem.upper[k]],
         determined: false,
     };
     let Some(r) = problem.residuals(p) else {
-        return std::array::from_fn(undetermined);
+        return Some(std::array::from_fn(undetermined));
     };
-    let Some(j) = jacobian(problem, p, &r) else {
-        return std::array::from_fn(undetermined);
-    };
-    *evaluations += 5;
+    *evaluations += 1;
     let n = r.len() as f64;
     let ss: f64 = r.iter().map(|x| x * x).sum();
+    if !(cost.is_finite() && n > 4.0) {
+        return Some(std::array::from_fn(undetermined));
+    }
     let rho = if ss > 0.0 {
         (r.windows(2).map(|w| w[0] * w[1]).sum::<f64>() / ss).clamp(0.0, 0.999)
     } else {
         0.0
     };
-    let n_eff = (n * (1.0 - rho) / (1.0 + rho)).max(5.0);
-    let s2 = ss / (n_eff - 4.0).max(1.0);
-    let jtj: Matrix4<f64> = Matrix4::from_iterator((j.transpose() * &j).iter().copied());
-    let Some(inv) = jtj.try_inverse() else {
-        return std::array::from_fn(undetermined);
-    };
-    std::array::from_fn(|k| {
-        let var = s2 * inv[(k, k)] * (n / n_eff);
-        if !(var.is_finite() && var >= 0.0) {
-            return undetermined(k);
+    let inflation = (1.0 + rho) / (1.0 - rho);
+    let s2 = ss / (n - 4.0);
+    let rise = CHI2_1_95 * s2 * inflation;
+    // The Gauss–Newton half-widths: the profile search's first steps.
+    let guess: [f64; 4] = jacobian(problem, p, &r, &ALL)
+        .and_then(|j| {
+            *evaluations += 4;
+            Matrix4::from_iterator((j.transpose() * &j).iter().copied()).try_inverse()
+        })
+        .map(|inv| std::array::from_fn(|k| (rise * inv[(k, k)]).sqrt()))
+        .unwrap_or([f64::NAN; 4]);
+    let mut out = [Parameter {
+        value: 0.0,
+        interval: [0.0; 2],
+        determined: false,
+    }; 4];
+    for k in 0..4 {
+        let mut ends = [0.0; 2];
+        for (e, side) in [-1.0, 1.0].into_iter().enumerate() {
+            let search = Edge {
+                problem,
+                best: p,
+                cost,
+                rise,
+                k,
+                side,
+            };
+            let done = 0.92 + 0.01 * (2 * k + e) as f64;
+            ends[e] = search.find(guess[k], evaluations, &mut || progress(done))?;
         }
-        let half = 1.96 * var.sqrt();
-        Parameter {
+        out[k] = Parameter {
             value: p[k],
-            interval: [
-                (p[k] - half).max(problem.lower[k]),
-                (p[k] + half).min(problem.upper[k]),
-            ],
-            determined: half < 0.5 * p[k].abs(),
+            interval: ends,
+            determined: ends[1] - ends[0] < p[k].abs(),
+        };
+    }
+    Some(out)
+}
+
+/// The search for one end of one parameter's profile interval.
+struct Edge<'a> {
+    problem: &'a FitProblem,
+    /// The optimum.
+    best: &'a [f64; 4],
+    /// Its cost.
+    cost: f64,
+    /// The cost rise that bounds the interval.
+    rise: f64,
+    /// The parameter.
+    k: usize,
+    /// −1 (lower end) or +1 (upper end).
+    side: f64,
+}
+
+impl Edge<'_> {
+    /// The most profile points one end costs.
+    const POINTS: usize = 12;
+
+    /// The cost rise at `best[k] + side·d`, minimised over the other
+    /// parameters from `start`, and the minimiser.
+    fn rise_at(
+        &self,
+        d: f64,
+        start: &[f64; 4],
+        evaluations: &mut usize,
+        go_on: &mut dyn FnMut() -> bool,
+    ) -> Option<(f64, [f64; 4])> {
+        let free: Vec<usize> = ALL.into_iter().filter(|&i| i != self.k).collect();
+        let mut q = *start;
+        q[self.k] = self.best[self.k] + self.side * d;
+        let (q, c) = refine(self.problem, q, &free, 30, 1e-10, evaluations, go_on)?;
+        // A lower cost than the optimum's means the optimum was not quite
+        // the minimum; the point is inside either way.
+        Some(((c - self.cost).max(0.0), q))
+    }
+
+    /// The end: the distance `d` from the optimum at which the profile's
+    /// rise crosses `rise`, by secant steps on `√rise(d)` (linear in `d`
+    /// near the optimum) kept inside the bracket found so far, starting
+    /// from the Gauss–Newton half-width `guess`. The bound if the profile
+    /// stays under `rise` up to it.
+    fn find(
+        &self,
+        guess: f64,
+        evaluations: &mut usize,
+        go_on: &mut dyn FnMut() -> bool,
+    ) -> Option<f64> {
+        let k = self.k;
+        let bound = if self.side > 0.0 {
+            self.problem.upper[k]
+        } else {
+            self.problem.lower[k]
+        };
+        let room = (bound - self.best[k]).abs();
+        let at = |d: f64| self.best[k] + self.side * d.min(room);
+        if room <= 0.0 {
+            return Some(bound);
         }
-    })
+        let target = self.rise.sqrt();
+        let mut d = if guess.is_finite() && guess > 0.0 {
+            guess.min(room)
+        } else {
+            0.05 * room
+        };
+        // Largest distance known inside (with its minimiser), smallest
+        // known outside, and the last two (d, √rise) for the secant.
+        let (mut inside, mut start) = (0.0, *self.best);
+        let mut outside = f64::INFINITY;
+        let mut last: Option<(f64, f64)> = None;
+        for _ in 0..Self::POINTS {
+            let (rise, q) = self.rise_at(d, &start, evaluations, go_on)?;
+            let g = rise.sqrt();
+            if rise <= self.rise {
+                inside = d;
+                start = q;
+                if d >= room {
+                    return Some(bound);
+                }
+            } else {
+                outside = d;
+            }
+            if (rise / self.rise - 1.0).abs() < 0.02 || outside - inside < 1e-3 * outside {
+                return Some(at(d));
+            }
+            // Secant on √rise through the last two points, or through
+            // the optimum (√rise = 0 at d = 0) at first.
+            let (d0, g0) = last.unwrap_or((0.0, 0.0));
+            let mut next = if g != g0 {
+                d + (target - g) * (d - d0) / (g - g0)
+            } else {
+                f64::NAN
+            };
+            last = Some((d, g));
+            if !(next > inside && next < outside) {
+                next = if outside.is_finite() {
+                    0.5 * (inside + outside)
+                } else {
+                    4.0 * d
+                };
+            }
+            d = next.min(4.0 * d).min(room);
+        }
+        // Out of points: the nearest distance known outside, or the bound.
+        Some(at(outside))
+    }
 }
 
 /// Fit: differential evolution until converged or out of generations,
@@ -340,17 +499,19 @@ pub fn fit(
     let (start, _) = de.best(problem);
     let mut evaluations = de.evaluations();
     // The local stage checks for cancellation at every iteration too.
-    let p = refine(
+    let (p, cost) = refine(
         problem,
         start,
+        &ALL,
         options.local_iterations,
+        1e-12,
         &mut evaluations,
         &mut || progress(0.9),
     )?;
-    if !progress(0.97) {
+    if !progress(0.92) {
         return None;
     }
-    let parameters = intervals(problem, &p, &mut evaluations);
+    let parameters = intervals(problem, &p, cost, &mut evaluations, progress)?;
     let vaf = problem.vafs(&p)?;
     let mean_vaf = vaf.iter().sum::<f64>() / vaf.len().max(1) as f64;
     progress(1.0);

@@ -50,6 +50,12 @@ impl Issues {
         self.list.len() + self.unlisted
     }
 
+    /// Whether as many problems are recorded as a 422 lists: a caller
+    /// judging a long batch may stop there rather than only count more.
+    pub fn is_full(&self) -> bool {
+        self.list.len() >= super::error::MAX_LISTED_ERRORS
+    }
+
     /// Whether nothing was recorded.
     pub fn is_empty(&self) -> bool {
         self.list.is_empty()

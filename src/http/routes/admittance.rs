@@ -160,7 +160,9 @@ fn evaluate(req: &AdmittanceRequest) -> ApiResult<AdmittanceResponse> {
         if let (Some(q), Some(p), Some(u)) = (q, p, u) {
             cases.push((q, p, u));
         }
-        if issues_full(&issues) {
+        // A 100 000-case batch of bad cases stops being judged once a
+        // 422's worth of problems is found.
+        if issues.is_full() {
             break;
         }
     }
@@ -174,10 +176,4 @@ fn evaluate(req: &AdmittanceRequest) -> ApiResult<AdmittanceResponse> {
         })
         .collect::<ApiResult<Vec<_>>>()?;
     Ok(AdmittanceResponse { results })
-}
-
-/// Stop collecting after this many problems: a 100 000-case batch of bad
-/// cases should not answer with 100 000 errors.
-fn issues_full(issues: &Issues) -> bool {
-    issues.len() >= 100
 }
