@@ -1457,6 +1457,7 @@ components:
       - mean_vaf
       - cost
       - evaluations
+      - interval_evaluations
       - generations
       - elapsed_s
       - parameters
@@ -1474,11 +1475,17 @@ components:
           description: Wall time of the fit, s.
         evaluations:
           type: integer
-          description: Objective evaluations (each simulates every trial).
+          description: |-
+            Objective evaluations (each simulates every trial), the intervals'
+            included.
           minimum: 0
         generations:
           type: integer
           description: Generations of the global stage.
+          minimum: 0
+        interval_evaluations:
+          type: integer
+          description: Of `evaluations`, those spent profiling the intervals.
           minimum: 0
         joints:
           $ref: '#/components/schemas/JointsOut'

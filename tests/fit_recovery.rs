@@ -119,7 +119,7 @@ fn recover(
     let true_mean = true_vaf.iter().sum::<f64>() / 3.0;
     let r = fit_seed_42(&p);
     eprintln!(
-        "{name}, noise {amount} {level:?} seed {seed}: truth {tv:?} (VAF {true_mean:.4}) → fit [{:.3}, {:.3}, {:.4}, {:.4}] VAF {:.4}, cost {:.4e}, {} evaluations, {} generations",
+        "{name}, noise {amount} {level:?} seed {seed}: truth {tv:?} (VAF {true_mean:.4}) → fit [{:.3}, {:.3}, {:.4}, {:.4}] VAF {:.4}, cost {:.4e}, {} evaluations ({} of them on the intervals), {} generations",
         r.joints.k_c7,
         r.joints.k_oc,
         r.joints.b_c7,
@@ -127,8 +127,13 @@ fn recover(
         r.mean_vaf,
         r.cost,
         r.evaluations,
+        r.interval_evaluations,
         r.generations
     );
+    // The reported cost is the fitted point's, to the bit.
+    let fitted = [r.joints.k_c7, r.joints.k_oc, r.joints.b_c7, r.joints.b_oc];
+    assert_eq!(r.cost.to_bits(), p.cost(&fitted).to_bits(), "{name}");
+    assert!(0 < r.interval_evaluations && r.interval_evaluations < r.evaluations);
     for (i, (prm, t)) in r.parameters.iter().zip(tv).enumerate() {
         eprintln!(
             "  param {i}: {:.4} in [{:.4}, {:.4}] determined={}, truth {t} {}",
@@ -280,30 +285,22 @@ fn at_one_percent_of_peak_the_optimum_holds() {
 /// The flag says what the data cannot determine: at 20 dB (noise RMS 10 %
 /// of the trace's) a relaxed neck's stiffnesses (1.2 and 0.55 N·m/rad)
 /// are not determined, its dampers are; the tensed neck's k_oc is not, the
-/// other three are. At 40 dB every parameter of both is (the intervals'
-/// widths are checked against the estimates' spread above).
+/// other three are; on each of three noise realisations. At 40 dB every
+/// parameter of both is (the intervals' widths are checked against the
+/// estimates' spread above).
 #[test]
 fn at_twenty_db_the_relaxed_stiffnesses_are_flagged() {
-    let (r, _) = recover(
-        "subject 2 relaxed",
-        Subject::get(2).unwrap().relaxed,
-        Level::OfRms,
-        0.1,
-        1017,
-        None,
-    );
-    let flags: Vec<bool> = r.parameters.iter().map(|p| p.determined).collect();
-    assert_eq!(flags, [false, false, true, true]);
-    let (r, _) = recover(
-        "subject 2 tensed",
-        Subject::get(2).unwrap().tensed,
-        Level::OfRms,
-        0.1,
-        1017,
-        None,
-    );
-    let flags: Vec<bool> = r.parameters.iter().map(|p| p.determined).collect();
-    assert_eq!(flags, [true, false, true, true]);
+    let s2 = Subject::get(2).unwrap();
+    for seed in [1017, 1034, 1051] {
+        for (name, truth, expected) in [
+            ("subject 2 relaxed", s2.relaxed, [false, false, true, true]),
+            ("subject 2 tensed", s2.tensed, [true, false, true, true]),
+        ] {
+            let (r, _) = recover(name, truth, Level::OfRms, 0.1, seed, None);
+            let flags: Vec<bool> = r.parameters.iter().map(|p| p.determined).collect();
+            assert_eq!(flags, expected, "{name}, seed {seed}");
+        }
+    }
 }
 
 #[test]
@@ -395,11 +392,14 @@ fn calibration_of_the_intervals_over_noise_realisations() {
         ] {
             let mut coverage = Coverage::default();
             let mut flagged = [0usize; 4];
+            let (mut searched, mut profiled) = (0, 0);
             let started = std::time::Instant::now();
             for seed in 1..=n {
                 let p = noisier(&truth, level, amount, first + seed * 17);
                 let r = fit_seed_42(&p);
                 coverage.add(&r, &truth);
+                searched += r.evaluations - r.interval_evaluations;
+                profiled += r.interval_evaluations;
                 for (f, prm) in flagged.iter_mut().zip(&r.parameters) {
                     *f += usize::from(prm.determined);
                 }
@@ -414,8 +414,10 @@ fn calibration_of_the_intervals_over_noise_realisations() {
                 );
             }
             eprintln!(
-                "{level:?} {name}: {n} fits in {:.1} s",
-                started.elapsed().as_secs_f64()
+                "{level:?} {name}: {n} fits in {:.1} s; objective evaluations per fit: {} searching, {} profiling the intervals",
+                started.elapsed().as_secs_f64(),
+                searched / n as usize,
+                profiled / n as usize
             );
         }
     }

@@ -67,6 +67,11 @@ async fn a_fit_runs_to_a_result() {
     assert_eq!(res["parameters"].as_array().unwrap().len(), 4);
     assert!(res["joints"]["b_c7"].is_number());
     assert!(res["evaluations"].as_u64().unwrap() >= 8 * 4);
+    let profiled = res["interval_evaluations"].as_u64().unwrap();
+    assert!(
+        0 < profiled && profiled < res["evaluations"].as_u64().unwrap(),
+        "{res}"
+    );
     // Listed, with a status filter.
     let l = get(&app, "/v1/jobs?status=succeeded&limit=10").await.json();
     assert_eq!(l["total"], 1);

@@ -61,8 +61,11 @@ pub struct FitResult {
     pub mean_vaf: f64,
     /// Final cost `Σ (ω_sim − ω_exp)²`, (rad/s)².
     pub cost: f64,
-    /// Objective evaluations (each simulates every trial).
+    /// Objective evaluations (each simulates every trial), the intervals'
+    /// included.
     pub evaluations: usize,
+    /// Of `evaluations`, those spent on the intervals (the profiles).
+    pub interval_evaluations: usize,
     /// Generations of the global stage run.
     pub generations: usize,
 }
@@ -222,10 +225,20 @@ fn jacobian(
 /// Every parameter free.
 const ALL: [usize; 4] = [0, 1, 2, 3];
 
+/// Where Levenberg–Marquardt stopped.
+struct Refined {
+    /// The point.
+    p: [f64; 4],
+    /// Its cost `Σr²` (infinite if its simulation failed).
+    cost: f64,
+    /// Its residuals (`None` if its simulation failed).
+    residuals: Option<Vec<f64>>,
+}
+
 /// Levenberg–Marquardt within the bounds (projected steps) over the
 /// parameters `free`, the others held; stops when an accepted step gains
-/// less than `gain` of the cost. Returns the point and its cost, or `None`
-/// when `go_on` says stop.
+/// less than `gain` of the cost. Returns where it stopped, or `None` when
+/// `go_on` says stop.
 fn refine(
     problem: &FitProblem,
     mut p: [f64; 4],
@@ -234,9 +247,13 @@ fn refine(
     gain: f64,
     evaluations: &mut usize,
     go_on: &mut dyn FnMut() -> bool,
-) -> Option<([f64; 4], f64)> {
+) -> Option<Refined> {
     let Some(mut r) = problem.residuals(&p) else {
-        return Some((p, f64::INFINITY));
+        return Some(Refined {
+            p,
+            cost: f64::INFINITY,
+            residuals: None,
+        });
     };
     *evaluations += 1;
     let mut cost: f64 = r.iter().map(|x| x * x).sum();
@@ -285,7 +302,11 @@ fn refine(
             break;
         }
     }
-    Some((p, cost))
+    Some(Refined {
+        p,
+        cost,
+        residuals: Some(r),
+    })
 }
 
 /// `χ²₁` at 0.95: the rise of `Σr²/σ²` that bounds a 95 % profile
@@ -305,24 +326,24 @@ const CHI2_1_95: f64 = 3.841_458_820_694_124;
 /// relaxed neck's stiffnesses lie on a curved one), where the Gauss–Newton
 /// interval `±1.96 √(σ² N/N_eff (JᵀJ)⁻¹ₖₖ)` is too narrow; that interval
 /// is only the search's first guess. An interval reaching a bound is
-/// clipped there. `progress(fraction)` runs at every profile point, its
-/// fraction from 0.92 to 1 over the eight ends; `None` when it says stop.
+/// clipped there. `progress(fraction)` runs at every Levenberg–Marquardt
+/// iteration of the profiles, its fraction from 0.92 to 1 over the eight
+/// ends; `None` when it says stop.
 fn intervals(
     problem: &FitProblem,
-    p: &[f64; 4],
-    cost: f64,
+    optimum: &Refined,
     evaluations: &mut usize,
     progress: &mut dyn FnMut(f64) -> bool,
 ) -> Option<[Parameter; 4]> {
+    let (p, cost) = (&optimum.p, optimum.cost);
     let undetermined = |k: usize| Parameter {
         value: p[k],
         interval: [problem.lower[k], problem.upper[k]],
         determined: false,
     };
-    let Some(r) = problem.residuals(p) else {
+    let Some(r) = &optimum.residuals else {
         return Some(std::array::from_fn(undetermined));
     };
-    *evaluations += 1;
     let n = r.len() as f64;
     let ss: f64 = r.iter().map(|x| x * x).sum();
     if !(cost.is_finite() && n > 4.0) {
@@ -337,7 +358,7 @@ fn intervals(
     let s2 = ss / (n - 4.0);
     let rise = CHI2_1_95 * s2 * inflation;
     // The Gauss–Newton half-widths: the profile search's first steps.
-    let guess: [f64; 4] = jacobian(problem, p, &r, &ALL)
+    let guess: [f64; 4] = jacobian(problem, p, r, &ALL)
         .and_then(|j| {
             *evaluations += 4;
             Matrix4::from_iterator((j.transpose() * &j).iter().copied()).try_inverse()
@@ -358,6 +379,7 @@ fn intervals(
                 cost,
                 rise,
                 k,
+                free: std::array::from_fn(|i| if i < k { i } else { i + 1 }),
                 side,
             };
             let done = 0.92 + 0.01 * (2 * k + e) as f64;
@@ -383,6 +405,8 @@ struct Edge<'a> {
     rise: f64,
     /// The parameter.
     k: usize,
+    /// The other three, re-fitted at every profile point.
+    free: [usize; 3],
     /// −1 (lower end) or +1 (upper end).
     side: f64,
 }
@@ -400,13 +424,12 @@ impl Edge<'_> {
         evaluations: &mut usize,
         go_on: &mut dyn FnMut() -> bool,
     ) -> Option<(f64, [f64; 4])> {
-        let free: Vec<usize> = ALL.into_iter().filter(|&i| i != self.k).collect();
         let mut q = *start;
         q[self.k] = self.best[self.k] + self.side * d;
-        let (q, c) = refine(self.problem, q, &free, 30, 1e-10, evaluations, go_on)?;
+        let at = refine(self.problem, q, &self.free, 30, 1e-10, evaluations, go_on)?;
         // A lower cost than the optimum's means the optimum was not quite
         // the minimum; the point is inside either way.
-        Some(((c - self.cost).max(0.0), q))
+        Some(((at.cost - self.cost).max(0.0), at.p))
     }
 
     /// The end: the distance `d` from the optimum at which the profile's
@@ -499,7 +522,7 @@ pub fn fit(
     let (start, _) = de.best(problem);
     let mut evaluations = de.evaluations();
     // The local stage checks for cancellation at every iteration too.
-    let (p, cost) = refine(
+    let optimum = refine(
         problem,
         start,
         &ALL,
@@ -511,7 +534,9 @@ pub fn fit(
     if !progress(0.92) {
         return None;
     }
-    let parameters = intervals(problem, &p, cost, &mut evaluations, progress)?;
+    let searched = evaluations;
+    let parameters = intervals(problem, &optimum, &mut evaluations, progress)?;
+    let p = optimum.p;
     let vaf = problem.vafs(&p)?;
     let mean_vaf = vaf.iter().sum::<f64>() / vaf.len().max(1) as f64;
     progress(1.0);
@@ -520,8 +545,9 @@ pub fn fit(
         parameters,
         mean_vaf,
         vaf,
-        cost: problem.cost(&p),
+        cost: optimum.cost,
         evaluations,
+        interval_evaluations: evaluations - searched,
         generations: de.generation(),
     })
 }

@@ -1,11 +1,7 @@
 //! `POST /v1/fits`: fit neck stiffness and damping to measured trials, as
 //! a background job (JSON, or multipart with one CSV per trial).
 
-use crate::http::{
-    encoding::{self, JsonOnlyQuery},
-    extract::ApiQuery,
-};
-use axum::http::HeaderMap;
+use crate::http::encoding::{JsonOnly, JsonOnlyQuery};
 use std::sync::Arc;
 
 use axum::{
@@ -310,8 +306,11 @@ pub struct FitResultOut {
     pub mean_vaf: f64,
     /// `Σ (ω_sim − ω_exp)²` over all trials, (rad/s)².
     pub cost: f64,
-    /// Objective evaluations (each simulates every trial).
+    /// Objective evaluations (each simulates every trial), the intervals'
+    /// included.
     pub evaluations: usize,
+    /// Of `evaluations`, those spent profiling the intervals.
+    pub interval_evaluations: usize,
     /// Generations of the global stage.
     pub generations: usize,
     /// Wall time of the fit, s.
@@ -345,6 +344,7 @@ pub fn run_job(
             mean_vaf: r.mean_vaf,
             cost: r.cost,
             evaluations: r.evaluations,
+            interval_evaluations: r.interval_evaluations,
             generations: r.generations,
             elapsed_s: started.elapsed().as_secs_f64(),
             parameters: r
@@ -533,11 +533,9 @@ fn with_trials(settings: &[u8], trials: &[FitTrialSpec]) -> ApiResult<FitRequest
     ))]
 pub async fn submit(
     State(state): State<AppState>,
-    ApiQuery(format): ApiQuery<JsonOnlyQuery>,
-    headers: HeaderMap,
+    _: JsonOnly,
     req: Request,
 ) -> ApiResult<Response> {
-    encoding::json_only(&format, &headers)?;
     let fit_req = read_request(&state, req).await?;
     let max = state.limits.max_samples;
     let pool: Arc<crate::jobs::Pool> = state.pool.clone();
