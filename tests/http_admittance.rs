@@ -579,9 +579,25 @@ async fn json_only_endpoints_refuse_other_encodings() {
             let r = call("", Some(accept)).await;
             assert_eq!(r.status, 406, "{what} Accept: {accept}: {}", r.text());
         }
-        // Taken: JSON asked for, or acceptable at some weight. (The job
-        // id is unknown and the fit has no trials: those answer their own
-        // 404 and 422, past the encoding.)
+        // The encoding is judged on the request's head, before the body:
+        // a body that is not even JSON still gets the 406.
+        if body.is_some() {
+            let req = Request::builder()
+                .method(method.clone())
+                .uri(path.as_str())
+                .header(header::ACCEPT, "text/csv")
+                .header(header::CONTENT_TYPE, "application/json")
+                .body(Body::from("{not json"))
+                .unwrap();
+            let r = send(&app, req).await;
+            assert_eq!(r.status, 406, "{what} with a bad body: {}", r.text());
+        }
+        // Taken: JSON asked for, or acceptable at some weight, answers
+        // exactly what a request with neither answers. (The job id is
+        // unknown and the fit has no trials: those answer their own 404
+        // and 422, past the encoding.)
+        let plain = call("", None).await;
+        assert_ne!(plain.status.as_u16(), 500, "{what}: {}", plain.text());
         for (query, accept) in [
             ("?format=json", None),
             ("", Some("text/csv, application/json;q=0.1")),
@@ -589,12 +605,10 @@ async fn json_only_endpoints_refuse_other_encodings() {
             ("", Some("application/*")),
         ] {
             let r = call(query, accept).await;
-            assert!(
-                ![406, 500].contains(&r.status.as_u16())
-                    && (r.status.is_success() || !r.text().contains("?format")),
-                "{what}{query} Accept {accept:?}: {} {}",
-                r.status,
-                r.text()
+            assert_eq!(
+                (r.status, r.text()),
+                (plain.status, plain.text()),
+                "{what}{query} Accept {accept:?}"
             );
             assert!(
                 r.content_type.contains("json"),

@@ -2,6 +2,7 @@
 //! `json` (default), `csv`, `npy`, `svg`, `png`, as each endpoint allows.
 
 use axum::{
+    extract::FromRequestParts,
     http::{HeaderMap, HeaderValue, header},
     response::{IntoResponse, Response},
 };
@@ -219,6 +220,26 @@ pub struct JsonOnlyQuery {
 /// Check that the caller accepts the JSON this endpoint answers.
 pub fn json_only(query: &JsonOnlyQuery, headers: &HeaderMap) -> Result<(), ApiError> {
     negotiate(query.format, headers, &[Format::Json]).map(|_| ())
+}
+
+/// Extractor of an endpoint that answers JSON only: its query is
+/// [`JsonOnlyQuery`] and its caller must accept JSON ([`json_only`]).
+/// Judged on the request's head, before any body is read, so a 406 or a
+/// bad query comes first, not after the body's own errors.
+pub struct JsonOnly;
+
+impl<S: Send + Sync> FromRequestParts<S> for JsonOnly {
+    type Rejection = ApiError;
+
+    async fn from_request_parts(
+        parts: &mut axum::http::request::Parts,
+        state: &S,
+    ) -> Result<Self, ApiError> {
+        let super::extract::ApiQuery(query) =
+            super::extract::ApiQuery::<JsonOnlyQuery>::from_request_parts(parts, state).await?;
+        json_only(&query, &parts.headers)?;
+        Ok(JsonOnly)
+    }
 }
 
 /// A response body with its media type.

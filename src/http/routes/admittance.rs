@@ -1,10 +1,6 @@
 //! `POST /v1/admittance`: FRA, FLA and their ratio for a batch of cases.
 
-use crate::http::{
-    encoding::{self, JsonOnlyQuery},
-    extract::ApiQuery,
-};
-use axum::http::HeaderMap;
+use crate::http::encoding::{JsonOnly, JsonOnlyQuery};
 use axum::{Json, Router, extract::State, routing::post};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -116,11 +112,9 @@ pub fn to_result(a: &model::Admittance, p: &HeadPoint, u: &Direction) -> Admitta
     ))]
 pub async fn admittance(
     State(state): State<AppState>,
-    ApiQuery(format): ApiQuery<JsonOnlyQuery>,
-    headers: HeaderMap,
+    _: JsonOnly,
     ApiJson(req): ApiJson<AdmittanceRequest>,
 ) -> ApiResult<Json<AdmittanceResponse>> {
-    encoding::json_only(&format, &headers)?;
     let max = state.limits.max_batch;
     if req.cases.len() > max {
         return Err(ApiError::invalid_field(

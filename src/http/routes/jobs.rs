@@ -1,6 +1,6 @@
 //! `GET /v1/jobs`, `GET /v1/jobs/{id}`, `DELETE /v1/jobs/{id}`.
 
-use crate::http::encoding::JsonOnlyQuery;
+use crate::http::encoding::{JsonOnly, JsonOnlyQuery};
 use axum::http::HeaderMap;
 use axum::{
     Json, Router,
@@ -218,10 +218,8 @@ pub async fn list(
 pub async fn show(
     State(state): State<AppState>,
     Path(id): Path<String>,
-    ApiQuery(format): ApiQuery<JsonOnlyQuery>,
-    headers: HeaderMap,
+    _: JsonOnly,
 ) -> ApiResult<Json<JobOut>> {
-    encoding::json_only(&format, &headers)?;
     let pool = state.pool.clone();
     let job = tokio::task::spawn_blocking(move || pool.store().get(&id))
         .await
@@ -244,10 +242,8 @@ pub async fn show(
 pub async fn cancel(
     State(state): State<AppState>,
     Path(id): Path<String>,
-    ApiQuery(format): ApiQuery<JsonOnlyQuery>,
-    headers: HeaderMap,
+    _: JsonOnly,
 ) -> ApiResult<Json<JobOut>> {
-    encoding::json_only(&format, &headers)?;
     let pool = state.pool.clone();
     let job = tokio::task::spawn_blocking(move || pool.cancel(&id))
         .await

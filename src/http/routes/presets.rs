@@ -1,11 +1,7 @@
 //! `GET /v1/presets`: built-in models and their landmarks, the subjects of
 //! paper Table II, defaults and limits.
 
-use crate::http::{
-    encoding::{self, JsonOnlyQuery},
-    extract::ApiQuery,
-};
-use axum::http::HeaderMap;
+use crate::http::encoding::{JsonOnly, JsonOnlyQuery};
 use axum::{Json, Router, extract::State, routing::get};
 use serde::Serialize;
 use utoipa::ToSchema;
@@ -178,10 +174,8 @@ pub struct PresetsResponse {
     ))]
 pub async fn presets(
     State(state): State<AppState>,
-    ApiQuery(format): ApiQuery<JsonOnlyQuery>,
-    headers: HeaderMap,
+    _: JsonOnly,
 ) -> crate::http::ApiResult<Json<PresetsResponse>> {
-    encoding::json_only(&format, &headers)?;
     let models = Preset::ALL
         .into_iter()
         .map(|preset| {

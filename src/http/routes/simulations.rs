@@ -1,7 +1,7 @@
 //! `POST /v1/simulations` (impact simulation) and
 //! `POST /v1/kinematics/metrics` (injury metrics of measured kinematics).
 
-use crate::http::encoding::JsonOnlyQuery;
+use crate::http::encoding::{JsonOnly, JsonOnlyQuery};
 use std::time::Duration;
 
 use axum::{
@@ -968,11 +968,9 @@ fn parse_csv(bytes: &[u8]) -> ApiResult<KinematicsRequest> {
     ))]
 pub async fn kinematics_metrics(
     State(state): State<AppState>,
-    ApiQuery(format): ApiQuery<JsonOnlyQuery>,
-    headers: HeaderMap,
+    _: JsonOnly,
     req: axum::extract::Request,
 ) -> ApiResult<Response> {
-    encoding::json_only(&format, &headers)?;
     let ct = req.headers().get(header::CONTENT_TYPE).cloned();
     let ct = ct.as_ref();
     let is_csv = ct.and_then(|v| v.to_str().ok()).is_some_and(|v| {

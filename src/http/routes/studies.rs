@@ -1,11 +1,7 @@
 //! `POST /v1/studies/activation` (paper Fig. 5a/b); large studies become
 //! `activation_study` jobs.
 
-use crate::http::{
-    encoding::{self, JsonOnlyQuery},
-    extract::ApiQuery,
-};
-use axum::http::HeaderMap;
+use crate::http::encoding::{JsonOnly, JsonOnlyQuery};
 use std::collections::{HashMap, hash_map::Entry};
 
 use axum::{
@@ -317,11 +313,9 @@ pub fn run_job(job: &Job, progress: &mut dyn FnMut(f64) -> bool) -> Result<Strin
     ))]
 pub async fn activation(
     State(state): State<AppState>,
-    ApiQuery(format): ApiQuery<JsonOnlyQuery>,
-    headers: HeaderMap,
+    _: JsonOnly,
     ApiJson(req): ApiJson<ActivationRequest>,
 ) -> ApiResult<Response> {
-    encoding::json_only(&format, &headers)?;
     let pool = state.pool.clone();
     state
         .blocking_cancellable(move |cancel| {
