@@ -523,6 +523,22 @@ async fn a_422_lists_at_most_100_errors() {
         p["errors"][0]["message"],
         "needs 1 to 100 durations (got 5000)"
     );
+    // Past the first 100, the rest are counted: 100 bad durations and 21
+    // bad levels.
+    let p = post(
+        &app(),
+        "/v1/studies/activation",
+        &json!({"impulse": 6, "durations": vec![-1.0; 100], "levels": vec![2.0; 21]}),
+    )
+    .await
+    .assert_problem(422, Some("/durations/0"));
+    let errors = p["errors"].as_array().unwrap();
+    assert_eq!(errors.len(), 100, "{p}");
+    assert_eq!(errors[99]["field"], "/durations/99", "{p}");
+    assert_eq!(
+        p["detail"],
+        "121 fields are invalid; the first 100 are listed"
+    );
 }
 
 /// Endpoints that answer JSON only say so: `?format=csv` is a 422 on
