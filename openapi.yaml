@@ -2546,8 +2546,10 @@ components:
           type: integer
           format: int64
           description: |-
-            Number of grid points, ends included, ≥ 1 (1: just `from`); more
-            than 1 needs `to` ≠ `from`, the points at least 1e-9° apart.
+            Number of grid points, ends included, ≥ 1. One is the single angle
+            `from = to` (a `to` elsewhere, which one point cannot include, is a
+            422); more than 1 needs `to` ≠ `from`, the points at least 1e-9°
+            apart.
         to:
           type: number
           format: double

@@ -371,6 +371,18 @@ async fn sweep_bad_inputs_name_the_field() {
         "/oc_deg/steps",
         "from and to are both 5°: 3 steps would repeat one angle; use steps 1",
     );
+    // One step cannot include two different ends: `to` would be dropped
+    // unseen.
+    post(
+        &app,
+        "/v1/sweeps",
+        &json!({"c7_deg": {"from": -10, "to": 10, "steps": 1}, "oc_deg": ok_range, "contact": point}),
+    )
+    .await
+    .assert_problem_says(
+        "/c7_deg/steps",
+        "1 step is one angle, so it cannot include both ends -10° and 10°: set to = from, or steps ≥ 2",
+    );
     // A profile vertex beyond the bound is refused in the words a point
     // gets (one check, `model::check_coordinate`), naming the vertex and
     // its coordinate.

@@ -37,8 +37,10 @@ pub struct RangeSpec {
     /// Last angle, degrees in [-180, 180]; may be below `from` (the axis
     /// then descends).
     pub to: f64,
-    /// Number of grid points, ends included, ≥ 1 (1: just `from`); more
-    /// than 1 needs `to` ≠ `from`, the points at least 1e-9° apart.
+    /// Number of grid points, ends included, ≥ 1. One is the single angle
+    /// `from = to` (a `to` elsewhere, which one point cannot include, is a
+    /// 422); more than 1 needs `to` ≠ `from`, the points at least 1e-9°
+    /// apart.
     pub steps: i64,
 }
 
@@ -265,6 +267,17 @@ fn range(
     from?;
     to?;
     let (from, to) = (r.from, r.to);
+    if r.steps == 1 && from != to {
+        issues.push(
+            format!("{base}/steps"),
+            format!(
+                "1 step is one angle, so it cannot include both ends {}° and {}°: set to = from, or steps ≥ 2",
+                crate::model::shown(from),
+                crate::model::shown(to)
+            ),
+        );
+        return None;
+    }
     if r.steps > 1 {
         let spacing = (to - from).abs() / (r.steps - 1) as f64;
         if from == to {
