@@ -634,3 +634,32 @@ async fn json_only_endpoints_refuse_other_encodings() {
         }
     }
 }
+
+/// Endpoints of several encodings judge `?format` and `Accept` on the
+/// request's head too, before the body: a body that was not JSON answered
+/// 400 where the `Accept` refused every encoding offered.
+#[tokio::test]
+async fn multi_encoding_endpoints_judge_the_encoding_before_the_body() {
+    use axum::{
+        body::Body,
+        http::{Request, header},
+    };
+    let app = app();
+    for path in ["/v1/sweeps", "/v1/simulations", "/v1/profile-admittance"] {
+        let call = |query: &str, accept: &str| {
+            let req = Request::post(format!("{path}{query}"))
+                .header(header::ACCEPT, accept)
+                .header(header::CONTENT_TYPE, "application/json")
+                .body(Body::from("{not json"))
+                .unwrap();
+            send(&app, req)
+        };
+        let r = call("", "image/gif").await;
+        assert_eq!(r.status, 406, "{path}: {}", r.text());
+        call("?format=gif", "*/*")
+            .await
+            .assert_problem(422, Some("?format"));
+        // An acceptable encoding reaches the body, which is refused.
+        assert_eq!(call("", "*/*").await.status, 400, "{path}");
+    }
+}

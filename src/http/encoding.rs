@@ -222,10 +222,45 @@ pub fn json_only(query: &JsonOnlyQuery, headers: &HeaderMap) -> Result<(), ApiEr
     negotiate(query.format, headers, &[Format::Json]).map(|_| ())
 }
 
+/// The query of an endpoint and the encodings it offers.
+pub trait FormatQuery: serde::de::DeserializeOwned {
+    /// The encodings offered, the preferred first.
+    const OFFERED: &'static [Format];
+    /// The `?format` asked for, if any.
+    fn format(&self) -> Option<Format>;
+}
+
+impl FormatQuery for JsonOnlyQuery {
+    const OFFERED: &'static [Format] = &[Format::Json];
+    fn format(&self) -> Option<Format> {
+        self.format
+    }
+}
+
+/// Extractor: the query `Q` and the encoding negotiated from its
+/// `?format` and the `Accept` header ([`negotiate`]). Judged on the
+/// request's head, before any body is read, so a 406 or a bad query comes
+/// first, not after the body's own errors (a body that was not even JSON
+/// answered 400 where `Accept` refused every encoding).
+pub struct Negotiated<Q>(pub Q, pub Format);
+
+impl<Q: FormatQuery, S: Send + Sync> FromRequestParts<S> for Negotiated<Q> {
+    type Rejection = ApiError;
+
+    async fn from_request_parts(
+        parts: &mut axum::http::request::Parts,
+        state: &S,
+    ) -> Result<Self, ApiError> {
+        let super::extract::ApiQuery(query) =
+            super::extract::ApiQuery::<Q>::from_request_parts(parts, state).await?;
+        let format = negotiate(query.format(), &parts.headers, Q::OFFERED)?;
+        Ok(Negotiated(query, format))
+    }
+}
+
 /// Extractor of an endpoint that answers JSON only: its query is
-/// [`JsonOnlyQuery`] and its caller must accept JSON ([`json_only`]).
-/// Judged on the request's head, before any body is read, so a 406 or a
-/// bad query comes first, not after the body's own errors.
+/// [`JsonOnlyQuery`] and its caller must accept JSON ([`json_only`]),
+/// judged before the body as [`Negotiated`] is.
 pub struct JsonOnly;
 
 impl<S: Send + Sync> FromRequestParts<S> for JsonOnly {
@@ -235,9 +270,7 @@ impl<S: Send + Sync> FromRequestParts<S> for JsonOnly {
         parts: &mut axum::http::request::Parts,
         state: &S,
     ) -> Result<Self, ApiError> {
-        let super::extract::ApiQuery(query) =
-            super::extract::ApiQuery::<JsonOnlyQuery>::from_request_parts(parts, state).await?;
-        json_only(&query, &parts.headers)?;
+        Negotiated::<JsonOnlyQuery>::from_request_parts(parts, state).await?;
         Ok(JsonOnly)
     }
 }

@@ -1,15 +1,15 @@
 //! `POST /v1/profile-admittance`: FRA along a head profile in one posture
 //! (paper Fig. 4a), as JSON, CSV or SVG.
 
-use axum::{Router, extract::State, http::HeaderMap, response::Response, routing::post};
+use axum::{Router, extract::State, response::Response, routing::post};
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
 
 use crate::{
     http::{
         ApiError, ApiResult, AppState,
-        encoding::{self, Format, push_csv_row},
-        extract::{ApiJson, ApiQuery},
+        encoding::{self, Format, FormatQuery, Negotiated, push_csv_row},
+        extract::ApiJson,
         types::{
             ConfigurationSpec, Issues, ModelSpec, ProfileSpec, resolve_direction, resolve_model,
             resolve_profile,
@@ -56,6 +56,13 @@ pub struct ProfileQuery {
     /// per point) or `svg` (the outline with a line per point, length
     /// ∝ |FRA|, colour = sign).
     pub format: Option<Format>,
+}
+
+impl FormatQuery for ProfileQuery {
+    const OFFERED: &'static [Format] = &[Format::Json, Format::Csv, Format::Svg];
+    fn format(&self) -> Option<Format> {
+        self.format
+    }
 }
 
 /// Admittance at one point of the profile.
@@ -111,15 +118,9 @@ pub struct ProfileResponse {
     ))]
 pub async fn profile_admittance(
     State(state): State<AppState>,
-    ApiQuery(query): ApiQuery<ProfileQuery>,
-    headers: HeaderMap,
+    Negotiated(_, format): Negotiated<ProfileQuery>,
     ApiJson(req): ApiJson<ProfileRequest>,
 ) -> ApiResult<Response> {
-    let format = encoding::negotiate(
-        query.format,
-        &headers,
-        &[Format::Json, Format::Csv, Format::Svg],
-    )?;
     state.blocking(move || run(&req, format)).await
 }
 

@@ -4,21 +4,15 @@
 use crate::http::encoding::{JsonOnly, JsonOnlyQuery};
 use std::time::Duration;
 
-use axum::{
-    Router,
-    extract::State,
-    http::{HeaderMap, header},
-    response::Response,
-    routing::post,
-};
+use axum::{Router, extract::State, http::header, response::Response, routing::post};
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
 
 use crate::{
     http::{
         ApiError, ApiResult, AppState,
-        encoding::{self, Format, push_csv_row},
-        extract::{ApiJson, ApiQuery, is_json, parse_json},
+        encoding::{self, Format, FormatQuery, Negotiated, push_csv_row},
+        extract::{ApiJson, is_json, parse_json},
         types::{
             ConfigurationSpec, Issues, JointsSpec, ModelSpec, PointSpec, resolve_direction,
             resolve_initial, resolve_model, resolve_point,
@@ -249,6 +243,13 @@ pub struct SimulationQuery {
     /// per sample), `svg` or `png` (angular velocity and acceleration over
     /// time with the force shaded).
     pub format: Option<Format>,
+}
+
+impl FormatQuery for SimulationQuery {
+    const OFFERED: &'static [Format] = &[Format::Json, Format::Csv, Format::Svg, Format::Png];
+    fn format(&self) -> Option<Format> {
+        self.format
+    }
 }
 
 /// A peak: the largest magnitude and when.
@@ -625,15 +626,9 @@ fn sim_error(e: SimError, limits: &crate::config::Limits) -> ApiError {
     ))]
 pub async fn simulations(
     State(state): State<AppState>,
-    ApiQuery(query): ApiQuery<SimulationQuery>,
-    headers: HeaderMap,
+    Negotiated(_, format): Negotiated<SimulationQuery>,
     ApiJson(req): ApiJson<SimulationRequest>,
 ) -> ApiResult<Response> {
-    let format = encoding::negotiate(
-        query.format,
-        &headers,
-        &[Format::Json, Format::Csv, Format::Svg, Format::Png],
-    )?;
     let limits = state.limits;
     state
         .blocking_cancellable(move |cancel| {

@@ -1,15 +1,15 @@
 //! `POST /v1/sweeps`: FRA, FLA and ratio over a C7 × OC grid (paper
 //! Figs. 3, 6), as JSON, CSV, NPY, SVG or PNG.
 
-use axum::{Router, extract::State, http::HeaderMap, response::Response, routing::post};
+use axum::{Router, extract::State, response::Response, routing::post};
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
 
 use crate::{
     http::{
         ApiError, ApiResult, AppState,
-        encoding::{self, Format, Rows, push_csv_row},
-        extract::{ApiJson, ApiQuery},
+        encoding::{self, Format, FormatQuery, Negotiated, Rows, push_csv_row},
+        extract::ApiJson,
         types::{
             Issues, ModelSpec, PointSpec, ProfileSpec, ResolvedProfile, resolve_direction,
             resolve_model, resolve_profile,
@@ -121,6 +121,19 @@ pub struct SweepQuery {
     pub format: Option<Format>,
     /// Grid for `npy`, `svg`, `png`: `fra` (default), `fla`, `ratio`.
     pub field: Option<Field>,
+}
+
+impl FormatQuery for SweepQuery {
+    const OFFERED: &'static [Format] = &[
+        Format::Json,
+        Format::Csv,
+        Format::Npy,
+        Format::Svg,
+        Format::Png,
+    ];
+    fn format(&self) -> Option<Format> {
+        self.format
+    }
 }
 
 /// A cell of the grid and its value.
@@ -452,21 +465,9 @@ fn cell(g: &SweepGrids, spec: &SweepSpec, row: usize, col: usize) -> CellValue {
     ))]
 pub async fn sweeps(
     State(state): State<AppState>,
-    ApiQuery(query): ApiQuery<SweepQuery>,
-    headers: HeaderMap,
+    Negotiated(query, format): Negotiated<SweepQuery>,
     ApiJson(req): ApiJson<SweepRequest>,
 ) -> ApiResult<Response> {
-    let format = encoding::negotiate(
-        query.format,
-        &headers,
-        &[
-            Format::Json,
-            Format::Csv,
-            Format::Npy,
-            Format::Svg,
-            Format::Png,
-        ],
-    )?;
     let field = query.field.unwrap_or(Field::Fra);
     let limits = state.limits;
     let pool = state.pool.clone();
