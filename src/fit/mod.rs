@@ -11,7 +11,7 @@
 
 mod optimize;
 
-pub use optimize::{DifferentialEvolution, FitOptions, FitResult, Parameter, fit};
+pub use optimize::{DifferentialEvolution, FitOptions, FitResult, FitStop, Parameter, fit};
 
 use crate::{
     model::{Anatomy, Configuration, HeadPoint, JointParams},
@@ -189,5 +189,25 @@ mod tests {
             }
             assert_eq!(k, r.len());
         }
+    }
+
+    /// A fit whose every simulation fails says so, rather than "cancelled"
+    /// (which a job recorded as its error); one cancelled says cancelled.
+    #[test]
+    fn a_fit_that_cannot_simulate_says_so() {
+        let mut p = lab_fit_problem(&Subject::get(2).unwrap().tensed);
+        let options = FitOptions {
+            population: 8,
+            generations: 1,
+            ..FitOptions::default()
+        };
+        assert_eq!(
+            fit(&p, options, &mut |f| f < 0.5).unwrap_err(),
+            FitStop::Cancelled
+        );
+        p.tolerances.max_steps = 2;
+        let e = fit(&p, options, &mut |_| true).unwrap_err();
+        assert!(matches!(e, FitStop::Unsimulable(..)), "{e:?}");
+        assert!(e.to_string().contains("could not be simulated"), "{e}");
     }
 }

@@ -70,6 +70,20 @@ pub struct FitResult {
     pub generations: usize,
 }
 
+/// Why a fit ended without a result.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FitStop {
+    /// `progress` said stop.
+    #[error("cancelled")]
+    Cancelled,
+    /// No simulation of the trials succeeded at the best parameters found
+    /// (every candidate's failed: the integrator's step limit, say).
+    #[error(
+        "the trials could not be simulated at the best parameters found (k_c7 {0}, k_oc {1}, b_c7 {2}, b_oc {3}): every candidate's simulation failed"
+    )]
+    Unsimulable(f64, f64, f64, f64),
+}
+
 /// Parameters live in the unit cube; `p = lo + (hi − lo)·x²` spends the
 /// search where physiological values are (stiffness tens of N·m/rad in a
 /// [0, 1000] range).
@@ -505,18 +519,19 @@ impl Edge<'_> {
 
 /// Fit: differential evolution until converged or out of generations,
 /// then Levenberg–Marquardt from the best candidate, then the intervals.
-/// `progress(fraction)` is called after every generation; returning
-/// `false` stops the fit (`None`).
+/// `progress(fraction)` is called after every generation (and every
+/// iteration of the local stage and the profiles); returning `false`
+/// stops the fit ([`FitStop::Cancelled`]).
 pub fn fit(
     problem: &FitProblem,
     options: FitOptions,
     progress: &mut dyn FnMut(f64) -> bool,
-) -> Option<FitResult> {
+) -> Result<FitResult, FitStop> {
     let mut de = DifferentialEvolution::new(problem, options);
     while de.generation() < options.generations && !de.converged() {
         de.next_generation(problem);
         if !progress(0.9 * de.progress()) {
-            return None;
+            return Err(FitStop::Cancelled);
         }
     }
     let (start, _) = de.best(problem);
@@ -530,17 +545,24 @@ pub fn fit(
         1e-12,
         &mut evaluations,
         &mut || progress(0.9),
-    )?;
+    )
+    .ok_or(FitStop::Cancelled)?;
+    let p = optimum.p;
+    if optimum.residuals.is_none() {
+        return Err(FitStop::Unsimulable(p[0], p[1], p[2], p[3]));
+    }
     if !progress(0.92) {
-        return None;
+        return Err(FitStop::Cancelled);
     }
     let searched = evaluations;
-    let parameters = intervals(problem, &optimum, &mut evaluations, progress)?;
-    let p = optimum.p;
-    let vaf = problem.vafs(&p)?;
+    let parameters =
+        intervals(problem, &optimum, &mut evaluations, progress).ok_or(FitStop::Cancelled)?;
+    let vaf = problem
+        .vafs(&p)
+        .ok_or(FitStop::Unsimulable(p[0], p[1], p[2], p[3]))?;
     let mean_vaf = vaf.iter().sum::<f64>() / vaf.len().max(1) as f64;
     progress(1.0);
-    Some(FitResult {
+    Ok(FitResult {
         joints: joints_of(&p),
         parameters,
         mean_vaf,

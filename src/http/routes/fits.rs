@@ -336,7 +336,7 @@ pub fn run_job(
             .map_err(|e| format!("stored request unreadable: {e}"))?;
         let (problem, options) = prepare(&req, max_samples).map_err(|e| e.problem().detail)?;
         let started = std::time::Instant::now();
-        let r = fit(&problem, options, progress).ok_or_else(|| "cancelled".to_string())?;
+        let r = fit(&problem, options, progress).map_err(|e| e.to_string())?;
         let names = ["k_c7", "k_oc", "b_c7", "b_oc"];
         let out = FitResultOut {
             joints: r.joints.into(),
