@@ -119,7 +119,7 @@ fn recover(
     let true_mean = true_vaf.iter().sum::<f64>() / 3.0;
     let r = fit_seed_42(&p);
     eprintln!(
-        "{name}, noise {amount} {level:?} seed {seed}: truth {tv:?} (VAF {true_mean:.4}) → fit [{:.3}, {:.3}, {:.4}, {:.4}] VAF {:.4}, cost {:.4e}, {} evaluations ({} of them on the intervals), {} generations",
+        "{name}, noise {amount} {level:?} seed {seed}: truth {tv:?} (VAF {true_mean:.4}) → fit [{:.3}, {:.3}, {:.4}, {:.4}] VAF {:.4}, cost {:.4e}, {} evaluations ({} searching, {} on the intervals), {} generations",
         r.joints.k_c7,
         r.joints.k_oc,
         r.joints.b_c7,
@@ -127,13 +127,23 @@ fn recover(
         r.mean_vaf,
         r.cost,
         r.evaluations,
+        r.evaluations.saturating_sub(r.interval_evaluations),
         r.interval_evaluations,
         r.generations
     );
     // The reported cost is the fitted point's, to the bit.
     let fitted = [r.joints.k_c7, r.joints.k_oc, r.joints.b_c7, r.joints.b_oc];
     assert_eq!(r.cost.to_bits(), p.cost(&fitted).to_bits(), "{name}");
-    assert!(0 < r.interval_evaluations && r.interval_evaluations < r.evaluations);
+    // The search: the initial population, one per candidate per
+    // generation, then the local stage (its first point at least); the
+    // intervals: the Gauss–Newton guess's four, then at least one per end.
+    let population = FitOptions::default().population;
+    let searched = r.evaluations.saturating_sub(r.interval_evaluations);
+    assert!(
+        searched > population * (r.generations + 1) && r.interval_evaluations >= 4 + 8,
+        "{name}: {searched} evaluations searching, {} on the intervals",
+        r.interval_evaluations
+    );
     for (i, (prm, t)) in r.parameters.iter().zip(tv).enumerate() {
         eprintln!(
             "  param {i}: {:.4} in [{:.4}, {:.4}] determined={}, truth {t} {}",

@@ -67,9 +67,14 @@ async fn a_fit_runs_to_a_result() {
     assert_eq!(res["parameters"].as_array().unwrap().len(), 4);
     assert!(res["joints"]["b_c7"].is_number());
     assert!(res["evaluations"].as_u64().unwrap() >= 8 * 4);
+    // The search (population 8, each generation, the local stage's first
+    // point) and the intervals (the Gauss–Newton guess's 4, at least one
+    // per end) counted apart.
     let profiled = res["interval_evaluations"].as_u64().unwrap();
+    let searched = res["evaluations"].as_u64().unwrap().checked_sub(profiled);
+    let generations = res["generations"].as_u64().unwrap();
     assert!(
-        0 < profiled && profiled < res["evaluations"].as_u64().unwrap(),
+        searched.is_some_and(|s| s > 8 * (generations + 1)) && profiled >= 4 + 8,
         "{res}"
     );
     // Listed, with a status filter.

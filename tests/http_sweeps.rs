@@ -383,6 +383,25 @@ async fn sweep_bad_inputs_name_the_field() {
         "/c7_deg/steps",
         "1 step is one angle, so it cannot include both ends -10° and 10°: set to = from, or steps ≥ 2",
     );
+    post(
+        &app,
+        "/v1/sweeps",
+        &json!({"c7_deg": ok_range, "oc_deg": {"from": 3, "to": 2, "steps": 1}, "contact": point}),
+    )
+    .await
+    .assert_problem_says(
+        "/oc_deg/steps",
+        "1 step is one angle, so it cannot include both ends 3° and 2°: set to = from, or steps ≥ 2",
+    );
+    // One step at one angle is a grid of one row.
+    let r = post(
+        &app,
+        "/v1/sweeps",
+        &json!({"c7_deg": {"from": 5, "to": 5, "steps": 1}, "oc_deg": ok_range, "contact": point}),
+    )
+    .await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    assert_eq!(r.json()["c7_deg"], json!([5.0]));
     // A profile vertex beyond the bound is refused in the words a point
     // gets (one check, `model::check_coordinate`), naming the vertex and
     // its coordinate.
