@@ -440,7 +440,14 @@ impl Edge<'_> {
     ) -> Option<(f64, [f64; 4])> {
         let mut q = *start;
         q[self.k] = self.best[self.k] + self.side * d;
-        let at = refine(self.problem, q, &self.free, 30, 1e-10, evaluations, go_on)?;
+        // The rise is wanted to ±2 %: a step gaining under 0.01 % of it is
+        // not worth another Jacobian. (A fixed 1e-10 of the cost spent
+        // 18 211 evaluations on the 28 recovery fits' intervals, this
+        // 11 468, every end within 1e-4 of its width of the same; 0.1 %
+        // spent 9 545 but narrowed one end by 6 %, Levenberg–Marquardt
+        // crawling along a valley.)
+        let gain = 1e-4 * self.rise / self.cost.max(f64::MIN_POSITIVE);
+        let at = refine(self.problem, q, &self.free, 30, gain, evaluations, go_on)?;
         // A lower cost than the optimum's means the optimum was not quite
         // the minimum; the point is inside either way.
         Some(((at.cost - self.cost).max(0.0), at.p))
