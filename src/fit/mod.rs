@@ -208,6 +208,11 @@ mod tests {
         p.tolerances.max_steps = 2;
         let e = fit(&p, options, &mut |_| true).unwrap_err();
         assert!(matches!(e, FitStop::Unsimulable(..)), "{e:?}");
-        assert!(e.to_string().contains("could not be simulated"), "{e}");
+        assert!(
+            e.to_string()
+                .starts_with("no candidate could be simulated: trial 0 at k_c7 "),
+            "{e}"
+        );
+        assert!(e.to_string().contains("step"), "names the step limit: {e}");
     }
 }

@@ -76,12 +76,10 @@ pub enum FitStop {
     /// `progress` said stop.
     #[error("cancelled")]
     Cancelled,
-    /// No simulation of the trials succeeded at the best parameters found
-    /// (every candidate's failed: the integrator's step limit, say).
-    #[error(
-        "the trials could not be simulated at the best parameters found (k_c7 {0}, k_oc {1}, b_c7 {2}, b_oc {3}): every candidate's simulation failed"
-    )]
-    Unsimulable(f64, f64, f64, f64),
+    /// Every candidate's simulation failed (the integrator's step limit,
+    /// say): the message names a trial that fails and why.
+    #[error("no candidate could be simulated: {0}")]
+    Unsimulable(String),
 }
 
 /// Parameters live in the unit cube; `p = lo + (hi − lo)·x²` spends the
@@ -443,10 +441,13 @@ impl Edge<'_> {
         // The rise is wanted to ±2 %: a step gaining under 0.01 % of it is
         // not worth another Jacobian. (A fixed 1e-10 of the cost spent
         // 18 211 evaluations on the 28 recovery fits' intervals, this
-        // 11 468, every end within 1e-4 of its width of the same; 0.1 %
+        // 11 100, every end within 1e-4 of its width of the same; 0.1 %
         // spent 9 545 but narrowed one end by 6 %, Levenberg–Marquardt
         // crawling along a valley.)
-        let gain = 1e-4 * self.rise / self.cost.max(f64::MIN_POSITIVE);
+        // (`refine` judges a gain against the current point's cost, near
+        // `cost + rise` at an end: the rise is large beside the cost when
+        // the residuals are strongly autocorrelated.)
+        let gain = 1e-4 * self.rise / (self.cost + self.rise).max(f64::MIN_POSITIVE);
         let at = refine(self.problem, q, &self.free, 30, gain, evaluations, go_on)?;
         // A lower cost than the optimum's means the optimum was not quite
         // the minimum; the point is inside either way.
@@ -524,6 +525,23 @@ impl Edge<'_> {
     }
 }
 
+/// Why the trials cannot be simulated at `p` (one candidate of many that
+/// all failed): the first failing trial and its error.
+fn unsimulable(problem: &FitProblem, p: &[f64; 4]) -> FitStop {
+    let why = (0..problem.trials.len())
+        .find_map(|i| problem.simulate_trial(i, p).err().map(|e| (i, e)))
+        .map_or_else(
+            || "the simulations failed".to_string(),
+            |(i, e)| {
+                format!(
+                    "trial {i} at k_c7 {}, k_oc {}, b_c7 {}, b_oc {}: {e}",
+                    p[0], p[1], p[2], p[3]
+                )
+            },
+        );
+    FitStop::Unsimulable(why)
+}
+
 /// Fit: differential evolution until converged or out of generations,
 /// then Levenberg–Marquardt from the best candidate, then the intervals.
 /// `progress(fraction)` is called after every generation (and every
@@ -556,7 +574,7 @@ pub fn fit(
     .ok_or(FitStop::Cancelled)?;
     let p = optimum.p;
     if optimum.residuals.is_none() {
-        return Err(FitStop::Unsimulable(p[0], p[1], p[2], p[3]));
+        return Err(unsimulable(problem, &p));
     }
     if !progress(0.92) {
         return Err(FitStop::Cancelled);
@@ -564,9 +582,7 @@ pub fn fit(
     let searched = evaluations;
     let parameters =
         intervals(problem, &optimum, &mut evaluations, progress).ok_or(FitStop::Cancelled)?;
-    let vaf = problem
-        .vafs(&p)
-        .ok_or(FitStop::Unsimulable(p[0], p[1], p[2], p[3]))?;
+    let vaf = problem.vafs(&p).ok_or_else(|| unsimulable(problem, &p))?;
     let mean_vaf = vaf.iter().sum::<f64>() / vaf.len().max(1) as f64;
     progress(1.0);
     Ok(FitResult {
