@@ -645,7 +645,12 @@ async fn multi_encoding_endpoints_judge_the_encoding_before_the_body() {
         http::{Request, header},
     };
     let app = app();
-    for path in ["/v1/sweeps", "/v1/simulations", "/v1/profile-admittance"] {
+    // With an encoding each knows but does not offer (sweeps offer all).
+    for (path, unoffered) in [
+        ("/v1/sweeps", None),
+        ("/v1/simulations", Some("npy")),
+        ("/v1/profile-admittance", Some("png")),
+    ] {
         let call = |query: &str, accept: &str| {
             let req = Request::post(format!("{path}{query}"))
                 .header(header::ACCEPT, accept)
@@ -659,6 +664,11 @@ async fn multi_encoding_endpoints_judge_the_encoding_before_the_body() {
         call("?format=gif", "*/*")
             .await
             .assert_problem(422, Some("?format"));
+        if let Some(f) = unoffered {
+            let r = call(&format!("?format={f}"), "*/*").await;
+            assert_eq!(r.status, 422, "{path} ?format={f}: {}", r.text());
+            assert!(r.text().contains("is not offered here"), "{}", r.text());
+        }
         // An acceptable encoding reaches the body, which is refused.
         assert_eq!(call("", "*/*").await.status, 400, "{path}");
     }

@@ -217,11 +217,6 @@ pub struct JsonOnlyQuery {
     pub format: Option<Format>,
 }
 
-/// Check that the caller accepts the JSON this endpoint answers.
-pub fn json_only(query: &JsonOnlyQuery, headers: &HeaderMap) -> Result<(), ApiError> {
-    negotiate(query.format, headers, &[Format::Json]).map(|_| ())
-}
-
 /// The query of an endpoint and the encodings it offers.
 pub trait FormatQuery: serde::de::DeserializeOwned {
     /// The encodings offered, the preferred first.
@@ -259,8 +254,8 @@ impl<Q: FormatQuery, S: Send + Sync> FromRequestParts<S> for Negotiated<Q> {
 }
 
 /// Extractor of an endpoint that answers JSON only: its query is
-/// [`JsonOnlyQuery`] and its caller must accept JSON ([`json_only`]),
-/// judged before the body as [`Negotiated`] is.
+/// [`JsonOnlyQuery`] and its caller must accept JSON, judged before the
+/// body as [`Negotiated`] is.
 pub struct JsonOnly;
 
 impl<S: Send + Sync> FromRequestParts<S> for JsonOnly {

@@ -1,7 +1,6 @@
 //! `GET /v1/jobs`, `GET /v1/jobs/{id}`, `DELETE /v1/jobs/{id}`.
 
 use crate::http::encoding::{JsonOnly, JsonOnlyQuery};
-use axum::http::HeaderMap;
 use axum::{
     Json, Router,
     extract::{Path, State},
@@ -12,7 +11,7 @@ use utoipa::{IntoParams, ToSchema};
 
 use crate::{
     config::Limits,
-    http::{ApiError, ApiResult, AppState, encoding, extract::ApiQuery},
+    http::{ApiError, ApiResult, AppState, encoding},
     jobs::{Executor, Job, JobError, Status, rfc3339},
 };
 
@@ -146,6 +145,13 @@ pub struct ListQuery {
     pub format: Option<encoding::Format>,
 }
 
+impl encoding::FormatQuery for ListQuery {
+    const OFFERED: &'static [encoding::Format] = &[encoding::Format::Json];
+    fn format(&self) -> Option<encoding::Format> {
+        self.format
+    }
+}
+
 /// A page of jobs.
 #[derive(Debug, Serialize, ToSchema)]
 pub struct JobList {
@@ -169,10 +175,8 @@ pub struct JobList {
     ))]
 pub async fn list(
     State(state): State<AppState>,
-    ApiQuery(q): ApiQuery<ListQuery>,
-    headers: HeaderMap,
+    encoding::Negotiated(q, _): encoding::Negotiated<ListQuery>,
 ) -> ApiResult<Json<JobList>> {
-    encoding::json_only(&JsonOnlyQuery { format: q.format }, &headers)?;
     let status = match q.status.as_deref() {
         None => None,
         Some(s) => Some(Status::from_name(s).ok_or_else(|| {
