@@ -1464,6 +1464,7 @@ components:
       - seed
       - method
       - settings
+      - intervals
       properties:
         cost:
           type: number
@@ -1483,10 +1484,29 @@ components:
           type: integer
           description: Generations of the global stage.
           minimum: 0
+        integration_error_rms:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: |-
+            RMS over every sample of the integrator's error in the angular
+            velocity at the optimum, rad/s: the change when the trials are
+            re-simulated at 1/100 of the tolerances. `null` if that
+            re-simulation failed (no floor was then applied).
         interval_evaluations:
           type: integer
           description: Of `evaluations`, those spent profiling the intervals.
           minimum: 0
+        intervals:
+          $ref: '#/components/schemas/IntervalBasis'
+          description: |-
+            How the intervals were found: `profile`, by profiling the cost (see
+            `parameters[].interval`); or `integration_error`, when the
+            residuals are not well above the integrator's own error (noise-free
+            synthetic data: a Gauss–Newton half-width under 10× the shift that
+            error could cause), where a profile's cost differences would be
+            integrator noise: the Gauss–Newton intervals, widened to that shift.
         joints:
           $ref: '#/components/schemas/JointsOut'
           description: Best joint parameters.
@@ -1633,6 +1653,12 @@ components:
         status:
           type: string
           description: '`ok` when healthy or ready.'
+    IntervalBasis:
+      type: string
+      description: How a fit's intervals were found.
+      enum:
+      - profile
+      - integration_error
     JobList:
       type: object
       description: A page of jobs.
@@ -2187,7 +2213,9 @@ components:
             valley along which stiffness and damping trade off, so the interval
             may be asymmetric. On synthetic laboratory data at 40 dB, 79 of 80
             such intervals held the truth, and their width matched the
-            estimates' spread to 0.93–1.29×.
+            estimates' spread to 0.93–1.29×. No interval is narrower than the
+            largest shift of the optimum the integrator's own error could
+            cause (`integration_error_rms`; see `intervals`).
         name:
           type: string
           description: '`k_c7`, `k_oc`, `b_c7` or `b_oc`.'

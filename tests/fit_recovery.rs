@@ -432,3 +432,57 @@ fn calibration_of_the_intervals_over_noise_realisations() {
         }
     }
 }
+
+/// Noise-free data (the protocol simulated at the truth with the fit's own
+/// integrator settings): the residuals at the optimum are the integrator's
+/// error, not noise, so the intervals are floored at what that error
+/// cannot tell apart, measured by re-simulating the optimum at a tighter
+/// tolerance, and not profiled (profile points' cost differences would be
+/// integrator noise). Every interval holds the truth, every parameter is
+/// determined, and the intervals cost the Gauss–Newton Jacobian and the
+/// re-simulation, not a profile search (a fleet fit of this kind spent
+/// 2 203 of 2 495 evaluations on intervals of ±1e-9 that excluded the
+/// truth). For every subject, tensed and relaxed, at the default options
+/// (seed 1). (Seed 42 stops subject 1 relaxed in a local minimum, VAF
+/// 99.974 %, cost 24.7 against the truth's 0; seeds 1 and 2, or seed 42
+/// with 200 generations, find the truth.)
+#[test]
+fn noise_free_intervals_are_floored_at_the_integrators_error() {
+    for id in 1..=5 {
+        let s = Subject::get(id).unwrap();
+        for (name, truth) in [("tensed", s.tensed), ("relaxed", s.relaxed)] {
+            let p = lab_fit_problem(&truth);
+            let tv = [truth.k_c7, truth.k_oc, truth.b_c7, truth.b_oc];
+            let r = fit(&p, FitOptions::default(), &mut |_| true).unwrap();
+            eprintln!(
+                "subject {id} {name}: cost {:.2e}, {} evaluations ({} on the intervals)",
+                r.cost, r.evaluations, r.interval_evaluations
+            );
+            for (k, (prm, t)) in r.parameters.iter().zip(tv).enumerate() {
+                let w = prm.interval[1] - prm.interval[0];
+                eprintln!(
+                    "  param {k}: {:.9} in [{:.9}, {:.9}] (width {:.1e} of truth), truth {t}",
+                    prm.value,
+                    prm.interval[0],
+                    prm.interval[1],
+                    w / t
+                );
+                assert!(
+                    prm.interval[0] <= t && t <= prm.interval[1],
+                    "subject {id} {name}: parameter {k} interval {:?} excludes {t}",
+                    prm.interval
+                );
+                // (A value at 0 is never determined: subject 4 relaxed's k_oc.)
+                assert!(
+                    prm.determined || t == 0.0,
+                    "subject {id} {name}: parameter {k}"
+                );
+            }
+            assert!(
+                r.interval_evaluations <= 4 + 1,
+                "subject {id} {name}: {} evaluations on the intervals",
+                r.interval_evaluations
+            );
+        }
+    }
+}

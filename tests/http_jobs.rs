@@ -68,15 +68,38 @@ async fn a_fit_runs_to_a_result() {
     assert!(res["joints"]["b_c7"].is_number());
     assert!(res["evaluations"].as_u64().unwrap() >= 8 * 4);
     // The search (population 8, each generation, the local stage's first
-    // point) and the intervals (the Gauss–Newton guess's 4, at least one
-    // per end) counted apart.
+    // point) and the intervals counted apart. The trials are noise-free
+    // (simulated at the truth): the residuals are the integrator's error,
+    // so the intervals are the Gauss–Newton ones at its floor (the
+    // Jacobian's 4 evaluations and the finer re-simulation), not
+    // profiled, and hold the truth.
     let profiled = res["interval_evaluations"].as_u64().unwrap();
     let searched = res["evaluations"].as_u64().unwrap().checked_sub(profiled);
     let generations = res["generations"].as_u64().unwrap();
     assert!(
-        searched.is_some_and(|s| s > 8 * (generations + 1)) && profiled >= 4 + 8,
+        searched.is_some_and(|s| s > 8 * (generations + 1)) && profiled == 4 + 1,
         "{res}"
     );
+    assert_eq!(res["intervals"], "integration_error", "{res}");
+    assert!(
+        res["integration_error_rms"]
+            .as_f64()
+            .is_some_and(|e| e > 0.0 && e < 1e-4),
+        "{res}"
+    );
+    let truth = Subject::get(2).unwrap().tensed;
+    for (prm, t) in res["parameters"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip([truth.k_c7, truth.k_oc, truth.b_c7, truth.b_oc])
+    {
+        let (lo, hi) = (prm["interval"][0].as_f64(), prm["interval"][1].as_f64());
+        assert!(
+            lo.is_some_and(|lo| lo <= t) && hi.is_some_and(|hi| t <= hi),
+            "{prm} against {t}"
+        );
+    }
     // Listed, with a status filter.
     let l = get(&app, "/v1/jobs?status=succeeded&limit=10").await.json();
     assert_eq!(l["total"], 1);

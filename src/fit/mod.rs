@@ -84,6 +84,7 @@ impl FitProblem {
         &self,
         i: usize,
         p: &[f64; 4],
+        tolerances: Tolerances,
         each: impl FnMut(usize, f64),
     ) -> Result<(), SimError> {
         let tr = &self.trials[i];
@@ -94,7 +95,7 @@ impl FitProblem {
             rest: (self.initial.theta, self.initial.phi),
             preload: self.preload,
             point: self.point,
-            tolerances: self.tolerances,
+            tolerances,
         };
         angular_velocity_under(&setup, &tr.force, &tr.t, each)?;
         Ok(())
@@ -103,16 +104,22 @@ impl FitProblem {
     /// Simulated angular velocity of trial `i` at its sample times.
     pub fn simulate_trial(&self, i: usize, p: &[f64; 4]) -> Result<Vec<f64>, SimError> {
         let mut omega = Vec::with_capacity(self.trials[i].t.len());
-        self.each_omega(i, p, |_, w| omega.push(w))?;
+        self.each_omega(i, p, self.tolerances, |_, w| omega.push(w))?;
         Ok(omega)
     }
 
-    /// Each residual `ω_sim − ω_exp` of all trials in turn, handed to `f`
-    /// as it comes (samples past the measured ones, had `omega` fewer than
-    /// `t`, are dropped, as a zip of the two would).
-    fn each_residual(&self, p: &[f64; 4], mut f: impl FnMut(f64)) -> Result<(), SimError> {
+    /// Each residual `ω_sim − ω_exp` of all trials in turn, simulated at
+    /// `tolerances`, handed to `f` as it comes (samples past the measured
+    /// ones, had `omega` fewer than `t`, are dropped, as a zip of the two
+    /// would).
+    fn each_residual(
+        &self,
+        p: &[f64; 4],
+        tolerances: Tolerances,
+        mut f: impl FnMut(f64),
+    ) -> Result<(), SimError> {
         for (i, tr) in self.trials.iter().enumerate() {
-            self.each_omega(i, p, |j, s| {
+            self.each_omega(i, p, tolerances, |j, s| {
                 if let Some(e) = tr.omega.get(j) {
                     f(s - e);
                 }
@@ -124,8 +131,14 @@ impl FitProblem {
     /// Residuals `ω_sim − ω_exp` of all trials, concatenated; `None` if a
     /// simulation fails.
     pub fn residuals(&self, p: &[f64; 4]) -> Option<Vec<f64>> {
+        self.residuals_at(p, self.tolerances)
+    }
+
+    /// [`Self::residuals`] with the trials simulated at `tolerances`
+    /// instead of the problem's.
+    pub fn residuals_at(&self, p: &[f64; 4], tolerances: Tolerances) -> Option<Vec<f64>> {
         let mut out = Vec::with_capacity(self.trials.iter().map(|t| t.t.len()).sum());
-        self.each_residual(p, |r| out.push(r)).ok()?;
+        self.each_residual(p, tolerances, |r| out.push(r)).ok()?;
         Some(out)
     }
 
@@ -135,7 +148,7 @@ impl FitProblem {
     /// no buffer.
     pub fn cost(&self, p: &[f64; 4]) -> f64 {
         let mut sum = 0.0;
-        match self.each_residual(p, |r| sum += r * r) {
+        match self.each_residual(p, self.tolerances, |r| sum += r * r) {
             Ok(()) => sum,
             Err(_) => f64::INFINITY,
         }
@@ -192,7 +205,8 @@ mod tests {
     }
 
     /// A fit whose every simulation fails says so, rather than "cancelled"
-    /// (which a job recorded as its error); one cancelled says cancelled.
+    /// (which a job recorded as its error), as soon as its initial
+    /// population has failed; one cancelled says cancelled.
     #[test]
     fn a_fit_that_cannot_simulate_says_so() {
         let mut p = lab_fit_problem(&Subject::get(2).unwrap().tensed);
@@ -206,7 +220,19 @@ mod tests {
             FitStop::Cancelled
         );
         p.tolerances.max_steps = 2;
-        let e = fit(&p, options, &mut |_| true).unwrap_err();
+        // It stops after the initial population, not after every
+        // generation of the budget has failed the same way.
+        let mut reports = 0;
+        let budget = FitOptions {
+            generations: 60,
+            ..options
+        };
+        let e = fit(&p, budget, &mut |_| {
+            reports += 1;
+            true
+        })
+        .unwrap_err();
+        assert_eq!(reports, 0, "no generation ran");
         assert!(matches!(e, FitStop::Unsimulable(..)), "{e:?}");
         assert!(
             e.to_string()

@@ -64,8 +64,17 @@ pub struct FitResult {
     /// Objective evaluations (each simulates every trial), the intervals'
     /// included.
     pub evaluations: usize,
-    /// Of `evaluations`, those spent on the intervals (the profiles).
+    /// Of `evaluations`, those spent on the intervals (the Jacobian, the
+    /// finer re-simulation, the profiles).
     pub interval_evaluations: usize,
+    /// Whether the intervals were profiled; otherwise they are the
+    /// Gauss–Newton ones at the integration error's floor (the residuals
+    /// are not well above the integrator's error).
+    pub profiled: bool,
+    /// RMS over every sample of the integrator's error in `ω` at the
+    /// optimum (the change when re-simulated at 1/100 of the tolerances),
+    /// rad/s; `None` if that re-simulation failed.
+    pub integration_error: Option<f64>,
     /// Generations of the global stage run.
     pub generations: usize,
 }
@@ -325,6 +334,19 @@ fn refine(
 /// interval of one parameter (1.96²).
 const CHI2_1_95: f64 = 3.841_458_820_694_124;
 
+/// The intervals, and how they were found.
+struct Intervals {
+    parameters: [Parameter; 4],
+    /// Whether by profiles (otherwise at the integration error's floor).
+    profiled: bool,
+    /// RMS of the integrator's error at the optimum, rad/s.
+    integration_error: Option<f64>,
+}
+
+/// How much finer the tolerances of the re-simulation that measures the
+/// integrator's error are.
+const FINER: f64 = 100.0;
+
 /// Approximate 95 % intervals by profiling the cost: for each parameter
 /// `k` and side, the value `v` at which the cost minimised over the other
 /// three parameters (with `k` held at `v`) has risen by
@@ -341,25 +363,41 @@ const CHI2_1_95: f64 = 3.841_458_820_694_124;
 /// clipped there. `progress(fraction)` runs at every Levenberg–Marquardt
 /// iteration of the profiles, its fraction from 0.92 to 1 over the eight
 /// ends; `None` when it says stop.
+///
+/// The model is itself computed with an error: the integrator's, `e`,
+/// measured at the optimum as the residuals' change when the trials are
+/// re-simulated at 1/100 of the tolerances. No interval is narrower than
+/// the largest shift of the optimum an error of that size could cause,
+/// `‖e‖·√((JᵀJ)⁻¹ₖₖ)` (the linearised least-squares shift
+/// `(JᵀJ)⁻¹Jᵀe`, bounded by Cauchy–Schwarz). Where the data's noise is not
+/// well above it (a Gauss–Newton half-width under 10× that floor, as on
+/// noise-free synthetic data, whose residuals are integrator noise), the
+/// cost differences a profile would follow are integrator noise too: the
+/// intervals are then the Gauss–Newton ones, at the floor when that is
+/// wider, and no profile is searched.
 fn intervals(
     problem: &FitProblem,
     optimum: &Refined,
     evaluations: &mut usize,
     progress: &mut dyn FnMut(f64) -> bool,
-) -> Option<[Parameter; 4]> {
+) -> Option<Intervals> {
     let (p, cost) = (&optimum.p, optimum.cost);
-    let undetermined = |k: usize| Parameter {
-        value: p[k],
-        interval: [problem.lower[k], problem.upper[k]],
-        determined: false,
+    let undetermined = Intervals {
+        parameters: std::array::from_fn(|k| Parameter {
+            value: p[k],
+            interval: [problem.lower[k], problem.upper[k]],
+            determined: false,
+        }),
+        profiled: false,
+        integration_error: None,
     };
     let Some(r) = &optimum.residuals else {
-        return Some(std::array::from_fn(undetermined));
+        return Some(undetermined);
     };
     let n = r.len() as f64;
     let ss: f64 = r.iter().map(|x| x * x).sum();
     if !(cost.is_finite() && n > 4.0) {
-        return Some(std::array::from_fn(undetermined));
+        return Some(undetermined);
     }
     let rho = if ss > 0.0 {
         (r.windows(2).map(|w| w[0] * w[1]).sum::<f64>() / ss).clamp(0.0, 0.999)
@@ -369,41 +407,74 @@ fn intervals(
     let inflation = (1.0 + rho) / (1.0 - rho);
     let s2 = ss / (n - 4.0);
     let rise = CHI2_1_95 * s2 * inflation;
-    // The Gauss–Newton half-widths: the profile search's first steps.
-    let guess: [f64; 4] = jacobian(problem, p, r, &ALL)
-        .and_then(|j| {
-            *evaluations += 4;
-            Matrix4::from_iterator((j.transpose() * &j).iter().copied()).try_inverse()
+    // `(JᵀJ)⁻¹ₖₖ`: with the rise, the Gauss–Newton half-widths (the
+    // profile search's first steps).
+    let inverse: Option<[f64; 4]> = jacobian(problem, p, r, &ALL).and_then(|j| {
+        *evaluations += 4;
+        Matrix4::from_iterator((j.transpose() * &j).iter().copied())
+            .try_inverse()
+            .map(|inv| std::array::from_fn(|k| inv[(k, k)]))
+    });
+    // `‖e‖²`, the integrator's error at the optimum.
+    let finer = crate::sim::Tolerances {
+        rtol: problem.tolerances.rtol / FINER,
+        atol: problem.tolerances.atol / FINER,
+        max_steps: problem.tolerances.max_steps.saturating_mul(2),
+    };
+    *evaluations += 1;
+    let error2 = problem.residuals_at(p, finer).map(|fine| {
+        r.iter()
+            .zip(&fine)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+    });
+    let half = |rise: f64| -> [f64; 4] {
+        inverse.map_or([f64::NAN; 4], |inv| {
+            std::array::from_fn(|k| (rise * inv[k]).max(0.0).sqrt())
         })
-        .map(|inv| std::array::from_fn(|k| (rise * inv[(k, k)]).sqrt()))
-        .unwrap_or([f64::NAN; 4]);
+    };
+    let guess = half(rise);
+    let floor = half(error2.unwrap_or(0.0));
+    let clip = |k: usize, lo: f64, hi: f64| [lo.max(problem.lower[k]), hi.min(problem.upper[k])];
+    let at_floor = matches!((inverse, error2), (Some(_), Some(e2)) if rise < FINER * e2);
     let mut out = [Parameter {
         value: 0.0,
         interval: [0.0; 2],
         determined: false,
     }; 4];
     for k in 0..4 {
-        let mut ends = [0.0; 2];
-        for (e, side) in [-1.0, 1.0].into_iter().enumerate() {
-            let search = Edge {
-                problem,
-                best: p,
-                cost,
-                rise,
-                k,
-                free: std::array::from_fn(|i| if i < k { i } else { i + 1 }),
-                side,
-            };
-            let done = 0.92 + 0.01 * (2 * k + e) as f64;
-            ends[e] = search.find(guess[k], evaluations, &mut || progress(done))?;
-        }
+        let ends = if at_floor {
+            let h = guess[k].max(floor[k]);
+            clip(k, p[k] - h, p[k] + h)
+        } else {
+            let mut ends = [0.0; 2];
+            for (e, side) in [-1.0, 1.0].into_iter().enumerate() {
+                let search = Edge {
+                    problem,
+                    best: p,
+                    cost,
+                    rise,
+                    k,
+                    free: std::array::from_fn(|i| if i < k { i } else { i + 1 }),
+                    side,
+                };
+                let done = 0.92 + 0.01 * (2 * k + e) as f64;
+                ends[e] = search.find(guess[k], evaluations, &mut || progress(done))?;
+            }
+            let f = if floor[k].is_finite() { floor[k] } else { 0.0 };
+            clip(k, ends[0].min(p[k] - f), ends[1].max(p[k] + f))
+        };
         out[k] = Parameter {
             value: p[k],
             interval: ends,
             determined: ends[1] - ends[0] < p[k].abs(),
         };
     }
-    Some(out)
+    Some(Intervals {
+        parameters: out,
+        profiled: !at_floor,
+        integration_error: error2.map(|e2| (e2 / n).sqrt()),
+    })
 }
 
 /// The search for one end of one parameter's profile interval.
@@ -553,6 +624,12 @@ pub fn fit(
     progress: &mut dyn FnMut(f64) -> bool,
 ) -> Result<FitResult, FitStop> {
     let mut de = DifferentialEvolution::new(problem, options);
+    // No candidate of the initial population simulates (a trial's span
+    // beyond what the step limit reaches, say): generations of the same
+    // failures would follow, each candidate running to the step limit.
+    if de.cost.iter().all(|c| !c.is_finite()) {
+        return Err(unsimulable(problem, &de.best(problem).0));
+    }
     while de.generation() < options.generations && !de.converged() {
         de.next_generation(problem);
         if !progress(0.9 * de.progress()) {
@@ -580,14 +657,16 @@ pub fn fit(
         return Err(FitStop::Cancelled);
     }
     let searched = evaluations;
-    let parameters =
+    let found =
         intervals(problem, &optimum, &mut evaluations, progress).ok_or(FitStop::Cancelled)?;
     let vaf = problem.vafs(&p).ok_or_else(|| unsimulable(problem, &p))?;
     let mean_vaf = vaf.iter().sum::<f64>() / vaf.len().max(1) as f64;
     progress(1.0);
     Ok(FitResult {
         joints: joints_of(&p),
-        parameters,
+        parameters: found.parameters,
+        profiled: found.profiled,
+        integration_error: found.integration_error,
         mean_vaf,
         vaf,
         cost: optimum.cost,

@@ -287,7 +287,9 @@ pub struct ParameterOut {
     /// valley along which stiffness and damping trade off, so the interval
     /// may be asymmetric. On synthetic laboratory data at 40 dB, 79 of 80
     /// such intervals held the truth, and their width matched the
-    /// estimates' spread to 0.93–1.29×.
+    /// estimates' spread to 0.93–1.29×. No interval is narrower than the
+    /// largest shift of the optimum the integrator's own error could
+    /// cause (`integration_error_rms`; see `intervals`).
     pub interval: [f64; 2],
     /// Whether the data determine it: the interval is narrower than the
     /// value's magnitude (±50 % when symmetric). A value at 0 never is;
@@ -323,6 +325,28 @@ pub struct FitResultOut {
     pub method: String,
     /// Model choices of every trial's simulation.
     pub settings: crate::http::types::ModelChoices,
+    /// How the intervals were found: `profile`, by profiling the cost (see
+    /// `parameters[].interval`); or `integration_error`, when the
+    /// residuals are not well above the integrator's own error (noise-free
+    /// synthetic data: a Gauss–Newton half-width under 10× the shift that
+    /// error could cause), where a profile's cost differences would be
+    /// integrator noise: the Gauss–Newton intervals, widened to that shift.
+    pub intervals: IntervalBasis,
+    /// RMS over every sample of the integrator's error in the angular
+    /// velocity at the optimum, rad/s: the change when the trials are
+    /// re-simulated at 1/100 of the tolerances. `null` if that
+    /// re-simulation failed (no floor was then applied).
+    pub integration_error_rms: Option<f64>,
+}
+
+/// How a fit's intervals were found.
+#[derive(Debug, Clone, Copy, Serialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum IntervalBasis {
+    /// Profiles of the cost.
+    Profile,
+    /// Gauss–Newton at the integration error's floor.
+    IntegrationError,
 }
 
 /// Run a stored `fit` job.
@@ -360,7 +384,8 @@ pub fn run_job(
                 .collect(),
             seed: options.seed,
             method: "differential evolution (DE/rand/1/bin, seeded) then Levenberg–Marquardt; \
-                     intervals by profiling the cost"
+                     intervals by profiling the cost, none narrower than the integration \
+                     error's reach"
                 .into(),
             settings: crate::http::types::ModelChoices::new(
                 &problem.anatomy,
@@ -368,6 +393,12 @@ pub fn run_job(
                 &problem.point,
                 &problem.initial,
             ),
+            intervals: if r.profiled {
+                IntervalBasis::Profile
+            } else {
+                IntervalBasis::IntegrationError
+            },
+            integration_error_rms: r.integration_error,
         };
         serde_json::to_string(&out).map_err(|e| e.to_string())
     }
