@@ -1493,7 +1493,8 @@ components:
             RMS over every sample of the integrator's error in the angular
             velocity at the optimum, rad/s: the change when the trials are
             re-simulated at 1/100 of the tolerances. `null` if that
-            re-simulation failed (no floor was then applied).
+            re-simulation failed or `intervals` is `bounds` (no floor was then
+            applied; nor is one where `JᵀJ` is singular).
         interval_evaluations:
           type: integer
           description: Of `evaluations`, those spent profiling the intervals.
@@ -1502,11 +1503,15 @@ components:
           $ref: '#/components/schemas/IntervalBasis'
           description: |-
             How the intervals were found: `profile`, by profiling the cost (see
-            `parameters[].interval`); or `integration_error`, when the
-            residuals are not well above the integrator's own error (noise-free
-            synthetic data: a Gauss–Newton half-width under 10× the shift that
-            error could cause), where a profile's cost differences would be
-            integrator noise: the Gauss–Newton intervals, widened to that shift.
+            `parameters[].interval`); `integration_error`, where the
+            Gauss–Newton half-width is under 10× the largest shift the
+            integrator's own error could cause (residuals with an RMS under
+            about 5·√N_eff times `integration_error_rms`, `N_eff` the effective
+            sample count: noise-free synthetic data), so that a profile's cost
+            differences would be within the integrator's reach: the
+            Gauss–Newton intervals, widened to that shift; or `bounds`, where
+            none could be found (at most 4 samples for the 4 parameters):
+            every interval is the bounds, none determined.
         joints:
           $ref: '#/components/schemas/JointsOut'
           description: Best joint parameters.
@@ -1659,6 +1664,7 @@ components:
       enum:
       - profile
       - integration_error
+      - bounds
     JobList:
       type: object
       description: A page of jobs.

@@ -29,7 +29,7 @@
 //! stiffnesses are no longer determined.
 
 use headneck::{
-    fit::{FitOptions, FitProblem, fit, vaf},
+    fit::{FitOptions, FitProblem, IntervalBasis, fit, vaf},
     model::{JointParams, Subject},
     testkit::{Xorshift, lab_fit_problem},
 };
@@ -131,6 +131,9 @@ fn recover(
         r.interval_evaluations,
         r.generations
     );
+    // Noisy residuals are far above the integrator's error: profiled.
+    assert_eq!(r.basis, IntervalBasis::Profile, "{name}");
+    assert!(r.integration_error.is_some_and(|e| e > 0.0), "{name}");
     // The reported cost is the fitted point's, to the bit.
     let fitted = [r.joints.k_c7, r.joints.k_oc, r.joints.b_c7, r.joints.b_oc];
     assert_eq!(r.cost.to_bits(), p.cost(&fitted).to_bits(), "{name}");
@@ -443,35 +446,60 @@ fn calibration_of_the_intervals_over_noise_realisations() {
 /// re-simulation, not a profile search (a fleet fit of this kind spent
 /// 2 203 of 2 495 evaluations on intervals of ±1e-9 that excluded the
 /// truth). For every subject, tensed and relaxed, at the default options
-/// (seed 1). (Seed 42 stops subject 1 relaxed in a local minimum, VAF
-/// 99.974 %, cost 24.7 against the truth's 0; seeds 1 and 2, or seed 42
-/// with 200 generations, find the truth.)
+/// (seed 1).
+///
+/// The floor is the one that matters: fitted with the integration 100×
+/// finer, the same data (the coarse integration's) put the optimum where
+/// the coarse integration's error shifts it, as it shifts a fit of real
+/// data; each interval holds that optimum too. The half-widths are 43 to
+/// 24 000× that shift (the floor is the worst case over every error of
+/// the measured size), so a floor 100× smaller fails this.
 #[test]
 fn noise_free_intervals_are_floored_at_the_integrators_error() {
+    let mut closest = f64::INFINITY;
     for id in 1..=5 {
         let s = Subject::get(id).unwrap();
         for (name, truth) in [("tensed", s.tensed), ("relaxed", s.relaxed)] {
             let p = lab_fit_problem(&truth);
             let tv = [truth.k_c7, truth.k_oc, truth.b_c7, truth.b_oc];
             let r = fit(&p, FitOptions::default(), &mut |_| true).unwrap();
+            let mut finer = p.clone();
+            finer.tolerances.rtol /= 100.0;
+            finer.tolerances.atol /= 100.0;
+            let f = fit(&finer, FitOptions::default(), &mut |_| true).unwrap();
+            let fv = [f.joints.k_c7, f.joints.k_oc, f.joints.b_c7, f.joints.b_oc];
             eprintln!(
-                "subject {id} {name}: cost {:.2e}, {} evaluations ({} on the intervals)",
-                r.cost, r.evaluations, r.interval_evaluations
+                "subject {id} {name}: cost {:.2e}, {} evaluations ({} on the intervals), integration error RMS {:.2e}",
+                r.cost,
+                r.evaluations,
+                r.interval_evaluations,
+                r.integration_error.unwrap_or(f64::NAN)
+            );
+            assert_eq!(
+                r.basis,
+                IntervalBasis::IntegrationError,
+                "subject {id} {name}"
             );
             for (k, (prm, t)) in r.parameters.iter().zip(tv).enumerate() {
                 let w = prm.interval[1] - prm.interval[0];
+                let shift = (fv[k] - prm.value).abs();
                 eprintln!(
-                    "  param {k}: {:.9} in [{:.9}, {:.9}] (width {:.1e} of truth), truth {t}",
+                    "  param {k}: {:.9} in [{:.9}, {:.9}] (width {:.1e} of truth), truth {t}; finer fit {:.9}, half-width / its shift {:.1}",
                     prm.value,
                     prm.interval[0],
                     prm.interval[1],
-                    w / t
+                    w / t,
+                    fv[k],
+                    0.5 * w / shift
                 );
-                assert!(
-                    prm.interval[0] <= t && t <= prm.interval[1],
-                    "subject {id} {name}: parameter {k} interval {:?} excludes {t}",
-                    prm.interval
-                );
+                for (what, v) in [("truth", t), ("finer fit", fv[k])] {
+                    assert!(
+                        prm.interval[0] <= v && v <= prm.interval[1],
+                        "subject {id} {name}: parameter {k} interval {:?} excludes the {what} {v}",
+                        prm.interval
+                    );
+                }
+                closest = closest.min(0.5 * w / shift);
                 // (A value at 0 is never determined: subject 4 relaxed's k_oc.)
                 assert!(
                     prm.determined || t == 0.0,
@@ -485,4 +513,5 @@ fn noise_free_intervals_are_floored_at_the_integrators_error() {
             );
         }
     }
+    eprintln!("the smallest half-width is {closest:.1}× its shift");
 }

@@ -11,7 +11,9 @@
 
 mod optimize;
 
-pub use optimize::{DifferentialEvolution, FitOptions, FitResult, FitStop, Parameter, fit};
+pub use optimize::{
+    DifferentialEvolution, FitOptions, FitResult, FitStop, IntervalBasis, Parameter, fit,
+};
 
 use crate::{
     model::{Anatomy, Configuration, HeadPoint, JointParams},
@@ -240,5 +242,37 @@ mod tests {
             "{e}"
         );
         assert!(e.to_string().contains("step"), "names the step limit: {e}");
+        assert!(
+            e.to_string()
+                .contains("nor could any other of the initial population's 8 candidates"),
+            "{e}"
+        );
+    }
+
+    /// Four samples for four parameters: no interval can be found, and
+    /// the result says so (the bounds, none determined, no floor), rather
+    /// than passing them off as an interval of either kind.
+    #[test]
+    fn too_few_samples_give_the_bounds() {
+        let mut p = lab_fit_problem(&Subject::get(2).unwrap().tensed);
+        p.trials.truncate(2);
+        for tr in &mut p.trials {
+            tr.t.truncate(2);
+            tr.omega.truncate(2);
+            tr.omega[1] += 0.1;
+        }
+        let options = FitOptions {
+            population: 8,
+            generations: 2,
+            ..FitOptions::default()
+        };
+        let r = fit(&p, options, &mut |_| true).unwrap();
+        assert_eq!(r.basis, IntervalBasis::Bounds);
+        assert_eq!(r.integration_error, None);
+        assert_eq!(r.interval_evaluations, 0);
+        for (k, prm) in r.parameters.iter().enumerate() {
+            assert_eq!(prm.interval, [p.lower[k], p.upper[k]]);
+            assert!(!prm.determined);
+        }
     }
 }

@@ -67,10 +67,8 @@ pub struct FitResult {
     /// Of `evaluations`, those spent on the intervals (the Jacobian, the
     /// finer re-simulation, the profiles).
     pub interval_evaluations: usize,
-    /// Whether the intervals were profiled; otherwise they are the
-    /// Gauss–Newton ones at the integration error's floor (the residuals
-    /// are not well above the integrator's error).
-    pub profiled: bool,
+    /// How the intervals were found.
+    pub basis: IntervalBasis,
     /// RMS over every sample of the integrator's error in `ω` at the
     /// optimum (the change when re-simulated at 1/100 of the tolerances),
     /// rad/s; `None` if that re-simulation failed.
@@ -256,8 +254,9 @@ struct Refined {
     residuals: Option<Vec<f64>>,
 }
 
-/// Levenberg–Marquardt within the bounds (projected steps) over the
-/// parameters `free`, the others held; stops when an accepted step gains
+/// Levenberg–Marquardt within the bounds (projected steps, a parameter at
+/// a bound held while the gradient pushes it out) over the parameters
+/// `free`, the others held; stops when an accepted step gains
 /// less than `gain` of the cost. Returns where it stopped, or `None` when
 /// `go_on` says stop.
 fn refine(
@@ -288,12 +287,29 @@ fn refine(
             break;
         };
         *evaluations += m;
+        // The active set: a parameter at a bound that the gradient pushes
+        // out of the box is held for this step (a step clipped back to
+        // the bound in one coordinate is not the model's best in the
+        // others, and stalled the search along a valley that runs beside
+        // a bound: a relaxed neck's k_c7 at 0).
+        let gradient = j.transpose() * DVector::from_column_slice(&r);
+        let moving: Vec<usize> = (0..m)
+            .filter(|&c| {
+                let k = free[c];
+                !(p[k] <= problem.lower[k] && gradient[c] > 0.0
+                    || p[k] >= problem.upper[k] && gradient[c] < 0.0)
+            })
+            .collect();
+        if moving.is_empty() {
+            break;
+        }
+        let j = j.select_columns(&moving);
         let jtj = j.transpose() * &j;
-        let jtr = j.transpose() * DVector::from_column_slice(&r);
+        let jtr = gradient.select_rows(&moving);
         let mut improved = false;
         for _ in 0..10 {
             let mut a = jtj.clone();
-            for d in 0..m {
+            for d in 0..moving.len() {
                 a[(d, d)] += lambda * jtj[(d, d)].max(1e-12);
             }
             let Some(step) = a.cholesky().map(|c| c.solve(&(-&jtr))) else {
@@ -301,7 +317,8 @@ fn refine(
                 continue;
             };
             let mut q = p;
-            for (c, &k) in free.iter().enumerate() {
+            for (c, &d) in moving.iter().enumerate() {
+                let k = free[d];
                 q[k] = (p[k] + step[c]).clamp(problem.lower[k], problem.upper[k]);
             }
             *evaluations += 1;
@@ -334,11 +351,24 @@ fn refine(
 /// interval of one parameter (1.96²).
 const CHI2_1_95: f64 = 3.841_458_820_694_124;
 
+/// How a fit's intervals were found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum IntervalBasis {
+    /// By profiling the cost.
+    Profile,
+    /// The Gauss–Newton intervals widened to the integration error's
+    /// floor: their half-width is under 10× that floor, where the cost
+    /// differences a profile follows are within the integrator's reach.
+    IntegrationError,
+    /// None could be found (no residuals at the optimum, or at most 4
+    /// samples for 4 parameters): every interval is the bounds.
+    Bounds,
+}
+
 /// The intervals, and how they were found.
 struct Intervals {
     parameters: [Parameter; 4],
-    /// Whether by profiles (otherwise at the integration error's floor).
-    profiled: bool,
+    basis: IntervalBasis,
     /// RMS of the integrator's error at the optimum, rad/s.
     integration_error: Option<f64>,
 }
@@ -369,12 +399,18 @@ const FINER: f64 = 100.0;
 /// re-simulated at 1/100 of the tolerances. No interval is narrower than
 /// the largest shift of the optimum an error of that size could cause,
 /// `‖e‖·√((JᵀJ)⁻¹ₖₖ)` (the linearised least-squares shift
-/// `(JᵀJ)⁻¹Jᵀe`, bounded by Cauchy–Schwarz). Where the data's noise is not
-/// well above it (a Gauss–Newton half-width under 10× that floor, as on
-/// noise-free synthetic data, whose residuals are integrator noise), the
-/// cost differences a profile would follow are integrator noise too: the
-/// intervals are then the Gauss–Newton ones, at the floor when that is
-/// wider, and no profile is searched.
+/// `(JᵀJ)⁻¹Jᵀe`, bounded by Cauchy–Schwarz: a worst case over every error
+/// of `e`'s size). Where the Gauss–Newton half-width is under 10× that
+/// floor, the cost differences a profile would follow are within the
+/// integrator's reach: the intervals are then the Gauss–Newton ones,
+/// widened to the floor, and no profile is searched. The ratio of the two
+/// is `1.96 σ √(N/N_eff) / ‖e‖` for every parameter alike, so this takes
+/// residuals whose RMS is under about `5 √N_eff` times the integrator
+/// error's RMS (noise-free synthetic data, whose residuals are
+/// integrator noise; at most 280× for 3 000 white samples). Without an
+/// invertible `JᵀJ` or the finer re-simulation there is no floor, and the
+/// profiles are searched. At most 4 samples, or no residuals at the
+/// optimum: the bounds ([`IntervalBasis::Bounds`]).
 fn intervals(
     problem: &FitProblem,
     optimum: &Refined,
@@ -388,7 +424,7 @@ fn intervals(
             interval: [problem.lower[k], problem.upper[k]],
             determined: false,
         }),
-        profiled: false,
+        basis: IntervalBasis::Bounds,
         integration_error: None,
     };
     let Some(r) = &optimum.residuals else {
@@ -414,6 +450,9 @@ fn intervals(
         Matrix4::from_iterator((j.transpose() * &j).iter().copied())
             .try_inverse()
             .map(|inv| std::array::from_fn(|k| inv[(k, k)]))
+            // An inverse too ill-conditioned to be positive on its
+            // diagonal is no inverse.
+            .filter(|d: &[f64; 4]| d.iter().all(|&x| x.is_finite() && x > 0.0))
     });
     // `‖e‖²`, the integrator's error at the optimum.
     let finer = crate::sim::Tolerances {
@@ -430,7 +469,7 @@ fn intervals(
     });
     let half = |rise: f64| -> [f64; 4] {
         inverse.map_or([f64::NAN; 4], |inv| {
-            std::array::from_fn(|k| (rise * inv[k]).max(0.0).sqrt())
+            std::array::from_fn(|k| (rise * inv[k]).sqrt())
         })
     };
     let guess = half(rise);
@@ -472,7 +511,11 @@ fn intervals(
     }
     Some(Intervals {
         parameters: out,
-        profiled: !at_floor,
+        basis: if at_floor {
+            IntervalBasis::IntegrationError
+        } else {
+            IntervalBasis::Profile
+        },
         integration_error: error2.map(|e2| (e2 / n).sqrt()),
     })
 }
@@ -598,8 +641,8 @@ impl Edge<'_> {
 
 /// Why the trials cannot be simulated at `p` (one candidate of many that
 /// all failed): the first failing trial and its error.
-fn unsimulable(problem: &FitProblem, p: &[f64; 4]) -> FitStop {
-    let why = (0..problem.trials.len())
+fn unsimulable(problem: &FitProblem, p: &[f64; 4]) -> String {
+    (0..problem.trials.len())
         .find_map(|i| problem.simulate_trial(i, p).err().map(|e| (i, e)))
         .map_or_else(
             || "the simulations failed".to_string(),
@@ -609,8 +652,7 @@ fn unsimulable(problem: &FitProblem, p: &[f64; 4]) -> FitStop {
                     p[0], p[1], p[2], p[3]
                 )
             },
-        );
-    FitStop::Unsimulable(why)
+        )
 }
 
 /// Fit: differential evolution until converged or out of generations,
@@ -628,7 +670,12 @@ pub fn fit(
     // beyond what the step limit reaches, say): generations of the same
     // failures would follow, each candidate running to the step limit.
     if de.cost.iter().all(|c| !c.is_finite()) {
-        return Err(unsimulable(problem, &de.best(problem).0));
+        return Err(FitStop::Unsimulable(format!(
+            "{}; nor could any other of the initial population's {} candidates (a \
+             trial's span, or the bounds, may reach past the integrator's step limit)",
+            unsimulable(problem, &de.best(problem).0),
+            de.cost.len()
+        )));
     }
     while de.generation() < options.generations && !de.converged() {
         de.next_generation(problem);
@@ -651,7 +698,7 @@ pub fn fit(
     .ok_or(FitStop::Cancelled)?;
     let p = optimum.p;
     if optimum.residuals.is_none() {
-        return Err(unsimulable(problem, &p));
+        return Err(FitStop::Unsimulable(unsimulable(problem, &p)));
     }
     if !progress(0.92) {
         return Err(FitStop::Cancelled);
@@ -659,13 +706,15 @@ pub fn fit(
     let searched = evaluations;
     let found =
         intervals(problem, &optimum, &mut evaluations, progress).ok_or(FitStop::Cancelled)?;
-    let vaf = problem.vafs(&p).ok_or_else(|| unsimulable(problem, &p))?;
+    let vaf = problem
+        .vafs(&p)
+        .ok_or_else(|| FitStop::Unsimulable(unsimulable(problem, &p)))?;
     let mean_vaf = vaf.iter().sum::<f64>() / vaf.len().max(1) as f64;
     progress(1.0);
     Ok(FitResult {
         joints: joints_of(&p),
         parameters: found.parameters,
-        profiled: found.profiled,
+        basis: found.basis,
         integration_error: found.integration_error,
         mean_vaf,
         vaf,

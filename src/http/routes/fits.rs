@@ -326,16 +326,21 @@ pub struct FitResultOut {
     /// Model choices of every trial's simulation.
     pub settings: crate::http::types::ModelChoices,
     /// How the intervals were found: `profile`, by profiling the cost (see
-    /// `parameters[].interval`); or `integration_error`, when the
-    /// residuals are not well above the integrator's own error (noise-free
-    /// synthetic data: a Gauss–Newton half-width under 10× the shift that
-    /// error could cause), where a profile's cost differences would be
-    /// integrator noise: the Gauss–Newton intervals, widened to that shift.
+    /// `parameters[].interval`); `integration_error`, where the
+    /// Gauss–Newton half-width is under 10× the largest shift the
+    /// integrator's own error could cause (residuals with an RMS under
+    /// about 5·√N_eff times `integration_error_rms`, `N_eff` the effective
+    /// sample count: noise-free synthetic data), so that a profile's cost
+    /// differences would be within the integrator's reach: the
+    /// Gauss–Newton intervals, widened to that shift; or `bounds`, where
+    /// none could be found (at most 4 samples for the 4 parameters):
+    /// every interval is the bounds, none determined.
     pub intervals: IntervalBasis,
     /// RMS over every sample of the integrator's error in the angular
     /// velocity at the optimum, rad/s: the change when the trials are
     /// re-simulated at 1/100 of the tolerances. `null` if that
-    /// re-simulation failed (no floor was then applied).
+    /// re-simulation failed or `intervals` is `bounds` (no floor was then
+    /// applied; nor is one where `JᵀJ` is singular).
     pub integration_error_rms: Option<f64>,
 }
 
@@ -347,6 +352,18 @@ pub enum IntervalBasis {
     Profile,
     /// Gauss–Newton at the integration error's floor.
     IntegrationError,
+    /// The bounds: no interval could be found.
+    Bounds,
+}
+
+impl From<crate::fit::IntervalBasis> for IntervalBasis {
+    fn from(b: crate::fit::IntervalBasis) -> Self {
+        match b {
+            crate::fit::IntervalBasis::Profile => IntervalBasis::Profile,
+            crate::fit::IntervalBasis::IntegrationError => IntervalBasis::IntegrationError,
+            crate::fit::IntervalBasis::Bounds => IntervalBasis::Bounds,
+        }
+    }
 }
 
 /// Run a stored `fit` job.
@@ -383,21 +400,27 @@ pub fn run_job(
                 })
                 .collect(),
             seed: options.seed,
-            method: "differential evolution (DE/rand/1/bin, seeded) then Levenberg–Marquardt; \
-                     intervals by profiling the cost, none narrower than the integration \
-                     error's reach"
-                .into(),
+            method: format!(
+                "differential evolution (DE/rand/1/bin, seeded) then Levenberg–Marquardt; {}",
+                match r.basis {
+                    crate::fit::IntervalBasis::Profile => {
+                        "intervals by profiling the cost, none narrower than the integration \
+                         error's reach"
+                    }
+                    crate::fit::IntervalBasis::IntegrationError => {
+                        "Gauss–Newton intervals widened to the integration error's reach (the \
+                         residuals are within it)"
+                    }
+                    crate::fit::IntervalBasis::Bounds => "no intervals (too few samples)",
+                }
+            ),
             settings: crate::http::types::ModelChoices::new(
                 &problem.anatomy,
                 problem.preload,
                 &problem.point,
                 &problem.initial,
             ),
-            intervals: if r.profiled {
-                IntervalBasis::Profile
-            } else {
-                IntervalBasis::IntegrationError
-            },
+            intervals: r.basis.into(),
             integration_error_rms: r.integration_error,
         };
         serde_json::to_string(&out).map_err(|e| e.to_string())
