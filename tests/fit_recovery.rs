@@ -515,3 +515,67 @@ fn noise_free_intervals_are_floored_at_the_integrators_error() {
     }
     eprintln!("the smallest half-width is {closest:.1}× its shift");
 }
+
+/// Levenberg–Marquardt moves along a valley beside a bound: on noise-free
+/// data of subject 1 relaxed (k_c7 0.051, k_oc 0.001 N·m/rad), seeds 4, 6,
+/// 7 and 10 left the global stage beside k_c7 = 0, where steps projected
+/// back onto the bound stalled (cost 0.02–30 against the truth's 0, VAF
+/// 99.97–100 %); holding a parameter at its bound while the gradient
+/// pushes it out, the local stage reaches the truth from each.
+#[test]
+fn the_local_stage_moves_along_a_bound() {
+    let truth = Subject::get(1).unwrap().relaxed;
+    let p = lab_fit_problem(&truth);
+    for seed in [4, 6, 7, 10] {
+        let r = fit(
+            &p,
+            FitOptions {
+                seed,
+                ..FitOptions::default()
+            },
+            &mut |_| true,
+        )
+        .unwrap();
+        assert!(r.cost < 1e-12, "seed {seed}: cost {:e}", r.cost);
+    }
+}
+
+/// Survey, not a check: how often the default global stage stops in
+/// another minimum than the truth's, on noise-free data of every subject,
+/// tensed and relaxed, over seeds 1–20, at population 32 (the default)
+/// and 64. `cargo test --release --test fit_recovery -- --ignored
+/// --nocapture local_minima`.
+#[test]
+#[ignore = "a survey of 400 fits (several minutes in release)"]
+fn local_minima_over_seeds() {
+    for population in [32, 64] {
+        let mut total = 0;
+        for id in 1..=5 {
+            let s = Subject::get(id).unwrap();
+            for (name, truth) in [("tensed", s.tensed), ("relaxed", s.relaxed)] {
+                let p = lab_fit_problem(&truth);
+                let mut stuck = 0;
+                for seed in 1..=20 {
+                    let options = FitOptions {
+                        seed,
+                        population,
+                        ..FitOptions::default()
+                    };
+                    let r = fit(&p, options, &mut |_| true).unwrap();
+                    if r.cost > 1e-6 {
+                        stuck += 1;
+                        eprintln!(
+                            "  population {population}, subject {id} {name}, seed {seed}: cost {:.3e}, VAF {:.3} %, {:?}",
+                            r.cost, r.mean_vaf, r.joints
+                        );
+                    }
+                }
+                total += stuck;
+                eprintln!(
+                    "population {population}, subject {id} {name}: {stuck} of 20 seeds elsewhere"
+                );
+            }
+        }
+        eprintln!("population {population}: {total} of 200 fits elsewhere");
+    }
+}
