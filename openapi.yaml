@@ -1497,7 +1497,9 @@ components:
             applied; nor is one where `JᵀJ` is singular).
         interval_evaluations:
           type: integer
-          description: Of `evaluations`, those spent profiling the intervals.
+          description: |-
+            Of `evaluations`, those spent on the intervals (the Jacobian, the
+            finer re-simulation, the profiles).
           minimum: 0
         intervals:
           $ref: '#/components/schemas/IntervalBasis'
@@ -1510,8 +1512,9 @@ components:
             sample count: noise-free synthetic data), so that a profile's cost
             differences would be within the integrator's reach: the
             Gauss–Newton intervals, widened to that shift; or `bounds`, where
-            none could be found (at most 4 samples for the 4 parameters):
-            every interval is the bounds, none determined.
+            none could be found (at most 4 samples that the parameters move,
+            for the 4 parameters; a sample at rest at t = 0 is not one): every
+            interval is the bounds, none determined.
         joints:
           $ref: '#/components/schemas/JointsOut'
           description: Best joint parameters.

@@ -244,23 +244,30 @@ mod tests {
         assert!(e.to_string().contains("step"), "names the step limit: {e}");
         assert!(
             e.to_string()
-                .contains("nor could any other of the initial population's 8 candidates"),
+                .contains("nor could any of the other 7 candidates of the initial population"),
             "{e}"
         );
     }
 
-    /// Four samples for four parameters: no interval can be found, and
-    /// the result says so (the bounds, none determined, no floor), rather
-    /// than passing them off as an interval of either kind.
+    /// Four samples the parameters move, for four parameters: no interval
+    /// can be found, and the result says so (the bounds, none determined,
+    /// no floor), rather than passing them off as an interval of either
+    /// kind. Five samples, the first at rest (ω = 0 whatever the
+    /// parameters): the fit passes through the other four exactly (cost
+    /// 1e-30), which counting samples took for noise-free data (intervals
+    /// of ±1e-8 flagged determined, the truth far outside).
     #[test]
     fn too_few_samples_give_the_bounds() {
         let mut p = lab_fit_problem(&Subject::get(2).unwrap().tensed);
-        p.trials.truncate(2);
-        for tr in &mut p.trials {
-            tr.t.truncate(2);
-            tr.omega.truncate(2);
-            tr.omega[1] += 0.1;
-        }
+        p.trials.truncate(1);
+        let tr = &mut p.trials[0];
+        let keep = [0, 200, 400, 600, 800];
+        tr.t = keep.iter().map(|&i| tr.t[i]).collect();
+        tr.omega = keep
+            .iter()
+            .enumerate()
+            .map(|(j, &i)| tr.omega[i] + 0.01 * (j % 3) as f64)
+            .collect();
         let options = FitOptions {
             population: 8,
             generations: 2,
@@ -269,7 +276,7 @@ mod tests {
         let r = fit(&p, options, &mut |_| true).unwrap();
         assert_eq!(r.basis, IntervalBasis::Bounds);
         assert_eq!(r.integration_error, None);
-        assert_eq!(r.interval_evaluations, 0);
+        assert_eq!(r.interval_evaluations, 4, "the Jacobian's");
         for (k, prm) in r.parameters.iter().enumerate() {
             assert_eq!(prm.interval, [p.lower[k], p.upper[k]]);
             assert!(!prm.determined);

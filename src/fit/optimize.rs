@@ -360,8 +360,8 @@ pub enum IntervalBasis {
     /// floor: their half-width is under 10× that floor, where the cost
     /// differences a profile follows are within the integrator's reach.
     IntegrationError,
-    /// None could be found (no residuals at the optimum, or at most 4
-    /// samples for 4 parameters): every interval is the bounds.
+    /// None could be found (at most 4 samples that the parameters move,
+    /// for 4 parameters): every interval is the bounds.
     Bounds,
 }
 
@@ -376,6 +376,10 @@ struct Intervals {
 /// How much finer the tolerances of the re-simulation that measures the
 /// integrator's error are.
 const FINER: f64 = 100.0;
+
+/// The Gauss–Newton half-width under which, in units of the integration
+/// error's floor, the intervals are not profiled.
+const FLOOR_RATIO: f64 = 10.0;
 
 /// Approximate 95 % intervals by profiling the cost: for each parameter
 /// `k` and side, the value `v` at which the cost minimised over the other
@@ -409,8 +413,10 @@ const FINER: f64 = 100.0;
 /// error's RMS (noise-free synthetic data, whose residuals are
 /// integrator noise; at most 280× for 3 000 white samples). Without an
 /// invertible `JᵀJ` or the finer re-simulation there is no floor, and the
-/// profiles are searched. At most 4 samples, or no residuals at the
-/// optimum: the bounds ([`IntervalBasis::Bounds`]).
+/// profiles are searched. At most 4 samples that the parameters move
+/// (the start at rest is not one): the bounds
+/// ([`IntervalBasis::Bounds`]), the data fitted exactly whatever the
+/// noise.
 fn intervals(
     problem: &FitProblem,
     optimum: &Refined,
@@ -435,6 +441,22 @@ fn intervals(
     if !(cost.is_finite() && n > 4.0) {
         return Some(undetermined);
     }
+    let jac = jacobian(problem, p, r, &ALL);
+    if jac.is_some() {
+        *evaluations += 4;
+    }
+    // The samples the parameters move (not the start at rest, where ω is
+    // 0 whatever they are): with at most 4 of them the 4 parameters can
+    // pass through the data exactly, and a zero cost says nothing of the
+    // noise.
+    let informative = jac.as_ref().map_or(r.len(), |j| {
+        j.row_iter()
+            .filter(|row| row.iter().any(|&x| x != 0.0))
+            .count()
+    });
+    if informative <= 4 {
+        return Some(undetermined);
+    }
     let rho = if ss > 0.0 {
         (r.windows(2).map(|w| w[0] * w[1]).sum::<f64>() / ss).clamp(0.0, 0.999)
     } else {
@@ -445,8 +467,7 @@ fn intervals(
     let rise = CHI2_1_95 * s2 * inflation;
     // `(JᵀJ)⁻¹ₖₖ`: with the rise, the Gauss–Newton half-widths (the
     // profile search's first steps).
-    let inverse: Option<[f64; 4]> = jacobian(problem, p, r, &ALL).and_then(|j| {
-        *evaluations += 4;
+    let inverse: Option<[f64; 4]> = jac.and_then(|j| {
         Matrix4::from_iterator((j.transpose() * &j).iter().copied())
             .try_inverse()
             .map(|inv| std::array::from_fn(|k| inv[(k, k)]))
@@ -475,7 +496,10 @@ fn intervals(
     let guess = half(rise);
     let floor = half(error2.unwrap_or(0.0));
     let clip = |k: usize, lo: f64, hi: f64| [lo.max(problem.lower[k]), hi.min(problem.upper[k])];
-    let at_floor = matches!((inverse, error2), (Some(_), Some(e2)) if rise < FINER * e2);
+    let at_floor = matches!(
+        (inverse, error2),
+        (Some(_), Some(e2)) if rise < FLOOR_RATIO * FLOOR_RATIO * e2
+    );
     let mut out = [Parameter {
         value: 0.0,
         interval: [0.0; 2],
@@ -671,10 +695,10 @@ pub fn fit(
     // failures would follow, each candidate running to the step limit.
     if de.cost.iter().all(|c| !c.is_finite()) {
         return Err(FitStop::Unsimulable(format!(
-            "{}; nor could any other of the initial population's {} candidates (a \
+            "{}; nor could any of the other {} candidates of the initial population (a \
              trial's span, or the bounds, may reach past the integrator's step limit)",
             unsimulable(problem, &de.best(problem).0),
-            de.cost.len()
+            de.cost.len() - 1
         )));
     }
     while de.generation() < options.generations && !de.converged() {

@@ -311,7 +311,8 @@ pub struct FitResultOut {
     /// Objective evaluations (each simulates every trial), the intervals'
     /// included.
     pub evaluations: usize,
-    /// Of `evaluations`, those spent profiling the intervals.
+    /// Of `evaluations`, those spent on the intervals (the Jacobian, the
+    /// finer re-simulation, the profiles).
     pub interval_evaluations: usize,
     /// Generations of the global stage.
     pub generations: usize,
@@ -333,8 +334,9 @@ pub struct FitResultOut {
     /// sample count: noise-free synthetic data), so that a profile's cost
     /// differences would be within the integrator's reach: the
     /// Gauss–Newton intervals, widened to that shift; or `bounds`, where
-    /// none could be found (at most 4 samples for the 4 parameters):
-    /// every interval is the bounds, none determined.
+    /// none could be found (at most 4 samples that the parameters move,
+    /// for the 4 parameters; a sample at rest at t = 0 is not one): every
+    /// interval is the bounds, none determined.
     pub intervals: IntervalBasis,
     /// RMS over every sample of the integrator's error in the angular
     /// velocity at the optimum, rad/s: the change when the trials are
@@ -411,7 +413,9 @@ pub fn run_job(
                         "Gauss–Newton intervals widened to the integration error's reach (the \
                          residuals are within it)"
                     }
-                    crate::fit::IntervalBasis::Bounds => "no intervals (too few samples)",
+                    crate::fit::IntervalBasis::Bounds => {
+                        "no intervals (at most 4 samples that the parameters move)"
+                    }
                 }
             ),
             settings: crate::http::types::ModelChoices::new(
