@@ -1389,7 +1389,17 @@ components:
           - integer
           - 'null'
           format: int64
-          description: Most generations, 1–1000 (default 60).
+          description: Most generations, 1–1000 (default 30).
+        local_starts:
+          type:
+          - integer
+          - 'null'
+          format: int64
+          description: |-
+            Further starts of the local stage, 0–32 (default 8): the best
+            candidates of the initial population, each refined by
+            Levenberg–Marquardt as the global stage's best is; the lowest cost
+            wins, and the other minima reached are reported (`other_minima`).
         population:
           type:
           - integer
@@ -1465,6 +1475,8 @@ components:
       - method
       - settings
       - intervals
+      - local_starts
+      - other_minima
       properties:
         cost:
           type: number
@@ -1518,6 +1530,12 @@ components:
         joints:
           $ref: '#/components/schemas/JointsOut'
           description: Best joint parameters.
+        local_starts:
+          type: integer
+          description: |-
+            Starts of the local stage run: the global stage's best and the
+            further ones (`options.local_starts`).
+          minimum: 0
         mean_vaf:
           type: number
           format: double
@@ -1525,6 +1543,16 @@ components:
         method:
           type: string
           description: Method.
+        other_minima:
+          type: array
+          items:
+            $ref: '#/components/schemas/OtherMinimumOut'
+          description: |-
+            Other local minima those starts reached, lowest cost first: each
+            where Levenberg–Marquardt converged, distinct from the optimum and
+            from each other (by more than 0.1 % in some parameter). A `cost`
+            near the optimum's means the data hardly tell the two apart; empty
+            when every start reached the optimum.
         parameters:
           type: array
           items:
@@ -2193,6 +2221,20 @@ components:
         preset:
           type: string
           description: Model preset.
+    OtherMinimumOut:
+      type: object
+      description: A local minimum other than the fit's optimum.
+      required:
+      - joints
+      - cost
+      properties:
+        cost:
+          type: number
+          format: double
+          description: Its `Σ (ω_sim − ω_exp)²` over all trials, (rad/s)².
+        joints:
+          $ref: '#/components/schemas/JointsOut'
+          description: Its joint parameters.
     ParameterOut:
       type: object
       description: One parameter of a fit result.

@@ -453,7 +453,8 @@ fn calibration_of_the_intervals_over_noise_realisations() {
 /// the coarse integration's error shifts it, as it shifts a fit of real
 /// data; each interval holds that optimum too. The half-widths are 43 to
 /// 24 000× that shift (the floor is the worst case over every error of
-/// the measured size), so a floor 100× smaller fails this.
+/// the measured size); the test asks for at least 10×, so a floor 5×
+/// smaller fails it.
 #[test]
 fn noise_free_intervals_are_floored_at_the_integrators_error() {
     let mut closest = f64::INFINITY;
@@ -514,42 +515,68 @@ fn noise_free_intervals_are_floored_at_the_integrators_error() {
         }
     }
     eprintln!("the smallest half-width is {closest:.1}× its shift");
+    // Measured 43: a floor 5× smaller than the one computed fails here.
+    assert!(
+        closest > 10.0,
+        "the smallest half-width is only {closest:.1}× the shift a finer integration makes"
+    );
 }
 
-/// Levenberg–Marquardt moves along a valley beside a bound: on noise-free
-/// data of subject 1 relaxed (k_c7 0.051, k_oc 0.001 N·m/rad), seeds 4, 6,
-/// 7 and 10 left the global stage beside k_c7 = 0, where steps projected
-/// back onto the bound stalled (cost 0.02–30 against the truth's 0, VAF
-/// 99.97–100 %); holding a parameter at its bound while the gradient
-/// pushes it out, the local stage reaches the truth from each.
+/// Levenberg–Marquardt moves along a valley beside a bound. On noise-free
+/// data of the relaxed subjects 1 (k_c7 0.051, k_oc 0.001 N·m/rad) and 4
+/// (0.025, 0), these seeds leave the global stage with a stiffness exactly
+/// on its lower bound 0 and a cost of 37–158 (rad/s)² (asserted, so the
+/// test cannot turn vacuous when the global stage changes); the local
+/// stage alone (no further starts) must reach the truth's cost (0) from
+/// each. It holds a parameter at its bound while the gradient pushes it
+/// out, and re-solves the step with a parameter the step takes out of the
+/// box fixed on the bound. Without the first, subject 1 relaxed stalled
+/// beside k_c7 = 0 in 7 of 20 seeds (the global stage's earlier budget of
+/// 60 generations); without the second, steps merely clipped back crept
+/// along the valley until the iteration limit (subject 4 relaxed: 7 of 20
+/// seeds then; seed 2 here stops at cost 3.4e-4, checked).
 #[test]
 fn the_local_stage_moves_along_a_bound() {
-    let truth = Subject::get(1).unwrap().relaxed;
-    let p = lab_fit_problem(&truth);
-    for seed in [4, 6, 7, 10] {
-        let r = fit(
-            &p,
-            FitOptions {
+    use headneck::fit::DifferentialEvolution;
+    for (id, seeds) in [(1, [1, 3, 5]), (4, [2, 12, 13])] {
+        let truth = Subject::get(id).unwrap().relaxed;
+        let p = lab_fit_problem(&truth);
+        for seed in seeds {
+            let options = FitOptions {
                 seed,
+                local_starts: 0,
                 ..FitOptions::default()
-            },
-            &mut |_| true,
-        )
-        .unwrap();
-        assert!(r.cost < 1e-12, "seed {seed}: cost {:e}", r.cost);
+            };
+            let mut de = DifferentialEvolution::new(&p, options);
+            while de.generation() < options.generations && !de.converged() {
+                de.next_generation(&p);
+            }
+            let (start, cost) = de.best(&p);
+            assert!(
+                start[..2].contains(&0.0) && cost > 1.0,
+                "subject {id} relaxed, seed {seed}: the global stage ends at {start:?}, cost {cost:e}"
+            );
+            let r = fit(&p, options, &mut |_| true).unwrap();
+            assert_eq!(r.local_starts, 1);
+            assert!(
+                r.cost < 1e-12,
+                "subject {id} relaxed, seed {seed}: cost {:e}",
+                r.cost
+            );
+        }
     }
 }
 
-/// Survey, not a check: how often the default global stage stops in
-/// another minimum than the truth's, on noise-free data of every subject,
-/// tensed and relaxed, over seeds 1–20, at population 32 (the default)
-/// and 64. `cargo test --release --test fit_recovery -- --ignored
-/// --nocapture local_minima`.
+/// Survey, not a check: how often a fit stops in another minimum than the
+/// truth's, on noise-free data of every subject, tensed and relaxed, over
+/// seeds 1–20: at the default options (population 32, 30 generations, 8
+/// further local starts), and without the further starts. `cargo test
+/// --release --test fit_recovery -- --ignored --nocapture local_minima`.
 #[test]
 #[ignore = "a survey of 400 fits (several minutes in release)"]
 fn local_minima_over_seeds() {
-    for population in [32, 64] {
-        let mut total = 0;
+    for local_starts in [8, 0] {
+        let (mut total, mut reporting, mut searched) = (0, 0, 0);
         for id in 1..=5 {
             let s = Subject::get(id).unwrap();
             for (name, truth) in [("tensed", s.tensed), ("relaxed", s.relaxed)] {
@@ -558,24 +585,29 @@ fn local_minima_over_seeds() {
                 for seed in 1..=20 {
                     let options = FitOptions {
                         seed,
-                        population,
+                        local_starts,
                         ..FitOptions::default()
                     };
                     let r = fit(&p, options, &mut |_| true).unwrap();
+                    searched += r.evaluations - r.interval_evaluations;
+                    reporting += usize::from(!r.other_minima.is_empty());
                     if r.cost > 1e-6 {
                         stuck += 1;
                         eprintln!(
-                            "  population {population}, subject {id} {name}, seed {seed}: cost {:.3e}, VAF {:.3} %, {:?}",
+                            "  {local_starts} further starts, subject {id} {name}, seed {seed}: cost {:.3e}, VAF {:.3} %, {:?}",
                             r.cost, r.mean_vaf, r.joints
                         );
                     }
                 }
                 total += stuck;
                 eprintln!(
-                    "population {population}, subject {id} {name}: {stuck} of 20 seeds elsewhere"
+                    "{local_starts} further starts, subject {id} {name}: {stuck} of 20 seeds elsewhere"
                 );
             }
         }
-        eprintln!("population {population}: {total} of 200 fits elsewhere");
+        eprintln!(
+            "{local_starts} further starts: {total} of 200 fits elsewhere; {reporting} report other minima; {} search evaluations per fit",
+            searched / 200
+        );
     }
 }

@@ -81,6 +81,16 @@ async fn a_fit_runs_to_a_result() {
         "{res}"
     );
     assert_eq!(res["intervals"], "integration_error", "{res}");
+    // The global stage's best and the 8 further starts; any other minimum
+    // they reached costs more than the optimum and names its joints.
+    assert_eq!(res["local_starts"], 9, "{res}");
+    let cost = res["cost"].as_f64().unwrap();
+    for m in res["other_minima"].as_array().unwrap() {
+        assert!(
+            m["cost"].as_f64().is_some_and(|c| c >= cost) && m["joints"]["k_c7"].is_number(),
+            "{m}"
+        );
+    }
     assert!(
         res["integration_error_rms"]
             .as_f64()
@@ -321,6 +331,14 @@ async fn fit_bad_inputs_name_the_field() {
         (
             json!({"trials": [trial(150.0, 0.06)], "options": {"population": 2}}),
             "/options/population",
+        ),
+        (
+            json!({"trials": [trial(150.0, 0.06)], "options": {"local_starts": 33}}),
+            "/options/local_starts",
+        ),
+        (
+            json!({"trials": [trial(150.0, 0.06)], "options": {"local_starts": -1}}),
+            "/options/local_starts",
         ),
         (
             json!({"trials": [{"force": {"type": "half_sine", "peak": 1, "duration": 0.01}}]}),

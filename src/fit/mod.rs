@@ -12,7 +12,8 @@
 mod optimize;
 
 pub use optimize::{
-    DifferentialEvolution, FitOptions, FitResult, FitStop, IntervalBasis, Parameter, fit,
+    DifferentialEvolution, FitOptions, FitResult, FitStop, IntervalBasis, OtherMinimum, Parameter,
+    fit,
 };
 
 use crate::{

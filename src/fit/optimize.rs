@@ -18,10 +18,14 @@ pub struct FitOptions {
     pub seed: u64,
     /// Candidates per generation (default 32, 8 per parameter).
     pub population: usize,
-    /// Most generations of the global stage (default 60).
+    /// Most generations of the global stage (default 30).
     pub generations: usize,
     /// Most Levenberg–Marquardt iterations (default 40).
     pub local_iterations: usize,
+    /// Further starts of the local stage (default 8): the best candidates
+    /// of the global stage's initial population, each refined as the
+    /// global stage's best is; the lowest cost found wins.
+    pub local_starts: usize,
 }
 
 impl Default for FitOptions {
@@ -29,8 +33,9 @@ impl Default for FitOptions {
         FitOptions {
             seed: 1,
             population: 32,
-            generations: 60,
+            generations: 30,
             local_iterations: 40,
+            local_starts: 8,
         }
     }
 }
@@ -75,6 +80,23 @@ pub struct FitResult {
     pub integration_error: Option<f64>,
     /// Generations of the global stage run.
     pub generations: usize,
+    /// Starts of the local stage run: the global stage's best and the
+    /// further ones ([`FitOptions::local_starts`]).
+    pub local_starts: usize,
+    /// Other minima those starts reached (each where Levenberg–Marquardt
+    /// converged, distinct from the optimum and from each other by more
+    /// than 0.1 % in some parameter), lowest cost first. A cost near
+    /// [`FitResult::cost`] means the data hardly tell the two apart.
+    pub other_minima: Vec<OtherMinimum>,
+}
+
+/// A local minimum other than the fit's optimum.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OtherMinimum {
+    /// Its joint parameters.
+    pub joints: JointParams,
+    /// Its cost, (rad/s)².
+    pub cost: f64,
 }
 
 /// Why a fit ended without a result.
@@ -252,6 +274,9 @@ struct Refined {
     cost: f64,
     /// Its residuals (`None` if its simulation failed).
     residuals: Option<Vec<f64>>,
+    /// Whether it stopped at a minimum (no step gained `gain`), not at
+    /// the iteration limit or a failed simulation.
+    converged: bool,
 }
 
 /// Levenberg–Marquardt within the bounds (projected steps, a parameter at
@@ -273,12 +298,14 @@ fn refine(
             p,
             cost: f64::INFINITY,
             residuals: None,
+            converged: false,
         });
     };
     *evaluations += 1;
     let mut cost: f64 = r.iter().map(|x| x * x).sum();
     let mut lambda = 1e-3;
     let m = free.len();
+    let mut converged = false;
     for _ in 0..iterations {
         if !go_on() {
             return None;
@@ -301,26 +328,19 @@ fn refine(
             })
             .collect();
         if moving.is_empty() {
+            converged = true;
             break;
         }
         let j = j.select_columns(&moving);
         let jtj = j.transpose() * &j;
         let jtr = gradient.select_rows(&moving);
         let mut improved = false;
+        let ks: Vec<usize> = moving.iter().map(|&c| free[c]).collect();
         for _ in 0..10 {
-            let mut a = jtj.clone();
-            for d in 0..moving.len() {
-                a[(d, d)] += lambda * jtj[(d, d)].max(1e-12);
-            }
-            let Some(step) = a.cholesky().map(|c| c.solve(&(-&jtr))) else {
+            let Some(q) = bounded_step(problem, &p, &ks, &jtj, &jtr, lambda) else {
                 lambda *= 10.0;
                 continue;
             };
-            let mut q = p;
-            for (c, &d) in moving.iter().enumerate() {
-                let k = free[d];
-                q[k] = (p[k] + step[c]).clamp(problem.lower[k], problem.upper[k]);
-            }
             *evaluations += 1;
             if let Some(rq) = problem.residuals(&q) {
                 let cq: f64 = rq.iter().map(|x| x * x).sum();
@@ -337,6 +357,7 @@ fn refine(
             lambda *= 10.0;
         }
         if !improved {
+            converged = true;
             break;
         }
     }
@@ -344,7 +365,70 @@ fn refine(
         p,
         cost,
         residuals: Some(r),
+        converged,
     })
+}
+
+/// The damped Gauss–Newton step `(JᵀJ + λ·diag JᵀJ) δ = −Jᵀr` over the
+/// parameters `ks` (`jtj`, `jtr` in their order), kept in the box: a
+/// parameter whose step leaves it is put on that bound and the others'
+/// step solved again with it fixed there, until none leaves (a step
+/// merely clipped at the bound is not the model's best in the other
+/// coordinates: along a valley beside a bound the clipped steps failed,
+/// λ grew, and the search crept). `None` when the damped system is not
+/// positive definite.
+fn bounded_step(
+    problem: &FitProblem,
+    p: &[f64; 4],
+    ks: &[usize],
+    jtj: &DMatrix<f64>,
+    jtr: &DVector<f64>,
+    lambda: f64,
+) -> Option<[f64; 4]> {
+    let m = ks.len();
+    // `delta[c]`: the step of `ks[c]`; `fixed[c]` once it is on a bound.
+    let mut delta = vec![0.0; m];
+    let mut fixed = vec![false; m];
+    for _ in 0..=m {
+        let open: Vec<usize> = (0..m).filter(|&c| !fixed[c]).collect();
+        if open.is_empty() {
+            break;
+        }
+        let mut a = jtj.select_rows(&open).select_columns(&open);
+        for (d, &c) in open.iter().enumerate() {
+            a[(d, d)] += lambda * jtj[(c, c)].max(1e-12);
+        }
+        let rhs = DVector::from_iterator(
+            open.len(),
+            open.iter().map(|&c| {
+                -jtr[c]
+                    - (0..m)
+                        .filter(|&f| fixed[f])
+                        .map(|f| jtj[(c, f)] * delta[f])
+                        .sum::<f64>()
+            }),
+        );
+        let step = a.cholesky()?.solve(&rhs);
+        let mut left = false;
+        for (d, &c) in open.iter().enumerate() {
+            let k = ks[c];
+            let to = p[k] + step[d];
+            delta[c] = step[d];
+            if to < problem.lower[k] || to > problem.upper[k] {
+                delta[c] = to.clamp(problem.lower[k], problem.upper[k]) - p[k];
+                fixed[c] = true;
+                left = true;
+            }
+        }
+        if !left {
+            break;
+        }
+    }
+    let mut q = *p;
+    for (c, &k) in ks.iter().enumerate() {
+        q[k] = (p[k] + delta[c]).clamp(problem.lower[k], problem.upper[k]);
+    }
+    Some(q)
 }
 
 /// `χ²₁` at 0.95: the rise of `Σr²/σ²` that bounds a 95 % profile
@@ -701,6 +785,16 @@ pub fn fit(
             de.cost.len() - 1
         )));
     }
+    // The local stage's further starts: the initial population's best.
+    let mut order: Vec<usize> = (0..de.pop.len())
+        .filter(|&i| de.cost[i].is_finite())
+        .collect();
+    order.sort_by(|&a, &b| de.cost[a].total_cmp(&de.cost[b]));
+    let starts: Vec<[f64; 4]> = order
+        .iter()
+        .take(options.local_starts)
+        .map(|&i| to_params(problem, &de.pop[i]))
+        .collect();
     while de.generation() < options.generations && !de.converged() {
         de.next_generation(problem);
         if !progress(0.9 * de.progress()) {
@@ -709,17 +803,43 @@ pub fn fit(
     }
     let (start, _) = de.best(problem);
     let mut evaluations = de.evaluations();
-    // The local stage checks for cancellation at every iteration too.
-    let optimum = refine(
-        problem,
-        start,
-        &ALL,
-        options.local_iterations,
-        1e-12,
-        &mut evaluations,
-        &mut || progress(0.9),
-    )
-    .ok_or(FitStop::Cancelled)?;
+    // The local stage, from the global stage's best and then from each
+    // further start; it checks for cancellation at every iteration too.
+    let mut ends: Vec<Refined> = Vec::with_capacity(1 + starts.len());
+    for (i, from) in std::iter::once(start).chain(starts).enumerate() {
+        let done = 0.9 + 0.02 * i as f64 / (1 + options.local_starts) as f64;
+        let end = refine(
+            problem,
+            from,
+            &ALL,
+            options.local_iterations,
+            1e-12,
+            &mut evaluations,
+            &mut || progress(done),
+        )
+        .ok_or(FitStop::Cancelled)?;
+        ends.push(end);
+    }
+    let local_starts = ends.len();
+    // The lowest cost (the global stage's own on ties); the other minima
+    // reached, distinct from it and from each other, lowest first.
+    let best = (0..ends.len()).fold(0, |b, i| if ends[i].cost < ends[b].cost { i } else { b });
+    let optimum = ends.swap_remove(best);
+    ends.retain(|e| e.converged && e.cost.is_finite());
+    ends.sort_by(|a, b| a.cost.total_cmp(&b.cost));
+    let mut other_minima: Vec<&Refined> = Vec::new();
+    for e in &ends {
+        let same = |q: &[f64; 4]| {
+            (0..4).all(|k| {
+                (e.p[k] - q[k]).abs()
+                    <= 1e-3 * e.p[k].abs().max(q[k].abs())
+                        + 1e-6 * (problem.upper[k] - problem.lower[k])
+            })
+        };
+        if !same(&optimum.p) && !other_minima.iter().any(|m| same(&m.p)) {
+            other_minima.push(e);
+        }
+    }
     let p = optimum.p;
     if optimum.residuals.is_none() {
         return Err(FitStop::Unsimulable(unsimulable(problem, &p)));
@@ -746,5 +866,13 @@ pub fn fit(
         evaluations,
         interval_evaluations: evaluations - searched,
         generations: de.generation(),
+        local_starts,
+        other_minima: other_minima
+            .into_iter()
+            .map(|m| OtherMinimum {
+                joints: joints_of(&m.p),
+                cost: m.cost,
+            })
+            .collect(),
     })
 }

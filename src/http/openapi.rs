@@ -39,7 +39,7 @@ OC → CoM, `x` anterior. Errors are RFC 9457 `application/problem+json`; valida
         routes::jobs::cancel,
         routes::jobs::result_file,
     ),
-    components(schemas(error::Problem, error::FieldError, types::PointSpec, types::ModelSpec, super::encoding::Format, routes::sweeps::Field, routes::fits::FitResultOut, routes::fits::ParameterOut, routes::fits::IntervalBasis, routes::sweeps::SweepJobResult, routes::studies::ActivationResponse, types::ModelChoices)),
+    components(schemas(error::Problem, error::FieldError, types::PointSpec, types::ModelSpec, super::encoding::Format, routes::sweeps::Field, routes::fits::FitResultOut, routes::fits::ParameterOut, routes::fits::IntervalBasis, routes::fits::OtherMinimumOut, routes::sweeps::SweepJobResult, routes::studies::ActivationResponse, types::ModelChoices)),
     modifiers(&BearerOnV1),
     tags(
         (name = "system", description = "Health, readiness, metrics, this document"),

@@ -78,8 +78,13 @@ pub struct BoundsSpec {
 pub struct FitOptionsSpec {
     /// Candidates per generation, 8–256 (default 32).
     pub population: Option<i64>,
-    /// Most generations, 1–1000 (default 60).
+    /// Most generations, 1–1000 (default 30).
     pub generations: Option<i64>,
+    /// Further starts of the local stage, 0–32 (default 8): the best
+    /// candidates of the initial population, each refined by
+    /// Levenberg–Marquardt as the global stage's best is; the lowest cost
+    /// wins, and the other minima reached are reported (`other_minima`).
+    pub local_starts: Option<i64>,
 }
 
 /// Request of `POST /v1/fits`.
@@ -244,6 +249,13 @@ pub fn prepare(req: &FitRequest, max_samples: usize) -> ApiResult<(FitProblem, F
                 issues.push("/options/generations", "must be 1 to 1000");
             }
         }
+        if let Some(k) = o.local_starts {
+            if (0..=32).contains(&k) {
+                options.local_starts = k as usize;
+            } else {
+                issues.push("/options/local_starts", "must be 0 to 32");
+            }
+        }
     }
     let Some(model) = model else {
         return issues.finish(None);
@@ -344,6 +356,24 @@ pub struct FitResultOut {
     /// re-simulation failed or `intervals` is `bounds` (no floor was then
     /// applied; nor is one where `JᵀJ` is singular).
     pub integration_error_rms: Option<f64>,
+    /// Starts of the local stage run: the global stage's best and the
+    /// further ones (`options.local_starts`).
+    pub local_starts: usize,
+    /// Other local minima those starts reached, lowest cost first: each
+    /// where Levenberg–Marquardt converged, distinct from the optimum and
+    /// from each other (by more than 0.1 % in some parameter). A `cost`
+    /// near the optimum's means the data hardly tell the two apart; empty
+    /// when every start reached the optimum.
+    pub other_minima: Vec<OtherMinimumOut>,
+}
+
+/// A local minimum other than the fit's optimum.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct OtherMinimumOut {
+    /// Its joint parameters.
+    pub joints: super::presets::JointsOut,
+    /// Its `Σ (ω_sim − ω_exp)²` over all trials, (rad/s)².
+    pub cost: f64,
 }
 
 /// How a fit's intervals were found.
@@ -403,7 +433,9 @@ pub fn run_job(
                 .collect(),
             seed: options.seed,
             method: format!(
-                "differential evolution (DE/rand/1/bin, seeded) then Levenberg–Marquardt; {}",
+                "differential evolution (DE/rand/1/bin, seeded) then Levenberg–Marquardt from \
+                 its best and from the initial population's {} best; {}",
+                r.local_starts - 1,
                 match r.basis {
                     crate::fit::IntervalBasis::Profile => {
                         "intervals by profiling the cost, none narrower than the integration \
@@ -426,6 +458,15 @@ pub fn run_job(
             ),
             intervals: r.basis.into(),
             integration_error_rms: r.integration_error,
+            local_starts: r.local_starts,
+            other_minima: r
+                .other_minima
+                .iter()
+                .map(|m| OtherMinimumOut {
+                    joints: m.joints.into(),
+                    cost: m.cost,
+                })
+                .collect(),
         };
         serde_json::to_string(&out).map_err(|e| e.to_string())
     }
