@@ -1507,6 +1507,16 @@ components:
             re-simulated at 1/100 of the tolerances. `null` if that
             re-simulation failed or `intervals` is `bounds` (no floor was then
             applied; nor is one where `JᵀJ` is singular).
+        interval_cost_rise:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: |-
+            The rise of `cost` above the optimum's that bounds every interval,
+            (rad/s)²: `χ²₁(0.95) σ² N/N_eff` (see `parameters[].interval`);
+            `null` where `intervals` is `bounds`. An entry of `other_minima`
+            within it of `cost` fits the data about as well as the optimum.
         interval_evaluations:
           type: integer
           description: |-
@@ -1534,8 +1544,9 @@ components:
           type: integer
           description: |-
             Starts of the local stage run: the global stage's best and the
-            further ones (`options.local_starts`).
-          minimum: 0
+            further ones (`options.local_starts`, at most the population's
+            candidates that simulated).
+          minimum: 1
         mean_vaf:
           type: number
           format: double
@@ -1549,10 +1560,13 @@ components:
             $ref: '#/components/schemas/OtherMinimumOut'
           description: |-
             Other local minima those starts reached, lowest cost first: each
-            where Levenberg–Marquardt converged, distinct from the optimum and
-            from each other (by more than 0.1 % in some parameter). A `cost`
-            near the optimum's means the data hardly tell the two apart; empty
-            when every start reached the optimum.
+            where Levenberg–Marquardt converged, not at a corner of the bounds
+            (every parameter on one), outside the optimum's intervals, and
+            distinct from the optimum and from each other (by more than 0.1 %
+            plus 1e-6 of the bounds' span in some parameter). One whose `cost`
+            is within the intervals' cost rise of the optimum's fits the data
+            about as well: the intervals are widened to hold it. Empty when no
+            other start reached another minimum.
         parameters:
           type: array
           items:
@@ -2264,9 +2278,13 @@ components:
             valley along which stiffness and damping trade off, so the interval
             may be asymmetric. On synthetic laboratory data at 40 dB, 79 of 80
             such intervals held the truth, and their width matched the
-            estimates' spread to 0.93–1.29×. No interval is narrower than the
+            estimates' spread to 0.93–1.98× (the widest where a second minimum
+            was within the rise, below). No interval is narrower than the
             largest shift of the optimum the integrator's own error could
-            cause (`integration_error_rms`; see `intervals`).
+            cause (`integration_error_rms`; see `intervals`). The profile is
+            searched outwards from the optimum: where another minimum was found
+            whose cost is within that rise of the optimum's (`other_minima`),
+            the interval is widened to hold its value too.
         name:
           type: string
           description: '`k_c7`, `k_oc`, `b_c7` or `b_oc`.'

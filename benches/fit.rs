@@ -1,7 +1,8 @@
 //! Speed of one three-trial fit (paper §II.C): subject 2 tensed, synthetic
 //! half-sine trials (150/175/200 N, 60/70/80 ms) at the head CoM, 0.5 s
-//! records at 2 kHz, default optimiser budget (DE population 32 × up to 60
-//! generations, then Levenberg–Marquardt), all cores. Then the same with
+//! records at 2 kHz, default optimiser budget (DE population 32 × up to 30
+//! generations, then Levenberg–Marquardt from its best and from the
+//! initial population's 8 best), all cores. Then the same with
 //! the loads as the 2 kHz traces a CSV upload gives: exact (zero outside
 //! the pulse) and with sensor noise.
 

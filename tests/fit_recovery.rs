@@ -525,16 +525,17 @@ fn noise_free_intervals_are_floored_at_the_integrators_error() {
 /// Levenberg–Marquardt moves along a valley beside a bound. On noise-free
 /// data of the relaxed subjects 1 (k_c7 0.051, k_oc 0.001 N·m/rad) and 4
 /// (0.025, 0), these seeds leave the global stage with a stiffness exactly
-/// on its lower bound 0 and a cost of 37–158 (rad/s)² (asserted, so the
-/// test cannot turn vacuous when the global stage changes); the local
-/// stage alone (no further starts) must reach the truth's cost (0) from
-/// each. It holds a parameter at its bound while the gradient pushes it
-/// out, and re-solves the step with a parameter the step takes out of the
-/// box fixed on the bound. Without the first, subject 1 relaxed stalled
-/// beside k_c7 = 0 in 7 of 20 seeds (the global stage's earlier budget of
-/// 60 generations); without the second, steps merely clipped back crept
-/// along the valley until the iteration limit (subject 4 relaxed: 7 of 20
-/// seeds then; seed 2 here stops at cost 3.4e-4, checked).
+/// on its lower bound 0 and a cost of 37–158 (rad/s)² (the test asserts a
+/// stiffness at 0 and a cost above 1, so it cannot turn vacuous when the
+/// global stage changes); the local stage alone (no further starts) must
+/// reach the truth's cost (0) from each. It holds a parameter at its
+/// bound while the gradient pushes it out, and takes the step model's
+/// minimiser within the box, not the unconstrained step clipped. Without
+/// the first, subject 1 relaxed stalled beside k_c7 = 0 in 7 of 20 seeds
+/// (the global stage's earlier budget of 60 generations); with it but
+/// steps merely clipped back, the search crept along the valley until the
+/// iteration limit (subject 4 relaxed: 7 of 20 seeds then; seed 2 here
+/// stopped at cost 3.4e-4, checked with the clipping restored).
 #[test]
 fn the_local_stage_moves_along_a_bound() {
     use headneck::fit::DifferentialEvolution;
@@ -609,5 +610,42 @@ fn local_minima_over_seeds() {
             "{local_starts} further starts: {total} of 200 fits elsewhere; {reporting} report other minima; {} search evaluations per fit",
             searched / 200
         );
+    }
+}
+
+/// A profile interval is searched outwards from the optimum and can miss
+/// a second dip of the profile: another minimum that fits the data about
+/// as well (cost within the intervals' rise of the optimum's) lies in the
+/// 95 % region of every parameter, so every interval must hold it. Subject
+/// 3 relaxed at 20 dB, noise realisation 1034: one of the further local
+/// starts reaches such a minimum (cost 0.17 (rad/s)² above the optimum's,
+/// the rise 3.15), outside the profile intervals (a listed minimum is, by
+/// definition: one inside them counts as the optimum's own), so this
+/// fails without the widening. Found by fitting all ten Table II sets at
+/// 20 dB (realisations 1017, 1034, 1051) and 40 dB (100, 200): the only
+/// such case among those 50 fits.
+#[test]
+fn intervals_hold_other_minima_that_fit_about_as_well() {
+    let truth = Subject::get(3).unwrap().relaxed;
+    let p = noisier(&truth, Level::OfRms, 0.1, 1034);
+    let r = fit_seed_42(&p);
+    let rise = r.interval_rise.unwrap();
+    let close: Vec<_> = r
+        .other_minima
+        .iter()
+        .filter(|m| m.cost - r.cost <= rise)
+        .collect();
+    assert!(!close.is_empty(), "{:?} (rise {rise})", r.other_minima);
+    for m in close {
+        let v = [m.joints.k_c7, m.joints.k_oc, m.joints.b_c7, m.joints.b_oc];
+        for (k, prm) in r.parameters.iter().enumerate() {
+            assert!(
+                prm.interval[0] <= v[k] && v[k] <= prm.interval[1],
+                "parameter {k}: interval {:?} excludes {} of a minimum {} above the optimum (rise {rise})",
+                prm.interval,
+                v[k],
+                m.cost - r.cost
+            );
+        }
     }
 }

@@ -45,7 +45,8 @@ impl Default for FitOptions {
 pub struct Parameter {
     /// Best value.
     pub value: f64,
-    /// 95 % interval `[lo, hi]`, clipped to the bounds.
+    /// 95 % interval `[lo, hi]`, clipped to the bounds, widened to hold
+    /// any other minimum found within its cost rise.
     pub interval: [f64; 2],
     /// Whether the data determine it: the interval is narrower than the
     /// value's magnitude (±50 % when symmetric; a relaxed subject's
@@ -80,13 +81,19 @@ pub struct FitResult {
     pub integration_error: Option<f64>,
     /// Generations of the global stage run.
     pub generations: usize,
+    /// The cost rise above [`FitResult::cost`] that bounds every
+    /// interval, (rad/s)²: `χ²₁(0.95)·σ²·N/N_eff`; `None` with
+    /// [`IntervalBasis::Bounds`].
+    pub interval_rise: Option<f64>,
     /// Starts of the local stage run: the global stage's best and the
     /// further ones ([`FitOptions::local_starts`]).
     pub local_starts: usize,
-    /// Other minima those starts reached (each where Levenberg–Marquardt
-    /// converged, distinct from the optimum and from each other by more
-    /// than 0.1 % in some parameter), lowest cost first. A cost near
-    /// [`FitResult::cost`] means the data hardly tell the two apart.
+    /// Other minima those starts reached, lowest cost first: where
+    /// Levenberg–Marquardt converged, not at a corner of the box, outside
+    /// the optimum's intervals and distinct from it and from each other
+    /// (by more than 0.1 % in some parameter). One whose cost is within
+    /// the intervals' cost rise of [`FitResult::cost`] fits the data about
+    /// as well, and the intervals are widened to hold it.
     pub other_minima: Vec<OtherMinimum>,
 }
 
@@ -274,8 +281,11 @@ struct Refined {
     cost: f64,
     /// Its residuals (`None` if its simulation failed).
     residuals: Option<Vec<f64>>,
-    /// Whether it stopped at a minimum (no step gained `gain`), not at
-    /// the iteration limit or a failed simulation.
+    /// Whether it stopped at a minimum (the last step gained under
+    /// `gain`, or ten ever more damped ones did not lower the cost, or
+    /// every parameter is held at a bound the gradient pushes it out of),
+    /// not at the iteration limit or where the trial points failed to
+    /// simulate.
     converged: bool,
 }
 
@@ -335,6 +345,9 @@ fn refine(
         let jtj = j.transpose() * &j;
         let jtr = gradient.select_rows(&moving);
         let mut improved = false;
+        // Whether any trial point simulated: ten that all failed say
+        // nothing of a minimum.
+        let mut simulated = false;
         let ks: Vec<usize> = moving.iter().map(|&c| free[c]).collect();
         for _ in 0..10 {
             let Some(q) = bounded_step(problem, &p, &ks, &jtj, &jtr, lambda) else {
@@ -343,6 +356,7 @@ fn refine(
             };
             *evaluations += 1;
             if let Some(rq) = problem.residuals(&q) {
+                simulated = true;
                 let cq: f64 = rq.iter().map(|x| x * x).sum();
                 if cq < cost {
                     let gained = (cost - cq) / cost.max(1e-300);
@@ -357,7 +371,9 @@ fn refine(
             lambda *= 10.0;
         }
         if !improved {
-            converged = true;
+            // At a minimum: the step accepted gained under `gain`, or
+            // none of ten, each 10× more damped, lowered the cost.
+            converged = simulated;
             break;
         }
     }
@@ -369,14 +385,17 @@ fn refine(
     })
 }
 
-/// The damped Gauss–Newton step `(JᵀJ + λ·diag JᵀJ) δ = −Jᵀr` over the
-/// parameters `ks` (`jtj`, `jtr` in their order), kept in the box: a
-/// parameter whose step leaves it is put on that bound and the others'
-/// step solved again with it fixed there, until none leaves (a step
-/// merely clipped at the bound is not the model's best in the other
-/// coordinates: along a valley beside a bound the clipped steps failed,
-/// λ grew, and the search crept). `None` when the damped system is not
-/// positive definite.
+/// The damped Gauss–Newton step over the parameters `ks` (`jtj`, `jtr` in
+/// their order), kept in the box: the minimiser of the step's quadratic
+/// model `gᵀδ + ½δᵀAδ`, `A = JᵀJ + λ·diag JᵀJ`, `g = Jᵀr`, over the
+/// points `p + δ` inside the bounds. Where the unconstrained step
+/// `Aδ = −g` stays inside it is that step; otherwise the model, convex,
+/// has its minimiser in one face of the box (some parameters on a bound,
+/// the others free), and every face is tried: at most 3⁴ = 81 solves of
+/// at most 4 unknowns, nothing beside one simulation. (A step merely
+/// clipped at the bound is not the model's best in the other coordinates:
+/// along a valley beside a bound the clipped steps failed, λ grew, and
+/// the search crept.) `None` when `A` is not positive definite.
 fn bounded_step(
     problem: &FitProblem,
     p: &[f64; 4],
@@ -386,49 +405,76 @@ fn bounded_step(
     lambda: f64,
 ) -> Option<[f64; 4]> {
     let m = ks.len();
-    // `delta[c]`: the step of `ks[c]`; `fixed[c]` once it is on a bound.
-    let mut delta = vec![0.0; m];
-    let mut fixed = vec![false; m];
-    for _ in 0..=m {
-        let open: Vec<usize> = (0..m).filter(|&c| !fixed[c]).collect();
-        if open.is_empty() {
-            break;
+    let mut a = jtj.clone();
+    for d in 0..m {
+        a[(d, d)] += lambda * jtj[(d, d)].max(1e-12);
+    }
+    let (lo, hi): (Vec<f64>, Vec<f64>) = ks
+        .iter()
+        .map(|&k| (problem.lower[k] - p[k], problem.upper[k] - p[k]))
+        .unzip();
+    let apply = |delta: &[f64]| -> [f64; 4] {
+        let mut q = *p;
+        for (c, &k) in ks.iter().enumerate() {
+            q[k] = (p[k] + delta[c]).clamp(problem.lower[k], problem.upper[k]);
         }
-        let mut a = jtj.select_rows(&open).select_columns(&open);
-        for (d, &c) in open.iter().enumerate() {
-            a[(d, d)] += lambda * jtj[(c, c)].max(1e-12);
-        }
-        let rhs = DVector::from_iterator(
-            open.len(),
-            open.iter().map(|&c| {
-                -jtr[c]
-                    - (0..m)
-                        .filter(|&f| fixed[f])
-                        .map(|f| jtj[(c, f)] * delta[f])
-                        .sum::<f64>()
-            }),
-        );
-        let step = a.cholesky()?.solve(&rhs);
-        let mut left = false;
-        for (d, &c) in open.iter().enumerate() {
-            let k = ks[c];
-            let to = p[k] + step[d];
-            delta[c] = step[d];
-            if to < problem.lower[k] || to > problem.upper[k] {
-                delta[c] = to.clamp(problem.lower[k], problem.upper[k]) - p[k];
-                fixed[c] = true;
-                left = true;
+        q
+    };
+    let free = a.clone().cholesky()?.solve(&(-jtr));
+    if (0..m).all(|c| lo[c] <= free[c] && free[c] <= hi[c]) {
+        return Some(apply(free.as_slice()));
+    }
+    let model = |d: &[f64]| -> f64 {
+        (0..m)
+            .map(|c| d[c] * (jtr[c] + 0.5 * (0..m).map(|f| a[(c, f)] * d[f]).sum::<f64>()))
+            .sum()
+    };
+    let mut best: Option<(f64, Vec<f64>)> = None;
+    // Each parameter free (0), on its lower bound (1) or its upper (2).
+    for face in 0..3usize.pow(m as u32) {
+        let state: Vec<usize> = (0..m).map(|c| face / 3usize.pow(c as u32) % 3).collect();
+        let mut delta: Vec<f64> = (0..m)
+            .map(|c| match state[c] {
+                1 => lo[c],
+                2 => hi[c],
+                _ => 0.0,
+            })
+            .collect();
+        let open: Vec<usize> = (0..m).filter(|&c| state[c] == 0).collect();
+        if !open.is_empty() {
+            // The free parameters' best with the others held: principal
+            // submatrices of a positive definite `A` are.
+            let sub = a.select_rows(&open).select_columns(&open);
+            let rhs = DVector::from_iterator(
+                open.len(),
+                open.iter().map(|&c| {
+                    -jtr[c]
+                        - (0..m)
+                            .filter(|&f| state[f] != 0)
+                            .map(|f| a[(c, f)] * delta[f])
+                            .sum::<f64>()
+                }),
+            );
+            let Some(step) = sub.cholesky().map(|ch| ch.solve(&rhs)) else {
+                continue;
+            };
+            if !open
+                .iter()
+                .enumerate()
+                .all(|(d, &c)| lo[c] <= step[d] && step[d] <= hi[c])
+            {
+                continue;
+            }
+            for (d, &c) in open.iter().enumerate() {
+                delta[c] = step[d];
             }
         }
-        if !left {
-            break;
+        let value = model(&delta);
+        if best.as_ref().is_none_or(|(v, _)| value < *v) {
+            best = Some((value, delta));
         }
     }
-    let mut q = *p;
-    for (c, &k) in ks.iter().enumerate() {
-        q[k] = (p[k] + delta[c]).clamp(problem.lower[k], problem.upper[k]);
-    }
-    Some(q)
+    best.map(|(_, delta)| apply(&delta))
 }
 
 /// `χ²₁` at 0.95: the rise of `Σr²/σ²` that bounds a 95 % profile
@@ -455,6 +501,9 @@ struct Intervals {
     basis: IntervalBasis,
     /// RMS of the integrator's error at the optimum, rad/s.
     integration_error: Option<f64>,
+    /// The cost rise that bounds an interval, (rad/s)² (`None` with the
+    /// bounds).
+    rise: Option<f64>,
 }
 
 /// How much finer the tolerances of the re-simulation that measures the
@@ -516,6 +565,7 @@ fn intervals(
         }),
         basis: IntervalBasis::Bounds,
         integration_error: None,
+        rise: None,
     };
     let Some(r) = &optimum.residuals else {
         return Some(undetermined);
@@ -625,6 +675,7 @@ fn intervals(
             IntervalBasis::Profile
         },
         integration_error: error2.map(|e2| (e2 / n).sqrt()),
+        rise: Some(rise),
     })
 }
 
@@ -763,8 +814,75 @@ fn unsimulable(problem: &FitProblem, p: &[f64; 4]) -> String {
         )
 }
 
+/// The other minima the local stage's further starts reached, lowest
+/// cost first, and the intervals widened to hold those within their cost
+/// rise. An end is left out where Levenberg–Marquardt did not converge,
+/// at a corner of the box (every parameter on a bound: a constrained
+/// minimum, not an alternative account of the data), and where it is the
+/// optimum's own minimum: inside all four of its intervals, or within
+/// 0.1 % (plus 1e-6 of the bounds' span) of it in every parameter; and
+/// where it is, in that sense, one already listed. A profile interval is
+/// local, searched from the optimum outwards: another minimum whose cost
+/// is within the rise that bounds the interval (the data fit it about as
+/// well) lies in the 95 % region of every parameter, and an interval is
+/// widened to hold its value (the hull; its `determined` flag judged
+/// again).
+fn other_minima(
+    problem: &FitProblem,
+    optimum: &Refined,
+    mut ends: Vec<Refined>,
+    found: &Intervals,
+) -> (Vec<OtherMinimum>, [Parameter; 4]) {
+    let mut parameters = found.parameters;
+    let (lower, upper) = (&problem.lower, &problem.upper);
+    ends.retain(|e| {
+        e.converged
+            && e.cost.is_finite()
+            && !(0..4).all(|k| e.p[k] <= lower[k] || e.p[k] >= upper[k])
+    });
+    ends.sort_by(|a, b| a.cost.total_cmp(&b.cost));
+    let close = |a: &[f64; 4], b: &[f64; 4]| {
+        (0..4).all(|k| {
+            (a[k] - b[k]).abs() <= 1e-3 * a[k].abs().max(b[k].abs()) + 1e-6 * (upper[k] - lower[k])
+        })
+    };
+    let inside = |q: &[f64; 4]| {
+        (0..4).all(|k| {
+            let [lo, hi] = found.parameters[k].interval;
+            lo <= q[k] && q[k] <= hi
+        })
+    };
+    let mut kept: Vec<&Refined> = Vec::new();
+    for e in &ends {
+        if !close(&e.p, &optimum.p) && !inside(&e.p) && !kept.iter().any(|m| close(&e.p, &m.p)) {
+            kept.push(e);
+        }
+    }
+    if let (Some(rise), IntervalBasis::Profile | IntervalBasis::IntegrationError) =
+        (found.rise, found.basis)
+    {
+        for e in kept.iter().filter(|e| e.cost - optimum.cost <= rise) {
+            for (k, prm) in parameters.iter_mut().enumerate() {
+                let [lo, hi] = prm.interval;
+                prm.interval = [lo.min(e.p[k]), hi.max(e.p[k])];
+                prm.determined = prm.interval[1] - prm.interval[0] < prm.value.abs();
+            }
+        }
+    }
+    let listed = kept
+        .iter()
+        .map(|m| OtherMinimum {
+            joints: joints_of(&m.p),
+            cost: m.cost,
+        })
+        .collect();
+    (listed, parameters)
+}
+
 /// Fit: differential evolution until converged or out of generations,
-/// then Levenberg–Marquardt from the best candidate, then the intervals.
+/// then Levenberg–Marquardt from its best candidate and from the
+/// [`FitOptions::local_starts`] best of its initial population (the
+/// lowest cost wins), then the intervals and the other minima.
 /// `progress(fraction)` is called after every generation (and every
 /// iteration of the local stage and the profiles); returning `false`
 /// stops the fit ([`FitStop::Cancelled`]).
@@ -821,25 +939,9 @@ pub fn fit(
         ends.push(end);
     }
     let local_starts = ends.len();
-    // The lowest cost (the global stage's own on ties); the other minima
-    // reached, distinct from it and from each other, lowest first.
+    // The lowest cost (the global stage's own on ties).
     let best = (0..ends.len()).fold(0, |b, i| if ends[i].cost < ends[b].cost { i } else { b });
     let optimum = ends.swap_remove(best);
-    ends.retain(|e| e.converged && e.cost.is_finite());
-    ends.sort_by(|a, b| a.cost.total_cmp(&b.cost));
-    let mut other_minima: Vec<&Refined> = Vec::new();
-    for e in &ends {
-        let same = |q: &[f64; 4]| {
-            (0..4).all(|k| {
-                (e.p[k] - q[k]).abs()
-                    <= 1e-3 * e.p[k].abs().max(q[k].abs())
-                        + 1e-6 * (problem.upper[k] - problem.lower[k])
-            })
-        };
-        if !same(&optimum.p) && !other_minima.iter().any(|m| same(&m.p)) {
-            other_minima.push(e);
-        }
-    }
     let p = optimum.p;
     if optimum.residuals.is_none() {
         return Err(FitStop::Unsimulable(unsimulable(problem, &p)));
@@ -850,6 +952,7 @@ pub fn fit(
     let searched = evaluations;
     let found =
         intervals(problem, &optimum, &mut evaluations, progress).ok_or(FitStop::Cancelled)?;
+    let (other_minima, parameters) = other_minima(problem, &optimum, ends, &found);
     let vaf = problem
         .vafs(&p)
         .ok_or_else(|| FitStop::Unsimulable(unsimulable(problem, &p)))?;
@@ -857,7 +960,7 @@ pub fn fit(
     progress(1.0);
     Ok(FitResult {
         joints: joints_of(&p),
-        parameters: found.parameters,
+        parameters,
         basis: found.basis,
         integration_error: found.integration_error,
         mean_vaf,
@@ -866,13 +969,8 @@ pub fn fit(
         evaluations,
         interval_evaluations: evaluations - searched,
         generations: de.generation(),
+        interval_rise: found.rise,
         local_starts,
-        other_minima: other_minima
-            .into_iter()
-            .map(|m| OtherMinimum {
-                joints: joints_of(&m.p),
-                cost: m.cost,
-            })
-            .collect(),
+        other_minima,
     })
 }

@@ -299,9 +299,13 @@ pub struct ParameterOut {
     /// valley along which stiffness and damping trade off, so the interval
     /// may be asymmetric. On synthetic laboratory data at 40 dB, 79 of 80
     /// such intervals held the truth, and their width matched the
-    /// estimates' spread to 0.93–1.29×. No interval is narrower than the
+    /// estimates' spread to 0.93–1.98× (the widest where a second minimum
+    /// was within the rise, below). No interval is narrower than the
     /// largest shift of the optimum the integrator's own error could
-    /// cause (`integration_error_rms`; see `intervals`).
+    /// cause (`integration_error_rms`; see `intervals`). The profile is
+    /// searched outwards from the optimum: where another minimum was found
+    /// whose cost is within that rise of the optimum's (`other_minima`),
+    /// the interval is widened to hold its value too.
     pub interval: [f64; 2],
     /// Whether the data determine it: the interval is narrower than the
     /// value's magnitude (±50 % when symmetric). A value at 0 never is;
@@ -356,14 +360,24 @@ pub struct FitResultOut {
     /// re-simulation failed or `intervals` is `bounds` (no floor was then
     /// applied; nor is one where `JᵀJ` is singular).
     pub integration_error_rms: Option<f64>,
+    /// The rise of `cost` above the optimum's that bounds every interval,
+    /// (rad/s)²: `χ²₁(0.95) σ² N/N_eff` (see `parameters[].interval`);
+    /// `null` where `intervals` is `bounds`. An entry of `other_minima`
+    /// within it of `cost` fits the data about as well as the optimum.
+    pub interval_cost_rise: Option<f64>,
     /// Starts of the local stage run: the global stage's best and the
-    /// further ones (`options.local_starts`).
+    /// further ones (`options.local_starts`, at most the population's
+    /// candidates that simulated).
+    #[schema(minimum = 1)]
     pub local_starts: usize,
     /// Other local minima those starts reached, lowest cost first: each
-    /// where Levenberg–Marquardt converged, distinct from the optimum and
-    /// from each other (by more than 0.1 % in some parameter). A `cost`
-    /// near the optimum's means the data hardly tell the two apart; empty
-    /// when every start reached the optimum.
+    /// where Levenberg–Marquardt converged, not at a corner of the bounds
+    /// (every parameter on one), outside the optimum's intervals, and
+    /// distinct from the optimum and from each other (by more than 0.1 %
+    /// plus 1e-6 of the bounds' span in some parameter). One whose `cost`
+    /// is within the intervals' cost rise of the optimum's fits the data
+    /// about as well: the intervals are widened to hold it. Empty when no
+    /// other start reached another minimum.
     pub other_minima: Vec<OtherMinimumOut>,
 }
 
@@ -434,8 +448,12 @@ pub fn run_job(
             seed: options.seed,
             method: format!(
                 "differential evolution (DE/rand/1/bin, seeded) then Levenberg–Marquardt from \
-                 its best and from the initial population's {} best; {}",
-                r.local_starts - 1,
+                 its best{}; {}",
+                match r.local_starts - 1 {
+                    0 => String::new(),
+                    1 => " and from the initial population's best".to_string(),
+                    k => format!(" and from the initial population's {k} best"),
+                },
                 match r.basis {
                     crate::fit::IntervalBasis::Profile => {
                         "intervals by profiling the cost, none narrower than the integration \
@@ -458,6 +476,7 @@ pub fn run_job(
             ),
             intervals: r.basis.into(),
             integration_error_rms: r.integration_error,
+            interval_cost_rise: r.interval_rise,
             local_starts: r.local_starts,
             other_minima: r
                 .other_minima
