@@ -616,12 +616,15 @@ fn local_minima_over_seeds() {
 /// A profile interval is searched outwards from the optimum and can miss
 /// a second dip of the profile: another minimum that fits the data about
 /// as well (cost within the intervals' rise of the optimum's) lies in the
-/// 95 % region of every parameter, so every interval must hold it. Subject
-/// 3 relaxed at 20 dB, noise realisation 1034: one of the further local
-/// starts reaches such a minimum (cost 0.17 (rad/s)² above the optimum's,
-/// the rise 3.15), outside the profile intervals (a listed minimum is, by
-/// definition: one inside them counts as the optimum's own), so this
-/// fails without the widening. Found by fitting all ten Table II sets at
+/// 95 % region of every parameter, and so does some of its neighbourhood.
+/// Subject 3 relaxed at 20 dB, noise realisation 1034: one of the further
+/// local starts reaches such a minimum (cost 0.17 (rad/s)² above the
+/// optimum's, the rise 3.15) at k_c7 6.93, outside the profile interval
+/// [0.72, 3.01] (a listed minimum is outside in some parameter, by
+/// definition). Every interval must hold that minimum's value strictly
+/// inside (its own region's ends searched beyond it, not the hull of its
+/// point, which a review showed can still exclude the truth), and say it
+/// was widened where it was. Found by fitting all ten Table II sets at
 /// 20 dB (realisations 1017, 1034, 1051) and 40 dB (100, 200): the only
 /// such case among those 50 fits.
 #[test]
@@ -636,12 +639,19 @@ fn intervals_hold_other_minima_that_fit_about_as_well() {
         .filter(|m| m.cost - r.cost <= rise)
         .collect();
     assert!(!close.is_empty(), "{:?} (rise {rise})", r.other_minima);
+    assert!(r.parameters[0].widened, "{:?}", r.parameters[0]);
     for m in close {
         let v = [m.joints.k_c7, m.joints.k_oc, m.joints.b_c7, m.joints.b_oc];
         for (k, prm) in r.parameters.iter().enumerate() {
+            eprintln!(
+                "parameter {k}: {:?} (widened {}), the other minimum's {}",
+                prm.interval, prm.widened, v[k]
+            );
+            let bounded = |x: f64| x == p.lower[k] || x == p.upper[k];
             assert!(
-                prm.interval[0] <= v[k] && v[k] <= prm.interval[1],
-                "parameter {k}: interval {:?} excludes {} of a minimum {} above the optimum (rise {rise})",
+                (prm.interval[0] < v[k] || bounded(prm.interval[0]))
+                    && (v[k] < prm.interval[1] || bounded(prm.interval[1])),
+                "parameter {k}: interval {:?} does not hold {} of a minimum {} above the optimum (rise {rise}) strictly inside",
                 prm.interval,
                 v[k],
                 m.cost - r.cost

@@ -81,16 +81,23 @@ async fn a_fit_runs_to_a_result() {
         "{res}"
     );
     assert_eq!(res["intervals"], "integration_error", "{res}");
-    // The global stage's best and the 8 further starts; any other minimum
-    // they reached costs more than the optimum and names its joints.
+    // The global stage's best and the 8 further starts; the list of other
+    // minima they reached (none here), the cost rise that judges them,
+    // whether an interval was widened to hold one.
     assert_eq!(res["local_starts"], 9, "{res}");
-    let cost = res["cost"].as_f64().unwrap();
-    for m in res["other_minima"].as_array().unwrap() {
-        assert!(
-            m["cost"].as_f64().is_some_and(|c| c >= cost) && m["joints"]["k_c7"].is_number(),
-            "{m}"
-        );
-    }
+    assert!(res["other_minima"].is_array(), "{res}");
+    assert!(
+        res["interval_cost_rise"].as_f64().is_some_and(|x| x > 0.0),
+        "{res}"
+    );
+    assert!(
+        res["parameters"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|p| p["widened"].is_boolean()),
+        "{res}"
+    );
     assert!(
         res["integration_error_rms"]
             .as_f64()

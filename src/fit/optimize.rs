@@ -46,12 +46,15 @@ pub struct Parameter {
     /// Best value.
     pub value: f64,
     /// 95 % interval `[lo, hi]`, clipped to the bounds, widened to hold
-    /// any other minimum found within its cost rise.
+    /// the region of any other minimum found within its cost rise.
     pub interval: [f64; 2],
     /// Whether the data determine it: the interval is narrower than the
     /// value's magnitude (±50 % when symmetric; a relaxed subject's
     /// near-zero stiffness is not, nor is any value at 0).
     pub determined: bool,
+    /// Whether the interval was widened to hold another minimum's region
+    /// (one within the cost rise: see [`FitResult::other_minima`]).
+    pub widened: bool,
 }
 
 /// Result of a fit.
@@ -81,9 +84,11 @@ pub struct FitResult {
     pub integration_error: Option<f64>,
     /// Generations of the global stage run.
     pub generations: usize,
-    /// The cost rise above [`FitResult::cost`] that bounds every
-    /// interval, (rad/s)²: `χ²₁(0.95)·σ²·N/N_eff`; `None` with
-    /// [`IntervalBasis::Bounds`].
+    /// The cost rise above [`FitResult::cost`] that bounds a profiled
+    /// interval, (rad/s)²: `χ²₁(0.95)·σ²·N/N_eff` (with
+    /// [`IntervalBasis::IntegrationError`] the same figure, though the
+    /// intervals are then the Gauss–Newton ones at the floor); `None`
+    /// with [`IntervalBasis::Bounds`].
     pub interval_rise: Option<f64>,
     /// Starts of the local stage run: the global stage's best and the
     /// further ones ([`FitOptions::local_starts`]).
@@ -91,9 +96,12 @@ pub struct FitResult {
     /// Other minima those starts reached, lowest cost first: where
     /// Levenberg–Marquardt converged, not at a corner of the box, outside
     /// the optimum's intervals and distinct from it and from each other
-    /// (by more than 0.1 % in some parameter). One whose cost is within
-    /// the intervals' cost rise of [`FitResult::cost`] fits the data about
-    /// as well, and the intervals are widened to hold it.
+    /// (by more than 0.1 % plus 1e-8 of the bounds' span in some
+    /// parameter). One whose cost is within [`FitResult::interval_rise`]
+    /// of [`FitResult::cost`] fits the data about as well, and the
+    /// intervals are widened to hold its region
+    /// ([`Parameter::widened`]). Always empty with
+    /// [`IntervalBasis::Bounds`].
     pub other_minima: Vec<OtherMinimum>,
 }
 
@@ -289,8 +297,9 @@ struct Refined {
     converged: bool,
 }
 
-/// Levenberg–Marquardt within the bounds (projected steps, a parameter at
-/// a bound held while the gradient pushes it out) over the parameters
+/// Levenberg–Marquardt within the bounds (each step the model's minimiser
+/// in the box, a parameter at a bound held while the gradient pushes it
+/// out) over the parameters
 /// `free`, the others held; stops when an accepted step gains
 /// less than `gain` of the cost. Returns where it stopped, or `None` when
 /// `go_on` says stop.
@@ -391,8 +400,10 @@ fn refine(
 /// points `p + δ` inside the bounds. Where the unconstrained step
 /// `Aδ = −g` stays inside it is that step; otherwise the model, convex,
 /// has its minimiser in one face of the box (some parameters on a bound,
-/// the others free), and every face is tried: at most 3⁴ = 81 solves of
-/// at most 4 unknowns, nothing beside one simulation. (A step merely
+/// the others free), and every other face is tried: at most 3⁴ − 1 = 80
+/// (64 with a solve of at most 3 unknowns), tens of µs, less than one
+/// simulation. Parameters the active set of `refine` holds are not among
+/// `ks`. (A step merely
 /// clipped at the bound is not the model's best in the other coordinates:
 /// along a valley beside a bound the clipped steps failed, λ grew, and
 /// the search crept.) `None` when `A` is not positive definite.
@@ -429,9 +440,10 @@ fn bounded_step(
             .map(|c| d[c] * (jtr[c] + 0.5 * (0..m).map(|f| a[(c, f)] * d[f]).sum::<f64>()))
             .sum()
     };
-    let mut best: Option<(f64, Vec<f64>)> = None;
-    // Each parameter free (0), on its lower bound (1) or its upper (2).
-    for face in 0..3usize.pow(m as u32) {
+    let mut best: Option<(f64, Vec<f64>, Vec<usize>)> = None;
+    // Each parameter free (0), on its lower bound (1) or its upper (2);
+    // face 0, all free, is the step above.
+    for face in 1..3usize.pow(m as u32) {
         let state: Vec<usize> = (0..m).map(|c| face / 3usize.pow(c as u32) % 3).collect();
         let mut delta: Vec<f64> = (0..m)
             .map(|c| match state[c] {
@@ -470,11 +482,23 @@ fn bounded_step(
             }
         }
         let value = model(&delta);
-        if best.as_ref().is_none_or(|(v, _)| value < *v) {
-            best = Some((value, delta));
+        if value.is_finite() && best.as_ref().is_none_or(|(v, ..)| value < *v) {
+            best = Some((value, delta, state));
         }
     }
-    best.map(|(_, delta)| apply(&delta))
+    best.map(|(_, delta, state)| {
+        // A parameter on a bound is put exactly there (`p + (bound − p)`
+        // may miss it by an ulp, and the active set compares exactly).
+        let mut q = apply(&delta);
+        for (c, &k) in ks.iter().enumerate() {
+            match state[c] {
+                1 => q[k] = problem.lower[k],
+                2 => q[k] = problem.upper[k],
+                _ => {}
+            }
+        }
+        q
+    })
 }
 
 /// `χ²₁` at 0.95: the rise of `Σr²/σ²` that bounds a 95 % profile
@@ -562,6 +586,7 @@ fn intervals(
             value: p[k],
             interval: [problem.lower[k], problem.upper[k]],
             determined: false,
+            widened: false,
         }),
         basis: IntervalBasis::Bounds,
         integration_error: None,
@@ -638,6 +663,7 @@ fn intervals(
         value: 0.0,
         interval: [0.0; 2],
         determined: false,
+        widened: false,
     }; 4];
     for k in 0..4 {
         let ends = if at_floor {
@@ -665,6 +691,7 @@ fn intervals(
             value: p[k],
             interval: ends,
             determined: ends[1] - ends[0] < p[k].abs(),
+            widened: false,
         };
     }
     Some(Intervals {
@@ -815,35 +842,62 @@ fn unsimulable(problem: &FitProblem, p: &[f64; 4]) -> String {
 }
 
 /// The other minima the local stage's further starts reached, lowest
-/// cost first, and the intervals widened to hold those within their cost
-/// rise. An end is left out where Levenberg–Marquardt did not converge,
-/// at a corner of the box (every parameter on a bound: a constrained
-/// minimum, not an alternative account of the data), and where it is the
-/// optimum's own minimum: inside all four of its intervals, or within
-/// 0.1 % (plus 1e-6 of the bounds' span) of it in every parameter; and
-/// where it is, in that sense, one already listed. A profile interval is
-/// local, searched from the optimum outwards: another minimum whose cost
-/// is within the rise that bounds the interval (the data fit it about as
-/// well) lies in the 95 % region of every parameter, and an interval is
-/// widened to hold its value (the hull; its `determined` flag judged
-/// again).
+/// cost first, and the intervals widened to hold the 95 % region about
+/// those within their cost rise.
+///
+/// Listed: an end where Levenberg–Marquardt converged, not at a corner of
+/// the box (every parameter on a bound: a constrained minimum, not an
+/// alternative account of the data), outside the optimum's intervals in
+/// some parameter (one inside all four is taken for the optimum's own),
+/// and distinct from the optimum and from each end listed before it (by
+/// more than 0.1 % plus 1e-8 of the bounds' span in some parameter).
+///
+/// Widened: a profile interval is searched outwards from the optimum and
+/// can miss a second dip of the profile. Every point whose cost is within
+/// the rise of the optimum's lies in every parameter's 95 % region, so
+/// each interval is widened to hold every end within it, whatever its
+/// kind; and about each listed minimum within it the region's own ends
+/// are searched as the optimum's are (the profile's crossing of the
+/// optimum's cost plus the rise), so that the region beyond that minimum
+/// is held too, not only its point. An interval so widened is the hull:
+/// values between the two regions may fit worse. The searches run only
+/// for profiled intervals (not [`IntervalBasis::IntegrationError`]'s,
+/// whose rise is integrator noise). `None` when `progress` says stop.
 fn other_minima(
     problem: &FitProblem,
     optimum: &Refined,
     mut ends: Vec<Refined>,
     found: &Intervals,
-) -> (Vec<OtherMinimum>, [Parameter; 4]) {
+    evaluations: &mut usize,
+    progress: &mut dyn FnMut(f64) -> bool,
+) -> Option<(Vec<OtherMinimum>, [Parameter; 4])> {
     let mut parameters = found.parameters;
     let (lower, upper) = (&problem.lower, &problem.upper);
-    ends.retain(|e| {
-        e.converged
-            && e.cost.is_finite()
-            && !(0..4).all(|k| e.p[k] <= lower[k] || e.p[k] >= upper[k])
-    });
+    ends.retain(|e| e.cost.is_finite());
     ends.sort_by(|a, b| a.cost.total_cmp(&b.cost));
+    let rise = match found.basis {
+        IntervalBasis::Profile | IntervalBasis::IntegrationError => found.rise,
+        IntervalBasis::Bounds => None,
+    };
+    let widen = |parameters: &mut [Parameter; 4], k: usize, v: f64| {
+        let prm = &mut parameters[k];
+        let [lo, hi] = prm.interval;
+        if v < lo || v > hi {
+            prm.interval = [lo.min(v), hi.max(v)];
+            prm.widened = true;
+            prm.determined = prm.interval[1] - prm.interval[0] < prm.value.abs();
+        }
+    };
+    if let Some(rise) = rise {
+        for e in ends.iter().filter(|e| e.cost - optimum.cost <= rise) {
+            for k in 0..4 {
+                widen(&mut parameters, k, e.p[k]);
+            }
+        }
+    }
     let close = |a: &[f64; 4], b: &[f64; 4]| {
         (0..4).all(|k| {
-            (a[k] - b[k]).abs() <= 1e-3 * a[k].abs().max(b[k].abs()) + 1e-6 * (upper[k] - lower[k])
+            (a[k] - b[k]).abs() <= 1e-3 * a[k].abs().max(b[k].abs()) + 1e-8 * (upper[k] - lower[k])
         })
     };
     let inside = |q: &[f64; 4]| {
@@ -853,19 +907,35 @@ fn other_minima(
         })
     };
     let mut kept: Vec<&Refined> = Vec::new();
-    for e in &ends {
+    for e in ends
+        .iter()
+        .filter(|e| e.converged && !(0..4).all(|k| e.p[k] <= lower[k] || e.p[k] >= upper[k]))
+    {
         if !close(&e.p, &optimum.p) && !inside(&e.p) && !kept.iter().any(|m| close(&e.p, &m.p)) {
             kept.push(e);
         }
     }
-    if let (Some(rise), IntervalBasis::Profile | IntervalBasis::IntegrationError) =
-        (found.rise, found.basis)
-    {
-        for e in kept.iter().filter(|e| e.cost - optimum.cost <= rise) {
-            for (k, prm) in parameters.iter_mut().enumerate() {
-                let [lo, hi] = prm.interval;
-                prm.interval = [lo.min(e.p[k]), hi.max(e.p[k])];
-                prm.determined = prm.interval[1] - prm.interval[0] < prm.value.abs();
+    if let (Some(rise), IntervalBasis::Profile) = (rise, found.basis) {
+        for m in kept.iter().filter(|m| m.cost - optimum.cost < rise) {
+            let own = rise - (m.cost - optimum.cost);
+            for k in 0..4 {
+                // First guess: the optimum's half-width, scaled to the
+                // smaller rise.
+                let [lo, hi] = found.parameters[k].interval;
+                let guess = 0.5 * (hi - lo) * (own / rise).sqrt();
+                for side in [-1.0, 1.0] {
+                    let search = Edge {
+                        problem,
+                        best: &m.p,
+                        cost: m.cost,
+                        rise: own,
+                        k,
+                        free: std::array::from_fn(|i| if i < k { i } else { i + 1 }),
+                        side,
+                    };
+                    let end = search.find(guess, evaluations, &mut || progress(0.99))?;
+                    widen(&mut parameters, k, end);
+                }
             }
         }
     }
@@ -876,7 +946,7 @@ fn other_minima(
             cost: m.cost,
         })
         .collect();
-    (listed, parameters)
+    Some((listed, parameters))
 }
 
 /// Fit: differential evolution until converged or out of generations,
@@ -952,7 +1022,9 @@ pub fn fit(
     let searched = evaluations;
     let found =
         intervals(problem, &optimum, &mut evaluations, progress).ok_or(FitStop::Cancelled)?;
-    let (other_minima, parameters) = other_minima(problem, &optimum, ends, &found);
+    let (other_minima, parameters) =
+        other_minima(problem, &optimum, ends, &found, &mut evaluations, progress)
+            .ok_or(FitStop::Cancelled)?;
     let vaf = problem
         .vafs(&p)
         .ok_or_else(|| FitStop::Unsimulable(unsimulable(problem, &p)))?;
@@ -973,4 +1045,82 @@ pub fn fit(
         local_starts,
         other_minima,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{model::Subject, testkit::Xorshift, testkit::lab_fit_problem};
+
+    /// The step is the box-constrained minimiser of its model: on random
+    /// positive-definite models, starts and boxes, the Karush–Kuhn–Tucker
+    /// conditions hold at it (model gradient zero in a free coordinate,
+    /// pointing out of the box in one on a bound, which it sits on
+    /// exactly) and no clipped step does better. Fixing every parameter
+    /// that leaves at once, and never releasing one, broke the first in
+    /// about a fifth of such steps (a review's emulation).
+    #[test]
+    fn the_step_is_the_models_minimiser_in_the_box() {
+        let mut problem = lab_fit_problem(&Subject::get(2).unwrap().tensed);
+        let mut rng = Xorshift::new(7);
+        let (mut leaving, mut checked) = (0, 0);
+        for _ in 0..2000 {
+            let m = 1 + (rng.uniform() * 4.0) as usize;
+            let ks: Vec<usize> = (0..m).collect();
+            for k in 0..4 {
+                problem.lower[k] = 0.001 * rng.uniform();
+                problem.upper[k] = problem.lower[k] + 0.5 + rng.uniform();
+            }
+            let p: [f64; 4] = std::array::from_fn(|k| {
+                let t = rng.uniform();
+                problem.lower[k] + t * (problem.upper[k] - problem.lower[k])
+            });
+            let j = DMatrix::from_fn(6, m, |_, _| rng.normal());
+            let jtj = j.transpose() * &j;
+            let jtr = DVector::from_fn(m, |_, _| 2.0 * rng.normal());
+            let lambda = 1e-3;
+            let q = bounded_step(&problem, &p, &ks, &jtj, &jtr, lambda).unwrap();
+            let mut a = jtj.clone();
+            for d in 0..m {
+                a[(d, d)] += lambda * jtj[(d, d)].max(1e-12);
+            }
+            let delta = DVector::from_fn(m, |c, _| q[ks[c]] - p[ks[c]]);
+            let grad = &jtr + &a * &delta;
+            let model = |d: &DVector<f64>| jtr.dot(d) + 0.5 * d.dot(&(&a * d));
+            let free = a.clone().cholesky().unwrap().solve(&(-&jtr));
+            if (0..m).any(|c| {
+                let to = p[ks[c]] + free[c];
+                to < problem.lower[ks[c]] || to > problem.upper[ks[c]]
+            }) {
+                leaving += 1;
+            }
+            let scale = 1e-9 * (1.0 + jtr.amax() + (&a * &delta).amax());
+            for c in 0..m {
+                let k = ks[c];
+                assert!(q[k] >= problem.lower[k] && q[k] <= problem.upper[k]);
+                let g = grad[c];
+                if q[k] == problem.lower[k] {
+                    assert!(
+                        g >= -scale,
+                        "coordinate {c} on its lower bound, gradient {g}"
+                    );
+                } else if q[k] == problem.upper[k] {
+                    assert!(
+                        g <= scale,
+                        "coordinate {c} on its upper bound, gradient {g}"
+                    );
+                } else {
+                    assert!(g.abs() <= scale, "free coordinate {c}, gradient {g}");
+                }
+            }
+            let clipped = DVector::from_fn(m, |c, _| {
+                let k = ks[c];
+                (p[k] + free[c]).clamp(problem.lower[k], problem.upper[k]) - p[k]
+            });
+            assert!(model(&delta) <= model(&clipped) + scale);
+            checked += 1;
+        }
+        // Most of these steps leave the box, so the faces are exercised.
+        assert!(leaving > checked / 2, "{leaving} of {checked} left the box");
+    }
 }

@@ -299,18 +299,27 @@ pub struct ParameterOut {
     /// valley along which stiffness and damping trade off, so the interval
     /// may be asymmetric. On synthetic laboratory data at 40 dB, 79 of 80
     /// such intervals held the truth, and their width matched the
-    /// estimates' spread to 0.93–1.98× (the widest where a second minimum
-    /// was within the rise, below). No interval is narrower than the
+    /// estimates' spread to 0.93–1.29× before any was widened (below;
+    /// widened ones, the hull of two regions, are wider). No interval is
+    /// narrower than the
     /// largest shift of the optimum the integrator's own error could
     /// cause (`integration_error_rms`; see `intervals`). The profile is
-    /// searched outwards from the optimum: where another minimum was found
-    /// whose cost is within that rise of the optimum's (`other_minima`),
-    /// the interval is widened to hold its value too.
+    /// searched outwards from the optimum and can miss a second dip: where
+    /// a local start found a point whose cost is within that rise of the
+    /// optimum's, the interval is widened to hold it, and about another
+    /// minimum so found (`other_minima`) its own region's ends are
+    /// searched the same way and held too (`widened`). A widened interval
+    /// is the hull of both regions: values between them may fit worse.
+    /// It depends on the local starts (`options.local_starts`; none with
+    /// 0).
     pub interval: [f64; 2],
     /// Whether the data determine it: the interval is narrower than the
     /// value's magnitude (±50 % when symmetric). A value at 0 never is;
     /// read its interval.
     pub determined: bool,
+    /// Whether `interval` was widened to hold another minimum's region
+    /// (see `interval`).
+    pub widened: bool,
 }
 
 /// Result of a fit job.
@@ -360,10 +369,13 @@ pub struct FitResultOut {
     /// re-simulation failed or `intervals` is `bounds` (no floor was then
     /// applied; nor is one where `JᵀJ` is singular).
     pub integration_error_rms: Option<f64>,
-    /// The rise of `cost` above the optimum's that bounds every interval,
-    /// (rad/s)²: `χ²₁(0.95) σ² N/N_eff` (see `parameters[].interval`);
-    /// `null` where `intervals` is `bounds`. An entry of `other_minima`
-    /// within it of `cost` fits the data about as well as the optimum.
+    /// The rise of `cost` above the optimum's that bounds a profiled
+    /// interval, (rad/s)²: `χ²₁(0.95) σ² N/N_eff` (see
+    /// `parameters[].interval`; where `intervals` is `integration_error`
+    /// the same figure, though the intervals are then the Gauss–Newton
+    /// ones at the floor); `null` where `intervals` is `bounds`. An entry
+    /// of `other_minima` within it of `cost` fits the data about as well
+    /// as the optimum.
     pub interval_cost_rise: Option<f64>,
     /// Starts of the local stage run: the global stage's best and the
     /// further ones (`options.local_starts`, at most the population's
@@ -372,12 +384,14 @@ pub struct FitResultOut {
     pub local_starts: usize,
     /// Other local minima those starts reached, lowest cost first: each
     /// where Levenberg–Marquardt converged, not at a corner of the bounds
-    /// (every parameter on one), outside the optimum's intervals, and
-    /// distinct from the optimum and from each other (by more than 0.1 %
-    /// plus 1e-6 of the bounds' span in some parameter). One whose `cost`
-    /// is within the intervals' cost rise of the optimum's fits the data
-    /// about as well: the intervals are widened to hold it. Empty when no
-    /// other start reached another minimum.
+    /// (every parameter on one), outside the optimum's intervals in some
+    /// parameter (a minimum inside all four is not told apart from the
+    /// optimum's), and distinct from the optimum and from each other (by
+    /// more than 0.1 % plus 1e-8 of the bounds' span in some parameter).
+    /// One whose `cost` is within `interval_cost_rise` of the optimum's
+    /// fits the data about as well: the intervals are widened to hold its
+    /// region (`parameters[].widened`). Always empty where `intervals` is
+    /// `bounds`.
     pub other_minima: Vec<OtherMinimumOut>,
 }
 
@@ -443,6 +457,7 @@ pub fn run_job(
                     value: p.value,
                     interval: p.interval,
                     determined: p.determined,
+                    widened: p.widened,
                 })
                 .collect(),
             seed: options.seed,
