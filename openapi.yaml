@@ -1524,7 +1524,8 @@ components:
           type: integer
           description: |-
             Of `evaluations`, those spent on the intervals (the Jacobian, the
-            finer re-simulation, the profiles).
+            finer re-simulation, the profiles, the searches about other
+            minima).
           minimum: 0
         intervals:
           $ref: '#/components/schemas/IntervalBasis'
@@ -1569,9 +1570,10 @@ components:
             optimum's), and distinct from the optimum and from each other (by
             more than 0.1 % plus 1e-8 of the bounds' span in some parameter).
             One whose `cost` is within `interval_cost_rise` of the optimum's
-            fits the data about as well: the intervals are widened to hold its
-            region (`parameters[].widened`). Always empty where `intervals` is
-            `bounds`.
+            fits the data about as well: the intervals are widened to hold it
+            and, where `intervals` is `profile`, its region
+            (`parameters[].widened`). "Outside" is judged against the intervals
+            before that widening. Always empty where `intervals` is `bounds`.
         parameters:
           type: array
           items:
@@ -2293,7 +2295,8 @@ components:
             a local start found a point whose cost is within that rise of the
             optimum's, the interval is widened to hold it, and about another
             minimum so found (`other_minima`) its own region's ends are
-            searched the same way and held too (`widened`). A widened interval
+            searched the same way (where `intervals` is `profile`) and held too
+            (`widened`). A widened interval
             is the hull of both regions: values between them may fit worse.
             It depends on the local starts (`options.local_starts`; none with
             0).
@@ -2307,8 +2310,10 @@ components:
         widened:
           type: boolean
           description: |-
-            Whether `interval` was widened to hold another minimum's region
-            (see `interval`).
+            Whether `interval` was widened beyond the profile's ends: to hold a
+            point a local start reached within the cost rise (not necessarily
+            one listed in `other_minima`) or, where `intervals` is `profile`,
+            the region about a listed minimum within it (see `interval`).
     PeakOut:
       type: object
       description: 'A peak: the largest magnitude and when.'

@@ -52,8 +52,10 @@ pub struct Parameter {
     /// value's magnitude (±50 % when symmetric; a relaxed subject's
     /// near-zero stiffness is not, nor is any value at 0).
     pub determined: bool,
-    /// Whether the interval was widened to hold another minimum's region
-    /// (one within the cost rise: see [`FitResult::other_minima`]).
+    /// Whether the interval was widened beyond the profile's ends: to hold
+    /// a point a local start reached within the cost rise (which need not
+    /// be a listed minimum) or, with profiled intervals, the region about
+    /// a listed minimum within it ([`FitResult::other_minima`]).
     pub widened: bool,
 }
 
@@ -74,7 +76,8 @@ pub struct FitResult {
     /// included.
     pub evaluations: usize,
     /// Of `evaluations`, those spent on the intervals (the Jacobian, the
-    /// finer re-simulation, the profiles).
+    /// finer re-simulation, the profiles, the searches about other
+    /// minima).
     pub interval_evaluations: usize,
     /// How the intervals were found.
     pub basis: IntervalBasis,
@@ -99,8 +102,8 @@ pub struct FitResult {
     /// (by more than 0.1 % plus 1e-8 of the bounds' span in some
     /// parameter). One whose cost is within [`FitResult::interval_rise`]
     /// of [`FitResult::cost`] fits the data about as well, and the
-    /// intervals are widened to hold its region
-    /// ([`Parameter::widened`]). Always empty with
+    /// intervals are widened to hold it, and with profiled intervals its
+    /// region ([`Parameter::widened`]). Always empty with
     /// [`IntervalBasis::Bounds`].
     pub other_minima: Vec<OtherMinimum>,
 }
@@ -552,7 +555,7 @@ const FLOOR_RATIO: f64 = 10.0;
 /// interval `±1.96 √(σ² N/N_eff (JᵀJ)⁻¹ₖₖ)` is too narrow; that interval
 /// is only the search's first guess. An interval reaching a bound is
 /// clipped there. `progress(fraction)` runs at every Levenberg–Marquardt
-/// iteration of the profiles, its fraction from 0.92 to 1 over the eight
+/// iteration of the profiles, its fraction from 0.92 to 0.99 over the eight
 /// ends; `None` when it says stop.
 ///
 /// The model is itself computed with an error: the integrator's, `e`,
@@ -709,9 +712,9 @@ fn intervals(
 /// The search for one end of one parameter's profile interval.
 struct Edge<'a> {
     problem: &'a FitProblem,
-    /// The optimum.
+    /// The optimum (or another minimum, whose region is searched).
     best: &'a [f64; 4],
-    /// Its cost.
+    /// Its cost (the rise is measured from it).
     cost: f64,
     /// The cost rise that bounds the interval.
     rise: f64,
@@ -880,6 +883,8 @@ fn other_minima(
         IntervalBasis::Bounds => None,
     };
     let widen = |parameters: &mut [Parameter; 4], k: usize, v: f64| {
+        // (A search's end at the bound may miss it by an ulp.)
+        let v = v.clamp(lower[k], upper[k]);
         let prm = &mut parameters[k];
         let [lo, hi] = prm.interval;
         if v < lo || v > hi {
@@ -1055,7 +1060,7 @@ mod tests {
     /// The step is the box-constrained minimiser of its model: on random
     /// positive-definite models, starts and boxes, the Karush–Kuhn–Tucker
     /// conditions hold at it (model gradient zero in a free coordinate,
-    /// pointing out of the box in one on a bound, which it sits on
+    /// pointing into the box in one on a bound, which it sits on
     /// exactly) and no clipped step does better. Fixing every parameter
     /// that leaves at once, and never releasing one, broke the first in
     /// about a fifth of such steps (a review's emulation).
