@@ -1396,10 +1396,14 @@ components:
           - 'null'
           format: int64
           description: |-
-            Further starts of the local stage, 0–32 (default 8): the best
-            candidates of the initial population, each refined by
-            Levenberg–Marquardt as the global stage's best is; the lowest cost
-            wins, and the other minima reached are reported (`other_minima`).
+            Further starts of the local stage, 0–32: the best candidates of the
+            initial population, each refined by Levenberg–Marquardt as the
+            global stage's best is; the lowest cost wins, and the other minima
+            reached are reported (`other_minima`). Default: one per 120
+            evaluations the global stage may spend (`population ×
+            (generations + 1)`), at most 8 — 8 at the default budget, 1 at
+            population 16 over 12 generations — since a start costs about 130
+            evaluations and a small budget is chosen to be cheap.
         population:
           type:
           - integer
@@ -1973,7 +1977,7 @@ components:
           items:
             type: number
             format: double
-          description: Sample times, s, strictly increasing, ≥ 0.
+          description: Sample times, s, strictly increasing, ≥ 0, the last at most 10 s.
       additionalProperties: false
     MetricsOut:
       type: object

@@ -28,6 +28,8 @@
 //! The flag is asserted at 20 dB (10 % of the RMS), where the relaxed
 //! stiffnesses are no longer determined.
 
+mod common;
+
 use headneck::{
     fit::{FitOptions, FitProblem, IntervalBasis, fit, vaf},
     model::{JointParams, Subject},
@@ -624,11 +626,14 @@ fn local_minima_over_seeds() {
 /// definition). Every interval must hold that minimum's value strictly
 /// inside (its own region's ends searched beyond it, not the hull of its
 /// point, which a review showed can still exclude the truth), and say it
-/// was widened where it was. Found by fitting all ten Table II sets at
+/// was widened where it was, and reach beyond it by a tenth of its
+/// distance from the optimum (the region beyond is held, not only the
+/// point); and the same fit over HTTP must report the same minimum, rise
+/// and intervals, bit for bit. Found by fitting all ten Table II sets at
 /// 20 dB (realisations 1017, 1034, 1051) and 40 dB (100, 200): the only
-/// such case among those 50 fits.
-#[test]
-fn intervals_hold_other_minima_that_fit_about_as_well() {
+/// such case among those 50 fits (a throw-away probe, not committed).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn intervals_hold_other_minima_that_fit_about_as_well() {
     let truth = Subject::get(3).unwrap().relaxed;
     let p = noisier(&truth, Level::OfRms, 0.1, 1034);
     let r = fit_seed_42(&p);
@@ -640,14 +645,27 @@ fn intervals_hold_other_minima_that_fit_about_as_well() {
         .collect();
     assert!(!close.is_empty(), "{:?} (rise {rise})", r.other_minima);
     assert!(r.parameters[0].widened, "{:?}", r.parameters[0]);
-    for m in close {
+    for m in &close {
         let v = [m.joints.k_c7, m.joints.k_oc, m.joints.b_c7, m.joints.b_oc];
         for (k, prm) in r.parameters.iter().enumerate() {
-            eprintln!(
-                "parameter {k}: {:?} (widened {}), the other minimum's {}",
-                prm.interval, prm.widened, v[k]
-            );
             let bounded = |x: f64| x == p.lower[k] || x == p.upper[k];
+            // How far the interval reaches beyond the other minimum, on
+            // its side of the optimum, as a fraction of its distance
+            // from the optimum.
+            let (beyond, far) = if v[k] >= prm.value {
+                (prm.interval[1] - v[k], prm.interval[1])
+            } else {
+                (v[k] - prm.interval[0], prm.interval[0])
+            };
+            let gap = (v[k] - prm.value).abs();
+            eprintln!(
+                "parameter {k}: {:?} (widened {}), the optimum's {}, the other minimum's {}: reaches {beyond:.3} beyond it ({:.3} of its distance {gap:.3})",
+                prm.interval,
+                prm.widened,
+                prm.value,
+                v[k],
+                beyond / gap
+            );
             assert!(
                 (prm.interval[0] < v[k] || bounded(prm.interval[0]))
                     && (v[k] < prm.interval[1] || bounded(prm.interval[1])),
@@ -656,6 +674,71 @@ fn intervals_hold_other_minima_that_fit_about_as_well() {
                 v[k],
                 m.cost - r.cost
             );
+            // The region beyond it is held, not only its point (which
+            // the hull of the point alone, reaching 0 beyond it, would
+            // be): measured 0.25 of the distance for k_c7 (to 8.31), 2.1
+            // and 38 for the dampers, whose other minimum is near the
+            // optimum; k_oc's is on its bound.
+            assert!(
+                bounded(far) || beyond >= 0.1 * gap,
+                "parameter {k}: interval {:?} reaches only {beyond} beyond {} (its distance from the optimum {gap})",
+                prm.interval,
+                v[k]
+            );
         }
+    }
+    // The same fit over HTTP says so: the same minimum listed, the rise,
+    // the widened intervals, bit for bit.
+    let trials: Vec<_> = p
+        .trials
+        .iter()
+        .zip([(150.0, 0.060), (175.0, 0.070), (200.0, 0.080)])
+        .map(|(tr, (peak, duration))| {
+            serde_json::json!({
+                "force": {"type": "half_sine", "peak": peak, "duration": duration},
+                "measured": {"t": tr.t, "angular_velocity": tr.omega}})
+        })
+        .collect();
+    assert_eq!(trials.len(), 3);
+    let app = common::app();
+    let job = common::post(
+        &app,
+        "/v1/fits",
+        &serde_json::json!({"trials": trials, "seed": 42}),
+    )
+    .await;
+    assert_eq!(job.status, 202, "{}", job.text());
+    let id = job.json()["id"].as_str().unwrap().to_string();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(300);
+    let done = loop {
+        let j = common::get(&app, &format!("/v1/jobs/{id}")).await.json();
+        if j["status"] == "succeeded" || j["status"] == "failed" {
+            break j;
+        }
+        assert!(std::time::Instant::now() < deadline, "{j}");
+        tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+    };
+    let res = &done["result"];
+    assert_eq!(done["status"], "succeeded", "{done}");
+    assert_eq!(res["local_starts"], r.local_starts, "{res}");
+    assert_eq!(res["interval_cost_rise"], rise, "{res}");
+    assert_eq!(res["cost"], r.cost, "{res}");
+    let listed = res["other_minima"].as_array().unwrap();
+    assert_eq!(listed.len(), r.other_minima.len(), "{res}");
+    for (out, m) in listed.iter().zip(&r.other_minima) {
+        assert_eq!(out["cost"], m.cost, "{res}");
+        assert_eq!(out["joints"]["k_c7"], m.joints.k_c7, "{res}");
+        assert_eq!(out["joints"]["b_oc"], m.joints.b_oc, "{res}");
+    }
+    for (out, prm) in res["parameters"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(&r.parameters)
+    {
+        assert_eq!(out["interval"][0], prm.interval[0], "{res}");
+        assert_eq!(out["interval"][1], prm.interval[1], "{res}");
+        assert_eq!(out["widened"], prm.widened, "{res}");
+        assert_eq!(out["determined"], prm.determined, "{res}");
     }
 }

@@ -81,10 +81,13 @@ async fn a_fit_runs_to_a_result() {
         "{res}"
     );
     assert_eq!(res["intervals"], "integration_error", "{res}");
-    // The global stage's best and the 8 further starts; the list of other
-    // minima they reached (none here), the cost rise that judges them,
-    // whether an interval was widened to hold one.
-    assert_eq!(res["local_starts"], 9, "{res}");
+    // The global stage's best only: this budget (population 8 over 3
+    // generations, at most 32 evaluations) gets no further starts by
+    // default (one per 120; an explicit number below). The list of other
+    // minima they reached (the HTTP case with one is in
+    // `tests/fit_recovery.rs`), the cost rise that judges them, whether
+    // an interval was widened to hold one.
+    assert_eq!(res["local_starts"], 1, "{res}");
     assert!(res["other_minima"].is_array(), "{res}");
     assert!(
         res["interval_cost_rise"].as_f64().is_some_and(|x| x > 0.0),
@@ -131,6 +134,18 @@ async fn a_fit_runs_to_a_result() {
     )
     .await;
     r.assert_problem(409, None);
+    // An explicit number of further starts is run whatever the budget.
+    let mut body = fit_body(3);
+    body["options"]["local_starts"] = json!(2);
+    let id = post(&app, "/v1/fits", &body).await.json()["id"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let done = wait_for(&app, &id, |j| {
+        j["status"] == "succeeded" || j["status"] == "failed"
+    })
+    .await;
+    assert_eq!(done["result"]["local_starts"], 3, "{done}");
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -314,6 +329,17 @@ async fn fit_bad_inputs_name_the_field() {
     backwards["trials"][0]["measured"]["t"][3] = json!(0.0);
     let mut bounds = good.clone();
     bounds["bounds"] = json!({"k": [10, 1]});
+    // A record in ms: the last sample at 300 "s" (each of some 2 000
+    // simulations would run 1 000 times a laboratory record's span).
+    let mut in_ms = good.clone();
+    let t: Vec<f64> = in_ms["trials"][0]["measured"]["t"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap() * 1000.0)
+        .collect();
+    let in_ms_field = format!("/trials/0/measured/t/{}", t.len() - 1);
+    in_ms["trials"][0]["measured"]["t"] = json!(t);
     // A load starting after the 0.3 s measurement (60 ms sent as 60).
     let mut late = good.clone();
     late["trials"][1]["force"]["start"] = json!(60);
@@ -334,6 +360,7 @@ async fn fit_bad_inputs_name_the_field() {
         (json!({"trials": []}), "/trials"),
         (mismatched, "/trials/0/measured/angular_velocity"),
         (backwards, "/trials/0/measured/t/3"),
+        (in_ms, in_ms_field.as_str()),
         (bounds, "/bounds/k"),
         (
             json!({"trials": [trial(150.0, 0.06)], "options": {"population": 2}}),

@@ -12,8 +12,8 @@
 mod optimize;
 
 pub use optimize::{
-    DifferentialEvolution, FitOptions, FitResult, FitStop, IntervalBasis, OtherMinimum, Parameter,
-    fit,
+    DifferentialEvolution, EVALUATIONS_PER_LOCAL_START, FitOptions, FitResult, FitStop,
+    IntervalBasis, OtherMinimum, Parameter, fit,
 };
 
 use crate::{

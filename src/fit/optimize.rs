@@ -22,10 +22,32 @@ pub struct FitOptions {
     pub generations: usize,
     /// Most Levenberg–Marquardt iterations (default 40).
     pub local_iterations: usize,
-    /// Further starts of the local stage (default 8): the best candidates
-    /// of the global stage's initial population, each refined as the
-    /// global stage's best is; the lowest cost found wins.
+    /// Further starts of the local stage (default 8, as
+    /// [`FitOptions::default_local_starts`] gives for the default budget):
+    /// the best candidates of the global stage's initial population, each
+    /// refined as the global stage's best is; the lowest cost found wins.
     pub local_starts: usize,
+}
+
+/// Objective evaluations the global stage may spend per further local
+/// start by default: a start costs about 130 (the survey
+/// `local_minima_over_seeds` in `tests/fit_recovery.rs`: 8 starts added
+/// 1 064 search evaluations per fit), so the starts cost about what the
+/// global stage does.
+pub const EVALUATIONS_PER_LOCAL_START: usize = 120;
+
+impl FitOptions {
+    /// The default number of further local starts for a global stage of
+    /// `population` candidates over at most `generations`: one per
+    /// [`EVALUATIONS_PER_LOCAL_START`] evaluations that stage may spend
+    /// (`population × (generations + 1)`), at most 8. The default budget
+    /// (32 × 31 = 992) gets 8; a small one, say population 16 over 12
+    /// generations (208), gets 1, so the starts do not make a fit chosen
+    /// to be cheap cost several times its global stage.
+    pub fn default_local_starts(population: usize, generations: usize) -> usize {
+        (population.saturating_mul(generations.saturating_add(1)) / EVALUATIONS_PER_LOCAL_START)
+            .min(8)
+    }
 }
 
 impl Default for FitOptions {
@@ -57,6 +79,19 @@ pub struct Parameter {
     /// be a listed minimum) or, with profiled intervals, the region about
     /// a listed minimum within it ([`FitResult::other_minima`]).
     pub widened: bool,
+}
+
+impl Parameter {
+    /// `value` with its `interval`, determined when the interval is
+    /// narrower than the value's magnitude.
+    fn new(value: f64, interval: [f64; 2], widened: bool) -> Self {
+        Parameter {
+            value,
+            interval,
+            determined: interval[1] - interval[0] < value.abs(),
+            widened,
+        }
+    }
 }
 
 /// Result of a fit.
@@ -315,6 +350,8 @@ fn refine(
     evaluations: &mut usize,
     go_on: &mut dyn FnMut() -> bool,
 ) -> Option<Refined> {
+    // Counted whether or not it simulates, as every trial point is.
+    *evaluations += 1;
     let Some(mut r) = problem.residuals(&p) else {
         return Some(Refined {
             p,
@@ -323,7 +360,6 @@ fn refine(
             converged: false,
         });
     };
-    *evaluations += 1;
     let mut cost: f64 = r.iter().map(|x| x * x).sum();
     let mut lambda = 1e-3;
     let m = free.len();
@@ -427,16 +463,23 @@ fn bounded_step(
         .iter()
         .map(|&k| (problem.lower[k] - p[k], problem.upper[k] - p[k]))
         .unzip();
-    let apply = |delta: &[f64]| -> [f64; 4] {
+    // `state[c]`: 0 free, 1 on the lower bound, 2 on the upper. A
+    // parameter on a bound is put exactly there (`p + (bound − p)` may
+    // miss it by an ulp, and the active set compares exactly).
+    let apply = |delta: &[f64], state: &[usize]| -> [f64; 4] {
         let mut q = *p;
         for (c, &k) in ks.iter().enumerate() {
-            q[k] = (p[k] + delta[c]).clamp(problem.lower[k], problem.upper[k]);
+            q[k] = match state[c] {
+                1 => problem.lower[k],
+                2 => problem.upper[k],
+                _ => (p[k] + delta[c]).clamp(problem.lower[k], problem.upper[k]),
+            };
         }
         q
     };
     let free = a.clone().cholesky()?.solve(&(-jtr));
     if (0..m).all(|c| lo[c] <= free[c] && free[c] <= hi[c]) {
-        return Some(apply(free.as_slice()));
+        return Some(apply(free.as_slice(), &[0; 4][..m]));
     }
     let model = |d: &[f64]| -> f64 {
         (0..m)
@@ -489,19 +532,7 @@ fn bounded_step(
             best = Some((value, delta, state));
         }
     }
-    best.map(|(_, delta, state)| {
-        // A parameter on a bound is put exactly there (`p + (bound − p)`
-        // may miss it by an ulp, and the active set compares exactly).
-        let mut q = apply(&delta);
-        for (c, &k) in ks.iter().enumerate() {
-            match state[c] {
-                1 => q[k] = problem.lower[k],
-                2 => q[k] = problem.upper[k],
-                _ => {}
-            }
-        }
-        q
-    })
+    best.map(|(_, delta, state)| apply(&delta, &state))
 }
 
 /// `χ²₁` at 0.95: the rise of `Σr²/σ²` that bounds a 95 % profile
@@ -662,12 +693,7 @@ fn intervals(
         (inverse, error2),
         (Some(_), Some(e2)) if rise < FLOOR_RATIO * FLOOR_RATIO * e2
     );
-    let mut out = [Parameter {
-        value: 0.0,
-        interval: [0.0; 2],
-        determined: false,
-        widened: false,
-    }; 4];
+    let mut out = [Parameter::new(0.0, [0.0; 2], false); 4];
     for k in 0..4 {
         let ends = if at_floor {
             let h = guess[k].max(floor[k]);
@@ -684,18 +710,13 @@ fn intervals(
                     free: std::array::from_fn(|i| if i < k { i } else { i + 1 }),
                     side,
                 };
-                let done = 0.92 + 0.01 * (2 * k + e) as f64;
+                let done = 0.92 + 0.005 * (2 * k + e) as f64;
                 ends[e] = search.find(guess[k], evaluations, &mut || progress(done))?;
             }
             let f = if floor[k].is_finite() { floor[k] } else { 0.0 };
             clip(k, ends[0].min(p[k] - f), ends[1].max(p[k] + f))
         };
-        out[k] = Parameter {
-            value: p[k],
-            interval: ends,
-            determined: ends[1] - ends[0] < p[k].abs(),
-            widened: false,
-        };
+        out[k] = Parameter::new(p[k], ends, false);
     }
     Some(Intervals {
         parameters: out,
@@ -888,9 +909,7 @@ fn other_minima(
         let prm = &mut parameters[k];
         let [lo, hi] = prm.interval;
         if v < lo || v > hi {
-            prm.interval = [lo.min(v), hi.max(v)];
-            prm.widened = true;
-            prm.determined = prm.interval[1] - prm.interval[0] < prm.value.abs();
+            *prm = Parameter::new(prm.value, [lo.min(v), hi.max(v)], true);
         }
     };
     if let Some(rise) = rise {
@@ -921,14 +940,21 @@ fn other_minima(
         }
     }
     if let (Some(rise), IntervalBasis::Profile) = (rise, found.basis) {
-        for m in kept.iter().filter(|m| m.cost - optimum.cost < rise) {
+        let regions: Vec<&&Refined> = kept
+            .iter()
+            .filter(|m| m.cost - optimum.cost < rise)
+            .collect();
+        for (i, m) in regions.iter().enumerate() {
             let own = rise - (m.cost - optimum.cost);
             for k in 0..4 {
                 // First guess: the optimum's half-width, scaled to the
                 // smaller rise.
                 let [lo, hi] = found.parameters[k].interval;
                 let guess = 0.5 * (hi - lo) * (own / rise).sqrt();
-                for side in [-1.0, 1.0] {
+                for (e, side) in [-1.0, 1.0].into_iter().enumerate() {
+                    // 0.96 to 0.99 over every region's 8 searches.
+                    let done =
+                        0.96 + 0.03 * (8 * i + 2 * k + e) as f64 / (8 * regions.len()) as f64;
                     let search = Edge {
                         problem,
                         best: &m.p,
@@ -938,7 +964,7 @@ fn other_minima(
                         free: std::array::from_fn(|i| if i < k { i } else { i + 1 }),
                         side,
                     };
-                    let end = search.find(guess, evaluations, &mut || progress(0.99))?;
+                    let end = search.find(guess, evaluations, &mut || progress(done))?;
                     widen(&mut parameters, k, end);
                 }
             }
@@ -1056,6 +1082,21 @@ pub fn fit(
 mod tests {
     use super::*;
     use crate::{model::Subject, testkit::Xorshift, testkit::lab_fit_problem};
+
+    /// The default budget gets the default further starts; a small one
+    /// few or none; a large one no more than 8.
+    #[test]
+    fn further_starts_scale_with_the_global_budget() {
+        let d = FitOptions::default();
+        assert_eq!(
+            FitOptions::default_local_starts(d.population, d.generations),
+            d.local_starts
+        );
+        assert_eq!(FitOptions::default_local_starts(16, 12), 1);
+        assert_eq!(FitOptions::default_local_starts(8, 3), 0);
+        assert_eq!(FitOptions::default_local_starts(256, 1000), 8);
+        assert_eq!(FitOptions::default_local_starts(usize::MAX, usize::MAX), 8);
+    }
 
     /// The step is the box-constrained minimiser of its model: on random
     /// positive-definite models, starts and boxes, the Karush–Kuhn–Tucker

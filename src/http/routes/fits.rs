@@ -37,6 +37,13 @@ pub fn router() -> Router<AppState> {
 /// Most trials in one fit.
 pub const MAX_TRIALS: usize = 20;
 
+/// Latest sample time of a trial, s. A fit simulates every trial some
+/// 2 000 times, each from 0 to its last sample: a laboratory record is
+/// 0.5 s, and the head's response to a blow has died out within a few
+/// seconds, so a longer span is most likely a unit slip (ms for s), and
+/// would keep a worker for hours.
+pub const MAX_TRIAL_SPAN_S: f64 = 10.0;
+
 /// Measured response of one trial.
 #[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
 #[serde(
@@ -44,7 +51,7 @@ pub const MAX_TRIALS: usize = 20;
     expecting = r#"a measurement object: {"t": [...], "angular_velocity": [...]}"#
 )]
 pub struct MeasuredSpec {
-    /// Sample times, s, strictly increasing, ≥ 0.
+    /// Sample times, s, strictly increasing, ≥ 0, the last at most 10 s.
     pub t: Vec<f64>,
     /// Head angular velocity, rad/s (positive = extension).
     pub angular_velocity: Vec<f64>,
@@ -80,10 +87,14 @@ pub struct FitOptionsSpec {
     pub population: Option<i64>,
     /// Most generations, 1–1000 (default 30).
     pub generations: Option<i64>,
-    /// Further starts of the local stage, 0–32 (default 8): the best
-    /// candidates of the initial population, each refined by
-    /// Levenberg–Marquardt as the global stage's best is; the lowest cost
-    /// wins, and the other minima reached are reported (`other_minima`).
+    /// Further starts of the local stage, 0–32: the best candidates of the
+    /// initial population, each refined by Levenberg–Marquardt as the
+    /// global stage's best is; the lowest cost wins, and the other minima
+    /// reached are reported (`other_minima`). Default: one per 120
+    /// evaluations the global stage may spend (`population ×
+    /// (generations + 1)`), at most 8 — 8 at the default budget, 1 at
+    /// population 16 over 12 generations — since a start costs about 130
+    /// evaluations and a small budget is chosen to be cheap.
     pub local_starts: Option<i64>,
 }
 
@@ -157,6 +168,16 @@ pub fn prepare(req: &FitRequest, max_samples: usize) -> ApiResult<(FitProblem, F
             issues.push(
                 format!("{base}/measured/t/{}", k + 1),
                 "times must be strictly increasing",
+            );
+            ok = false;
+        } else if m.t[n - 1] > MAX_TRIAL_SPAN_S {
+            issues.push(
+                format!("{base}/measured/t/{}", n - 1),
+                format!(
+                    "the last sample is at {} s; a fit's trial ends by {MAX_TRIAL_SPAN_S} s (are \
+                     the times in ms?)",
+                    crate::model::shown(m.t[n - 1])
+                ),
             );
             ok = false;
         }
@@ -249,11 +270,12 @@ pub fn prepare(req: &FitRequest, max_samples: usize) -> ApiResult<(FitProblem, F
                 issues.push("/options/generations", "must be 1 to 1000");
             }
         }
-        if let Some(k) = o.local_starts {
-            if (0..=32).contains(&k) {
-                options.local_starts = k as usize;
-            } else {
-                issues.push("/options/local_starts", "must be 0 to 32");
+        match o.local_starts {
+            Some(k) if (0..=32).contains(&k) => options.local_starts = k as usize,
+            Some(_) => issues.push("/options/local_starts", "must be 0 to 32"),
+            None => {
+                options.local_starts =
+                    FitOptions::default_local_starts(options.population, options.generations)
             }
         }
     }
