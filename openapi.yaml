@@ -1552,8 +1552,9 @@ components:
           type: integer
           description: |-
             Starts of the local stage run: the global stage's best and the
-            further ones (`options.local_starts`, at most the population's
-            candidates that simulated).
+            further ones (`options.local_starts`, by default one per 120
+            evaluations of the global stage's budget and at most 8; at most the
+            population's candidates that simulated).
           minimum: 1
         mean_vaf:
           type: number

@@ -720,15 +720,21 @@ async fn intervals_hold_other_minima_that_fit_about_as_well() {
     };
     let res = &done["result"];
     assert_eq!(done["status"], "succeeded", "{done}");
+    let joints = |j: &headneck::model::JointParams| serde_json::json!({"k_c7": j.k_c7, "k_oc": j.k_oc, "b_c7": j.b_c7, "b_oc": j.b_oc});
+    assert_eq!(res["joints"], joints(&r.joints), "{res}");
+    assert_eq!(res["cost"], r.cost, "{res}");
+    assert_eq!(res["vaf"], serde_json::json!(r.vaf), "{res}");
+    assert_eq!(res["evaluations"], r.evaluations, "{res}");
+    assert_eq!(res["interval_evaluations"], r.interval_evaluations, "{res}");
+    assert_eq!(res["generations"], r.generations, "{res}");
     assert_eq!(res["local_starts"], r.local_starts, "{res}");
     assert_eq!(res["interval_cost_rise"], rise, "{res}");
-    assert_eq!(res["cost"], r.cost, "{res}");
+    assert_eq!(res["intervals"], "profile", "{res}");
     let listed = res["other_minima"].as_array().unwrap();
     assert_eq!(listed.len(), r.other_minima.len(), "{res}");
     for (out, m) in listed.iter().zip(&r.other_minima) {
         assert_eq!(out["cost"], m.cost, "{res}");
-        assert_eq!(out["joints"]["k_c7"], m.joints.k_c7, "{res}");
-        assert_eq!(out["joints"]["b_oc"], m.joints.b_oc, "{res}");
+        assert_eq!(out["joints"], joints(&m.joints), "{res}");
     }
     for (out, prm) in res["parameters"]
         .as_array()
@@ -736,6 +742,7 @@ async fn intervals_hold_other_minima_that_fit_about_as_well() {
         .iter()
         .zip(&r.parameters)
     {
+        assert_eq!(out["value"], prm.value, "{res}");
         assert_eq!(out["interval"][0], prm.interval[0], "{res}");
         assert_eq!(out["interval"][1], prm.interval[1], "{res}");
         assert_eq!(out["widened"], prm.widened, "{res}");

@@ -383,6 +383,24 @@ async fn fit_bad_inputs_name_the_field() {
             .await
             .assert_problem(422, Some(field));
     }
+    // A record of 10 s (its last time a sum of steps, an ulp past 10) is
+    // taken; just past it, not.
+    for (end, taken) in [(10.0, true), (10.0 + 2e-15, true), (10.01, false)] {
+        let mut body = fit_body(1);
+        let t: Vec<f64> = (0..=150).map(|i| end * i as f64 / 150.0).collect();
+        body["trials"][0]["measured"]["t"] = json!(t);
+        let r = post(&app, "/v1/fits", &body).await;
+        if taken {
+            assert_eq!(r.status, 202, "{end}: {}", r.text());
+            let id = r.json()["id"].as_str().unwrap().to_string();
+            let del = axum::http::Request::delete(format!("/v1/jobs/{id}"))
+                .body(axum::body::Body::empty())
+                .unwrap();
+            send(&app, del).await;
+        } else {
+            r.assert_problem_says("/trials/0/measured/t/150", "ends by 10 s");
+        }
+    }
     get(&app, "/v1/jobs?status=lost")
         .await
         .assert_problem(422, Some("?status"));

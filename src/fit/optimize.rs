@@ -350,7 +350,10 @@ fn refine(
     evaluations: &mut usize,
     go_on: &mut dyn FnMut() -> bool,
 ) -> Option<Refined> {
-    // Counted whether or not it simulates, as every trial point is.
+    // Counted whether or not it simulates, as every trial point of the
+    // steps is (a failed Jacobian, whose columns run in parallel, is not
+    // counted). It fails only for profile and region points: the local
+    // stage's starts simulated.
     *evaluations += 1;
     let Some(mut r) = problem.residuals(&p) else {
         return Some(Refined {
@@ -586,8 +589,8 @@ const FLOOR_RATIO: f64 = 10.0;
 /// interval `±1.96 √(σ² N/N_eff (JᵀJ)⁻¹ₖₖ)` is too narrow; that interval
 /// is only the search's first guess. An interval reaching a bound is
 /// clipped there. `progress(fraction)` runs at every Levenberg–Marquardt
-/// iteration of the profiles, its fraction from 0.92 to 0.99 over the eight
-/// ends; `None` when it says stop.
+/// iteration of the profiles, its fraction from 0.92 to 0.955 over the
+/// eight ends; `None` when it says stop.
 ///
 /// The model is itself computed with an error: the integrator's, `e`,
 /// measured at the optimum as the residuals' change when the trials are
@@ -615,6 +618,8 @@ fn intervals(
     progress: &mut dyn FnMut(f64) -> bool,
 ) -> Option<Intervals> {
     let (p, cost) = (&optimum.p, optimum.cost);
+    // Not `Parameter::new`: bounds narrower than a value would pass its
+    // rule, and the bounds are no finding of the data.
     let undetermined = Intervals {
         parameters: std::array::from_fn(|k| Parameter {
             value: p[k],
@@ -984,9 +989,10 @@ fn other_minima(
 /// then Levenberg–Marquardt from its best candidate and from the
 /// [`FitOptions::local_starts`] best of its initial population (the
 /// lowest cost wins), then the intervals and the other minima.
-/// `progress(fraction)` is called after every generation (and every
-/// iteration of the local stage and the profiles); returning `false`
-/// stops the fit ([`FitStop::Cancelled`]).
+/// `progress(fraction)` is called after every generation (0 to 0.9) and
+/// every iteration of the local stage (0.9 to 0.92), of the profiles (0.92
+/// to 0.955) and of the searches about other minima (0.96 to 0.99), then
+/// with 1; returning `false` stops the fit ([`FitStop::Cancelled`]).
 pub fn fit(
     problem: &FitProblem,
     options: FitOptions,

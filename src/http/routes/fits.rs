@@ -37,7 +37,8 @@ pub fn router() -> Router<AppState> {
 /// Most trials in one fit.
 pub const MAX_TRIALS: usize = 20;
 
-/// Latest sample time of a trial, s. A fit simulates every trial some
+/// Latest sample time of a trial, s (to within 1 µs: a sum of sampling
+/// steps may end an ulp past it). A fit simulates every trial some
 /// 2 000 times, each from 0 to its last sample: a laboratory record is
 /// 0.5 s, and the head's response to a blow has died out within a few
 /// seconds, so a longer span is most likely a unit slip (ms for s), and
@@ -170,7 +171,7 @@ pub fn prepare(req: &FitRequest, max_samples: usize) -> ApiResult<(FitProblem, F
                 "times must be strictly increasing",
             );
             ok = false;
-        } else if m.t[n - 1] > MAX_TRIAL_SPAN_S {
+        } else if m.t[n - 1] > MAX_TRIAL_SPAN_S + 1e-6 {
             issues.push(
                 format!("{base}/measured/t/{}", n - 1),
                 format!(
@@ -404,8 +405,9 @@ pub struct FitResultOut {
     /// as the optimum.
     pub interval_cost_rise: Option<f64>,
     /// Starts of the local stage run: the global stage's best and the
-    /// further ones (`options.local_starts`, at most the population's
-    /// candidates that simulated).
+    /// further ones (`options.local_starts`, by default one per 120
+    /// evaluations of the global stage's budget and at most 8; at most the
+    /// population's candidates that simulated).
     #[schema(minimum = 1)]
     pub local_starts: usize,
     /// Other local minima those starts reached, lowest cost first: each
