@@ -288,6 +288,55 @@ async fn multipart_trials_as_csv() {
             .await
             .assert_problem_says(field, says);
     }
+    // What the fit's own checks find is named as the upload wrote it: a
+    // CSV column and row, not the JSON object the trial became
+    // (`/trials/0/measured/t/5`), and a time out of order once, not also
+    // as the trace force's (`/trials/0/force/t`).
+    let in_ms: String = csv
+        .lines()
+        .enumerate()
+        .map(|(row, line)| match line.split_once(',') {
+            Some((t, rest)) if row > 0 => {
+                format!("{},{rest}\n", t.parse::<f64>().unwrap() * 1000.0)
+            }
+            _ => format!("{line}\n"),
+        })
+        .collect();
+    let last = csv.lines().count() - 2;
+    let still: String = csv
+        .lines()
+        .enumerate()
+        .map(|(row, line)| match line.rsplit_once(',') {
+            Some((rest, _)) if row > 0 => format!("{rest},0\n"),
+            _ => format!("{line}\n"),
+        })
+        .collect();
+    for (bad, field, says) in [
+        (
+            body.replacen("\n0.01,", "\n0.008,", 1),
+            "/trials/0/t/5".to_string(),
+            "CSV row 7: times must be strictly increasing",
+        ),
+        (
+            body.replace(&csv, &in_ms),
+            format!("/trials/0/t/{last}"),
+            "ends by 10 s",
+        ),
+        (
+            body.replace(&csv, &still),
+            "/trials/0/angular_velocity".to_string(),
+            "is all zero",
+        ),
+    ] {
+        let r = send(&app, upload(bad)).await;
+        r.assert_problem_says(&field, says);
+        assert_eq!(
+            r.json()["errors"].as_array().unwrap().len(),
+            1,
+            "{}",
+            r.text()
+        );
+    }
     // The settings part is read as a JSON body is: fields inside it are
     // JSON pointers (they read `/options.generations`), a key given twice
     // is refused (the last one won), and so is a second settings part (it

@@ -51,6 +51,8 @@ pub struct ApiError {
     title: &'static str,
     detail: String,
     errors: Vec<FieldError>,
+    /// Field errors beyond those listed in `errors`, counted in `detail`.
+    unlisted: usize,
     retry_after: Option<u64>,
 }
 
@@ -75,8 +77,25 @@ impl ApiError {
             title,
             detail: detail.into(),
             errors: Vec::new(),
+            unlisted: 0,
             retry_after: None,
         }
+    }
+
+    /// The same error with its field errors rewritten by `rename` (fields
+    /// named as the client wrote them where the request was built from
+    /// another form, say), the detail rebuilt to match; an error without
+    /// field errors is returned as it is.
+    pub fn rename_fields(self, rename: impl FnOnce(Vec<FieldError>) -> Vec<FieldError>) -> Self {
+        if self.errors.is_empty() {
+            return self;
+        }
+        let mut e = Self::invalid_counted(rename(self.errors), self.unlisted);
+        e.status = self.status;
+        e.kind = self.kind;
+        e.title = self.title;
+        e.retry_after = self.retry_after;
+        e
     }
 
     /// 400: the body is not parseable.
@@ -131,6 +150,7 @@ impl ApiError {
             detail,
         );
         e.errors = errors;
+        e.unlisted = total - e.errors.len();
         e
     }
 

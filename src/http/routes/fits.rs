@@ -591,7 +591,59 @@ fn trial_csv(i: usize, bytes: &[u8]) -> ApiResult<FitTrialSpec> {
     })
 }
 
-async fn read_request(state: &AppState, req: Request) -> ApiResult<FitRequest> {
+/// A fit request's field errors as a multipart upload names them: a
+/// trial's CSV column (`/trials/0/t/5`, its CSV row in the message, the
+/// header being row 1) rather than the JSON object it became
+/// (`/trials/0/measured/t/5`, or the trace force's `/trials/0/force/t`);
+/// an error on a whole column is dropped where one names a cell of it (a
+/// time column out of order is both the trace's and the measurement's).
+/// Other fields (those of the `settings` part) are unchanged.
+fn csv_fields(errors: Vec<crate::http::error::FieldError>) -> Vec<crate::http::error::FieldError> {
+    use crate::http::error::FieldError;
+    let renamed: Vec<FieldError> = errors
+        .into_iter()
+        .map(|e| {
+            let Some((i, rest)) = e
+                .field
+                .strip_prefix("/trials/")
+                .and_then(|r| r.split_once('/'))
+            else {
+                return e;
+            };
+            let mut parts = rest.splitn(3, '/');
+            let column = match (parts.next(), parts.next()) {
+                (Some("measured" | "force"), Some("t")) => "t",
+                (Some("measured"), Some("angular_velocity")) => "angular_velocity",
+                (Some("force"), Some("fx")) => "force_x",
+                (Some("force"), Some("fy")) => "force_y",
+                _ => return e,
+            };
+            match parts.next().map(str::parse::<usize>) {
+                Some(Ok(k)) => FieldError {
+                    field: format!("/trials/{i}/{column}/{k}"),
+                    message: format!("CSV row {}: {}", k + 2, e.message),
+                },
+                Some(Err(_)) => e,
+                None => FieldError {
+                    field: format!("/trials/{i}/{column}"),
+                    message: e.message,
+                },
+            }
+        })
+        .collect();
+    let mut out: Vec<FieldError> = Vec::with_capacity(renamed.len());
+    for e in &renamed {
+        let whole_column_named_by_a_cell = renamed.iter().any(|o| {
+            o.field.len() > e.field.len() && o.field.starts_with(&format!("{}/", e.field))
+        });
+        if !whole_column_named_by_a_cell && !out.contains(e) {
+            out.push(e.clone());
+        }
+    }
+    out
+}
+
+async fn read_request(state: &AppState, req: Request) -> ApiResult<(FitRequest, bool)> {
     let ct = req.headers().get(header::CONTENT_TYPE).cloned();
     let is_multipart = ct
         .as_ref()
@@ -634,9 +686,15 @@ async fn read_request(state: &AppState, req: Request) -> ApiResult<FitRequest> {
                 }
             }
         }
-        with_trials(settings.as_deref().unwrap_or(b"{}"), &trials)
+        Ok((
+            with_trials(settings.as_deref().unwrap_or(b"{}"), &trials)?,
+            true,
+        ))
     } else if is_json(ct.as_ref()) {
-        parse_json(&crate::http::extract::body_bytes(req, state).await?)
+        Ok((
+            parse_json(&crate::http::extract::body_bytes(req, state).await?)?,
+            false,
+        ))
     } else {
         Err(ApiError::unsupported_media_type(
             "expected `application/json` or `multipart/form-data`",
@@ -679,7 +737,7 @@ fn with_trials(settings: &[u8], trials: &[FitTrialSpec]) -> ApiResult<FitRequest
 /// Submit a fit; answers 202 with the job and its `Location`.
 #[utoipa::path(post, path = "/v1/fits", tag = "jobs",
     request_body(
-        description = "JSON, or `multipart/form-data` with one part named `trial` per CSV file (columns `t,force_x,force_y,angular_velocity`, separated by commas, tabs or semicolons as the header row is, numbers with a decimal point; the force columns become a trace force) and an optional part `settings` holding the JSON fields other than `trials`.",
+        description = "JSON, or `multipart/form-data` with one part named `trial` per CSV file (columns `t,force_x,force_y,angular_velocity`, separated by commas, tabs or semicolons as the header row is, numbers with a decimal point; the force columns become a trace force) and an optional part `settings` holding the JSON fields other than `trials`. Errors in a CSV part name its column and cell (`/trials/0/t/5`, the message giving the CSV row, the header being row 1).",
         content((FitRequest = "application/json"), (String = "multipart/form-data"))
     ),
     params(JsonOnlyQuery),
@@ -698,12 +756,18 @@ pub async fn submit(
     _: JsonOnly,
     req: Request,
 ) -> ApiResult<Response> {
-    let fit_req = read_request(&state, req).await?;
+    let (fit_req, from_csv) = read_request(&state, req).await?;
     let max = state.limits.max_samples;
     let pool: Arc<crate::jobs::Pool> = state.pool.clone();
     state
         .blocking(move || {
-            prepare(&fit_req, max)?;
+            prepare(&fit_req, max).map_err(|e| {
+                if from_csv {
+                    e.rename_fields(csv_fields)
+                } else {
+                    e
+                }
+            })?;
             let text = serde_json::to_string(&fit_req).map_err(ApiError::internal)?;
             super::jobs::accepted(&pool, "fit", &text)
         })
