@@ -158,7 +158,7 @@ paths:
         schema:
           $ref: '#/components/schemas/Format'
       requestBody:
-        description: JSON, or `multipart/form-data` with one part named `trial` per CSV file (columns `t,force_x,force_y,angular_velocity`, separated by commas, tabs or semicolons as the header row is, numbers with a decimal point; the force columns become a trace force) and an optional part `settings` holding the JSON fields other than `trials`. Errors in a CSV part name its column and cell (`/trials/0/t/5`, the message giving the CSV row, the header being row 1).
+        description: JSON, or `multipart/form-data` with one part named `trial` per CSV file (columns `t,force_x,force_y,angular_velocity`, separated by commas, tabs or semicolons as the header row is, numbers with a decimal point; the force columns become a trace force) and an optional part `settings` holding the JSON fields other than `trials`. Errors in a CSV part name its column (`/trials/0/angular_velocity`; `force_x` for both force columns) and the cell where one is at fault (`/trials/0/t/5`, the message giving the CSV row, the header being row 1, blank lines not counted).
         content:
           application/json:
             schema:

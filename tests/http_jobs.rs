@@ -311,6 +311,18 @@ async fn multipart_trials_as_csv() {
             _ => format!("{line}\n"),
         })
         .collect();
+    let unloaded: String = csv
+        .lines()
+        .enumerate()
+        .map(|(row, line)| {
+            let cells: Vec<&str> = line.split(',').collect();
+            if row > 0 {
+                format!("{},0,0,{}\n", cells[0], cells[3])
+            } else {
+                format!("{line}\n")
+            }
+        })
+        .collect();
     for (bad, field, says) in [
         (
             body.replacen("\n0.01,", "\n0.008,", 1),
@@ -327,6 +339,16 @@ async fn multipart_trials_as_csv() {
             "/trials/0/angular_velocity".to_string(),
             "is all zero",
         ),
+        (
+            body.replace(&csv, &unloaded),
+            "/trials/0/force_x".to_string(),
+            "force_x and force_y: is zero at every sample",
+        ),
+        (
+            body.replace(&csv, &csv.replacen("\n", "\n0,0,0,0\n", 1)),
+            "/trials/0/t/1".to_string(),
+            "CSV row 3: times must be strictly increasing",
+        ),
     ] {
         let r = send(&app, upload(bad)).await;
         r.assert_problem_says(&field, says);
@@ -337,6 +359,32 @@ async fn multipart_trials_as_csv() {
             r.text()
         );
     }
+    // Too many trials, one of them also bad: both said (the count is no
+    // column of a trial).
+    let part = |csv: &str| {
+        format!(
+            "--{boundary}\r\nContent-Disposition: form-data; name=\"trial\"; filename=\"a.csv\"\r\nContent-Type: text/csv\r\n\r\n{csv}\r\n"
+        )
+    };
+    let mut many: String = (0..21)
+        .map(|k| {
+            if k == 1 {
+                part(&csv.replacen("\n0.01,", "\n0.008,", 1))
+            } else {
+                part(&csv)
+            }
+        })
+        .collect();
+    many.push_str(&format!("--{boundary}--\r\n"));
+    let r = send(&app, upload(many)).await;
+    r.assert_problem_says("/trials", "21 trials; at most 20");
+    r.assert_problem_says("/trials/1/t/5", "CSV row 7");
+    assert_eq!(
+        r.json()["errors"].as_array().unwrap().len(),
+        2,
+        "{}",
+        r.text()
+    );
     // The settings part is read as a JSON body is: fields inside it are
     // JSON pointers (they read `/options.generations`), a key given twice
     // is refused (the last one won), and so is a second settings part (it

@@ -141,7 +141,10 @@ impl ApiError {
         let detail = match errors.as_slice() {
             [one] if total == 1 => format!("{}: {}", one.field, one.message),
             many if many.len() == total => format!("{total} fields are invalid"),
-            _ => format!("{total} fields are invalid; the first {MAX_LISTED_ERRORS} are listed"),
+            listed => format!(
+                "{total} fields are invalid; the first {} are listed",
+                listed.len()
+            ),
         };
         let mut e = Self::new(
             StatusCode::UNPROCESSABLE_ENTITY,

@@ -194,7 +194,7 @@ pub fn prepare(req: &FitRequest, max_samples: usize) -> ApiResult<(FitProblem, F
                 "must be a finite number",
             );
             ok = false;
-        } else if m.angular_velocity.iter().all(|x| *x == 0.0) {
+        } else if n >= 2 && m.angular_velocity.iter().all(|x| *x == 0.0) {
             issues.push(
                 format!("{base}/measured/angular_velocity"),
                 "is all zero: VAF is undefined",
@@ -562,12 +562,7 @@ fn trial_csv(i: usize, bytes: &[u8]) -> ApiResult<FitTrialSpec> {
             rec.map_err(|e| ApiError::malformed(format!("trial {i} CSV row {}: {e}", row + 2)))?;
         for k in 0..4 {
             let v = crate::http::csv_upload::number(rec.get(idx[k]).unwrap_or(""), row + 2)
-                .map_err(|m| {
-                    ApiError::invalid_field(
-                        format!("{base}/{}/{row}", need[k]),
-                        format!("trial {i} {m}"),
-                    )
-                })?;
+                .map_err(|m| ApiError::invalid_field(format!("{base}/{}/{row}", need[k]), m))?;
             cols[k].push(v);
         }
     }
@@ -594,13 +589,25 @@ fn trial_csv(i: usize, bytes: &[u8]) -> ApiResult<FitTrialSpec> {
 /// A fit request's field errors as a multipart upload names them: a
 /// trial's CSV column (`/trials/0/t/5`, its CSV row in the message, the
 /// header being row 1) rather than the JSON object it became
-/// (`/trials/0/measured/t/5`, or the trace force's `/trials/0/force/t`);
-/// an error on a whole column is dropped where one names a cell of it (a
-/// time column out of order is both the trace's and the measurement's).
-/// Other fields (those of the `settings` part) are unchanged.
+/// (`/trials/0/measured/t/5`, the trace force's `/trials/0/force/t`,
+/// `/trials/0/force` for both force columns). The trace force's times are
+/// the measurement's, so the force's error on them is dropped where the
+/// measurement's times have one; and a renamed error on a whole column is
+/// dropped where one names a cell of it. Other fields (`/trials`, those of
+/// the `settings` part) are unchanged.
 fn csv_fields(errors: Vec<crate::http::error::FieldError>) -> Vec<crate::http::error::FieldError> {
     use crate::http::error::FieldError;
-    let renamed: Vec<FieldError> = errors
+    /// Where a renamed error came from.
+    #[derive(PartialEq)]
+    enum From {
+        /// Not a trial's column: unchanged.
+        Other,
+        /// The trace force's times.
+        ForceTimes,
+        /// A column (the measurement's, or a force component).
+        Column,
+    }
+    let renamed: Vec<(FieldError, From, String)> = errors
         .into_iter()
         .map(|e| {
             let Some((i, rest)) = e
@@ -608,35 +615,61 @@ fn csv_fields(errors: Vec<crate::http::error::FieldError>) -> Vec<crate::http::e
                 .strip_prefix("/trials/")
                 .and_then(|r| r.split_once('/'))
             else {
-                return e;
+                return (e, From::Other, String::new());
             };
             let mut parts = rest.splitn(3, '/');
-            let column = match (parts.next(), parts.next()) {
-                (Some("measured" | "force"), Some("t")) => "t",
-                (Some("measured"), Some("angular_velocity")) => "angular_velocity",
-                (Some("force"), Some("fx")) => "force_x",
-                (Some("force"), Some("fy")) => "force_y",
-                _ => return e,
+            let (column, from) = match (parts.next(), parts.next()) {
+                (Some("measured"), Some("t")) => ("t", From::Column),
+                (Some("force"), Some("t")) => ("t", From::ForceTimes),
+                (Some("measured"), Some("angular_velocity")) => ("angular_velocity", From::Column),
+                (Some("force"), Some("fx")) => ("force_x", From::Column),
+                (Some("force"), Some("fy")) => ("force_y", From::Column),
+                (Some("force"), None) => {
+                    let field = format!("/trials/{i}/force_x");
+                    let message = format!("force_x and force_y: {}", e.message);
+                    return (FieldError { field, message }, From::Column, String::new());
+                }
+                _ => return (e, From::Other, String::new()),
             };
+            let key = format!("/trials/{i}/{column}");
             match parts.next().map(str::parse::<usize>) {
-                Some(Ok(k)) => FieldError {
-                    field: format!("/trials/{i}/{column}/{k}"),
-                    message: format!("CSV row {}: {}", k + 2, e.message),
-                },
-                Some(Err(_)) => e,
-                None => FieldError {
-                    field: format!("/trials/{i}/{column}"),
-                    message: e.message,
-                },
+                Some(Ok(k)) => (
+                    FieldError {
+                        field: format!("{key}/{k}"),
+                        message: format!("CSV row {}: {}", k + 2, e.message),
+                    },
+                    from,
+                    key,
+                ),
+                Some(Err(_)) => (e, From::Other, String::new()),
+                None => (
+                    FieldError {
+                        field: key.clone(),
+                        message: e.message,
+                    },
+                    from,
+                    key,
+                ),
             }
         })
         .collect();
     let mut out: Vec<FieldError> = Vec::with_capacity(renamed.len());
-    for e in &renamed {
-        let whole_column_named_by_a_cell = renamed.iter().any(|o| {
-            o.field.len() > e.field.len() && o.field.starts_with(&format!("{}/", e.field))
-        });
-        if !whole_column_named_by_a_cell && !out.contains(e) {
+    for (e, from, key) in &renamed {
+        let drop = match from {
+            From::Other => false,
+            // The measurement's times said it (both or only they).
+            From::ForceTimes => renamed
+                .iter()
+                .any(|(_, f, k)| *f == From::Column && k == key),
+            // A whole column, where a cell of it is named.
+            From::Column => {
+                e.field == *key
+                    && renamed
+                        .iter()
+                        .any(|(o, f, k)| *f == From::Column && k == key && o.field != *key)
+            }
+        };
+        if !drop && !out.contains(e) {
             out.push(e.clone());
         }
     }
@@ -737,7 +770,7 @@ fn with_trials(settings: &[u8], trials: &[FitTrialSpec]) -> ApiResult<FitRequest
 /// Submit a fit; answers 202 with the job and its `Location`.
 #[utoipa::path(post, path = "/v1/fits", tag = "jobs",
     request_body(
-        description = "JSON, or `multipart/form-data` with one part named `trial` per CSV file (columns `t,force_x,force_y,angular_velocity`, separated by commas, tabs or semicolons as the header row is, numbers with a decimal point; the force columns become a trace force) and an optional part `settings` holding the JSON fields other than `trials`. Errors in a CSV part name its column and cell (`/trials/0/t/5`, the message giving the CSV row, the header being row 1).",
+        description = "JSON, or `multipart/form-data` with one part named `trial` per CSV file (columns `t,force_x,force_y,angular_velocity`, separated by commas, tabs or semicolons as the header row is, numbers with a decimal point; the force columns become a trace force) and an optional part `settings` holding the JSON fields other than `trials`. Errors in a CSV part name its column (`/trials/0/angular_velocity`; `force_x` for both force columns) and the cell where one is at fault (`/trials/0/t/5`, the message giving the CSV row, the header being row 1, blank lines not counted).",
         content((FitRequest = "application/json"), (String = "multipart/form-data"))
     ),
     params(JsonOnlyQuery),
