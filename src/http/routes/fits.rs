@@ -550,7 +550,7 @@ fn trial_csv(i: usize, bytes: &[u8]) -> ApiResult<FitTrialSpec> {
             ApiError::invalid_field(
                 format!("{base}/{name}"),
                 format!(
-                    "trial {i} CSV lacks the `{name}` column (needs {})",
+                    "the CSV lacks the `{name}` column (needs {})",
                     need.join(",")
                 ),
             )
@@ -592,14 +592,14 @@ fn trial_csv(i: usize, bytes: &[u8]) -> ApiResult<FitTrialSpec> {
 /// (`/trials/0/measured/t/5`, the trace force's `/trials/0/force/t`,
 /// `/trials/0/force` for both force columns). The trace force's times are
 /// the measurement's, so the force's error on them is dropped where the
-/// measurement's times have one; and a renamed error on a whole column is
-/// dropped where one names a cell of it. Other fields (`/trials`, those of
-/// the `settings` part) are unchanged.
+/// measurement's times have one (the same fault: too few or too many
+/// samples, out of order, negative). Other fields (`/trials`, those of the
+/// `settings` part) are unchanged.
 fn csv_fields(errors: Vec<crate::http::error::FieldError>) -> Vec<crate::http::error::FieldError> {
     use crate::http::error::FieldError;
     /// Where a renamed error came from.
     #[derive(PartialEq)]
-    enum From {
+    enum Origin {
         /// Not a trial's column: unchanged.
         Other,
         /// The trace force's times.
@@ -607,7 +607,7 @@ fn csv_fields(errors: Vec<crate::http::error::FieldError>) -> Vec<crate::http::e
         /// A column (the measurement's, or a force component).
         Column,
     }
-    let renamed: Vec<(FieldError, From, String)> = errors
+    let renamed: Vec<(FieldError, Origin, String)> = errors
         .into_iter()
         .map(|e| {
             let Some((i, rest)) = e
@@ -615,21 +615,23 @@ fn csv_fields(errors: Vec<crate::http::error::FieldError>) -> Vec<crate::http::e
                 .strip_prefix("/trials/")
                 .and_then(|r| r.split_once('/'))
             else {
-                return (e, From::Other, String::new());
+                return (e, Origin::Other, String::new());
             };
             let mut parts = rest.splitn(3, '/');
             let (column, from) = match (parts.next(), parts.next()) {
-                (Some("measured"), Some("t")) => ("t", From::Column),
-                (Some("force"), Some("t")) => ("t", From::ForceTimes),
-                (Some("measured"), Some("angular_velocity")) => ("angular_velocity", From::Column),
-                (Some("force"), Some("fx")) => ("force_x", From::Column),
-                (Some("force"), Some("fy")) => ("force_y", From::Column),
+                (Some("measured"), Some("t")) => ("t", Origin::Column),
+                (Some("force"), Some("t")) => ("t", Origin::ForceTimes),
+                (Some("measured"), Some("angular_velocity")) => {
+                    ("angular_velocity", Origin::Column)
+                }
+                (Some("force"), Some("fx")) => ("force_x", Origin::Column),
+                (Some("force"), Some("fy")) => ("force_y", Origin::Column),
                 (Some("force"), None) => {
                     let field = format!("/trials/{i}/force_x");
                     let message = format!("force_x and force_y: {}", e.message);
-                    return (FieldError { field, message }, From::Column, String::new());
+                    return (FieldError { field, message }, Origin::Column, String::new());
                 }
-                _ => return (e, From::Other, String::new()),
+                _ => return (e, Origin::Other, String::new()),
             };
             let key = format!("/trials/{i}/{column}");
             match parts.next().map(str::parse::<usize>) {
@@ -641,7 +643,7 @@ fn csv_fields(errors: Vec<crate::http::error::FieldError>) -> Vec<crate::http::e
                     from,
                     key,
                 ),
-                Some(Err(_)) => (e, From::Other, String::new()),
+                Some(Err(_)) => (e, Origin::Other, String::new()),
                 None => (
                     FieldError {
                         field: key.clone(),
@@ -655,20 +657,11 @@ fn csv_fields(errors: Vec<crate::http::error::FieldError>) -> Vec<crate::http::e
         .collect();
     let mut out: Vec<FieldError> = Vec::with_capacity(renamed.len());
     for (e, from, key) in &renamed {
-        let drop = match from {
-            From::Other => false,
-            // The measurement's times said it (both or only they).
-            From::ForceTimes => renamed
+        // The measurement's times said it.
+        let drop = *from == Origin::ForceTimes
+            && renamed
                 .iter()
-                .any(|(_, f, k)| *f == From::Column && k == key),
-            // A whole column, where a cell of it is named.
-            From::Column => {
-                e.field == *key
-                    && renamed
-                        .iter()
-                        .any(|(o, f, k)| *f == From::Column && k == key && o.field != *key)
-            }
-        };
+                .any(|(_, f, k)| *f == Origin::Column && k == key);
         if !drop && !out.contains(e) {
             out.push(e.clone());
         }
@@ -805,4 +798,95 @@ pub async fn submit(
             super::jobs::accepted(&pool, "fit", &text)
         })
         .await
+}
+
+#[cfg(test)]
+mod tests {
+    use super::csv_fields;
+    use crate::http::error::FieldError;
+
+    fn errors(list: &[(&str, &str)]) -> Vec<FieldError> {
+        list.iter()
+            .map(|(f, m)| FieldError {
+                field: f.to_string(),
+                message: m.to_string(),
+            })
+            .collect()
+    }
+
+    /// Each fault `prepare` finds in a CSV trial, named once, as the CSV
+    /// has it; the trace force's twin of a time fault dropped, another
+    /// trial's and the request's own errors kept.
+    #[test]
+    fn csv_errors_are_named_by_column_and_row_once() {
+        type Fields<'a> = &'a [(&'a str, &'a str)];
+        let cases: [(Fields, Fields); 6] = [
+            (
+                &[
+                    ("/trials/0/force/t", "needs at least 2 samples"),
+                    ("/trials/0/measured/t", "needs at least 2 samples"),
+                ],
+                &[("/trials/0/t", "needs at least 2 samples")],
+            ),
+            (
+                &[
+                    ("/trials/2/force/t", "has 1000001 samples; at most 1000000"),
+                    ("/trials/2/measured/t", "1000001 samples exceed the limit"),
+                ],
+                &[("/trials/2/t", "1000001 samples exceed the limit")],
+            ),
+            (
+                &[
+                    ("/trials", "21 trials; at most 20"),
+                    (
+                        "/trials/1/force/t",
+                        "must be strictly increasing (sample 5 ≤ sample 4)",
+                    ),
+                    (
+                        "/trials/1/measured/t/5",
+                        "times must be strictly increasing",
+                    ),
+                    ("/trials/10/force/t", "must start at or after 0 s"),
+                ],
+                &[
+                    ("/trials", "21 trials; at most 20"),
+                    (
+                        "/trials/1/t/5",
+                        "CSV row 7: times must be strictly increasing",
+                    ),
+                    ("/trials/10/t", "must start at or after 0 s"),
+                ],
+            ),
+            (
+                &[(
+                    "/trials/0/measured/angular_velocity",
+                    "is all zero: VAF is undefined",
+                )],
+                &[(
+                    "/trials/0/angular_velocity",
+                    "is all zero: VAF is undefined",
+                )],
+            ),
+            (
+                &[("/trials/3/force", "is zero at every sample")],
+                &[(
+                    "/trials/3/force_x",
+                    "force_x and force_y: is zero at every sample",
+                )],
+            ),
+            (
+                &[
+                    ("/bounds/k", "lower above upper"),
+                    ("/options/population", "must be 8 to 256"),
+                ],
+                &[
+                    ("/bounds/k", "lower above upper"),
+                    ("/options/population", "must be 8 to 256"),
+                ],
+            ),
+        ];
+        for (given, named) in cases {
+            assert_eq!(csv_fields(errors(given)), errors(named), "{given:?}");
+        }
+    }
 }
