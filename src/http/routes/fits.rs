@@ -42,7 +42,9 @@ pub const MAX_TRIALS: usize = 20;
 /// 2 000 times, each from 0 to its last sample: a laboratory record is
 /// 0.5 s, and the head's response to a blow has died out within a few
 /// seconds, so a longer span is most likely a unit slip (ms for s), and
-/// would keep a worker for hours.
+/// would keep a worker for many minutes (one 300 s simulation took
+/// 0.25 s over HTTP, 2026-12-18; a fit of three such trials runs some
+/// 6 000).
 pub const MAX_TRIAL_SPAN_S: f64 = 10.0;
 
 /// Measured response of one trial.
