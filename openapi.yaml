@@ -158,7 +158,7 @@ paths:
         schema:
           $ref: '#/components/schemas/Format'
       requestBody:
-        description: JSON, or `multipart/form-data` with one part named `trial` per CSV file (columns `t,force_x,force_y,angular_velocity`, separated by commas, tabs or semicolons as the header row is, numbers with a decimal point; the force columns become a trace force) and an optional part `settings` holding the JSON fields other than `trials`. Errors in a CSV part name its column (`/trials/0/angular_velocity`; `force_x` for both force columns) and the cell where one is at fault (`/trials/0/t/5`, the message giving the CSV row, the header being row 1, blank lines not counted).
+        description: JSON, or `multipart/form-data` with one part named `trial` per CSV file (columns `t,force_x,force_y,angular_velocity`, separated by commas, tabs or semicolons as the header row is, numbers with a decimal point; the force columns become a trace force) and an optional part `settings` holding the JSON fields other than `trials`. Errors in a CSV part name its column (`/trials/0/angular_velocity`; `force_x` for both force columns) and the cell where one is at fault (`/trials/0/t/5`, the message giving the file's line, blank lines and the header counted).
         content:
           application/json:
             schema:
@@ -543,7 +543,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: Invalid values; `errors` names each field (for CSV, `/column/row`)
+          description: Invalid values; `errors` names each field (for CSV, `/column/k`, k the sample index from 0, the message giving the line in the file)
           content:
             application/problem+json:
               schema:
@@ -1918,7 +1918,10 @@ components:
             acceleration, on average at most 15 ms apart (HIC15's window; head
             impacts are sampled at 10 kHz): coarser times, or times in
             milliseconds, are refused, as HIC and DAMAGE would read near 0 or
-            wrong.
+            wrong. With a linear acceleration, HIC judges every pair of samples
+            within 36 ms of each other, at most 8 000 000 000 pairs (≈ 4 s of
+            one core): 1 000 000 samples fit at up to 223 kHz; more pairs get a
+            422 on `/t`.
       additionalProperties: false
     LandmarkInfo:
       type: object
@@ -2749,7 +2752,11 @@ components:
             and metrics are read from these samples, so a coarse rate misses
             a short blow's peaks (at 100 Hz, a 10 ms pulse's HIC15 reads about
             1/100 of its value): keep 10 kHz, NHTSA's rate for head
-            accelerations, when they matter.
+            accelerations, when they matter. With metrics (JSON), HIC judges
+            every pair of samples within 36 ms of each other, at most
+            8 000 000 000 pairs (≈ 4 s of one core): beyond, a 422 on
+            `/sample_rate` (1 000 000 samples fit at up to 223 kHz; 1 MHz fits
+            0.24 s).
         tolerances:
           oneOf:
           - $ref: '#/components/schemas/TolerancesSpec'

@@ -61,8 +61,12 @@ pub struct Metrics {
     pub concussion_probability: Option<f64>,
 }
 
-/// Sample with the largest magnitude (first on ties); `None` if empty.
+/// Sample with the largest magnitude (first on ties); `None` if empty or
+/// if a sample is not finite (there is then no largest).
 pub fn peak(t: &[f64], v: &[f64]) -> Option<Peak> {
+    if !v.iter().all(|x| x.is_finite()) {
+        return None;
+    }
     let mut best: Option<usize> = None;
     for (i, x) in v.iter().enumerate() {
         if best.is_none_or(|b| x.abs() > v[b].abs()) {
@@ -78,35 +82,76 @@ pub fn peak(t: &[f64], v: &[f64]) -> Option<Peak> {
 /// HIC (MODEL.md §7): the maximum over sample pairs `t₁ < t₂` with
 /// `t₂ − t₁ ≤ window` of `(t₂−t₁)·[∫a dt / (t₂−t₁)]^2.5`, `a` the resultant
 /// acceleration in g, the integral by the trapezoid rule on the samples.
-/// Exact over all sample pairs (O(n · samples per window)). `None` when
-/// no two samples lie within `window` of each other (fewer than two
-/// samples, or samples sparser than the window): HIC cannot be computed
-/// from them, and 0 would read as "no injury".
+/// Exact over all sample pairs: bounds rule out most starts, but a
+/// rough record (a train of short spikes) can make it judge every one of
+/// the [`hic_pairs`] pairs, ≈ 0.25–0.32 ns each on one core; a request is
+/// held to [`MAX_HIC_PAIRS`]. `None` when no two samples lie within
+/// `window` of each other (fewer than two samples, or samples sparser
+/// than the window): HIC cannot be computed from them, and 0 would read
+/// as "no injury"; `None` too when a sample is not finite. On exact ties
+/// between windows (a flat plateau) the value is the same whichever is
+/// reported; the window is the one the scan's order meets first.
 pub fn hic(t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
     hic_on(Isa::best(), t, a_g, window)
+}
+
+/// The most pairs of samples within HIC36's 36 ms window of each other
+/// ([`hic_pairs`]) a request may have HIC judge. [`hic`] judges at most
+/// every such pair, ≈ 0.25–0.32 ns each on one core (measured on a spike
+/// train that defeats its bounds: 3.6·10⁹ pairs of 1 000 000 samples at
+/// 100 kHz in 1.15 s, 2·10¹⁰ of 200 000 samples at 20 MHz in 4.7–5.0
+/// s), so HIC15 and HIC36 together take at most ≈ 4 s. A laboratory
+/// record fits with room: 1 000 000 samples (the default
+/// `--max-samples`) at up to 223 kHz.
+pub const MAX_HIC_PAIRS: u64 = 8_000_000_000;
+
+/// The pairs of samples `t₁ < t₂` with `t₂ − t₁ ≤ window` that [`hic`]
+/// may judge (O(n), no allocation).
+pub fn hic_pairs(t: &[f64], window: f64) -> u64 {
+    hic_pairs_of(t.len(), |i| t[i], window)
+}
+
+/// [`hic_pairs`] of the `n` increasing times `time(0) … time(n − 1)`
+/// (a simulation's samples before they exist).
+pub fn hic_pairs_of(n: usize, time: impl Fn(usize) -> f64, window: f64) -> u64 {
+    let mut pairs = 0u64;
+    window_ends(n, time, window, |i, end| pairs += (end - i - 1) as u64);
+    pairs
+}
+
+/// `each(i, end)` for every sample `i`, `end` the first sample beyond the
+/// window starting at `i` (`> i`; non-decreasing).
+fn window_ends(
+    n: usize,
+    time: impl Fn(usize) -> f64,
+    window: f64,
+    mut each: impl FnMut(usize, usize),
+) {
+    let limit = window * (1.0 + 1e-12);
+    let mut e = 0;
+    for i in 0..n {
+        e = e.max(i + 1);
+        let ti = time(i);
+        while e < n && time(e) - ti <= limit {
+            e += 1;
+        }
+        each(i, e);
+    }
 }
 
 /// [`hic`] with its scan compiled for `isa` (the same result on each).
 fn hic_on(isa: Isa, t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
     let n = t.len().min(a_g.len());
-    if n < 2 {
+    if n < 2 || !a_g[..n].iter().chain(&t[..n]).all(|x| x.is_finite()) {
         return None;
     }
     let mut s = vec![0.0; n];
     for i in 1..n {
         s[i] = s[i - 1] + 0.5 * (a_g[i] + a_g[i - 1]) * (t[i] - t[i - 1]);
     }
-    let limit = window * (1.0 + 1e-12);
     // end[i]: first sample beyond the window starting at i.
     let mut end = vec![0usize; n];
-    let mut e = 0;
-    for (i, slot) in end.iter_mut().enumerate() {
-        e = e.max(i + 1);
-        while e < n && t[e] - t[i] <= limit {
-            e += 1;
-        }
-        *slot = e;
-    }
+    window_ends(n, |i| t[i], window, |i, e| end[i] = e);
     if end.iter().enumerate().all(|(i, &e)| e <= i + 1) {
         return None;
     }
@@ -180,7 +225,7 @@ impl Kernel for Scan<'_, '_> {
         // `b2 = best² (1 − 1e-9)`: a filter of multiplications only, with a
         // slack far above its rounding. Ends it cannot rule out are judged
         // on their exact value, in order, so the result is the same as
-        // judging every end (the first largest window).
+        // judging every end (this start's first largest window).
         let cannot_win = |ds: f64, dt: f64, b2: f64| {
             let (ds2, dt2) = (ds * ds, dt * dt);
             (ds > 0.0) & (ds2 * ds2 * ds <= b2 * dt2 * dt)
@@ -251,31 +296,263 @@ fn sliding_max(v: &[f64], end: &[usize]) -> Vec<f64> {
     out
 }
 
-/// DAMAGE along one axis: `δ̈ + c δ̇ + k δ = α(t)` from rest, integrated by
-/// Newmark-β (average acceleration, γ = ½, β = ¼, unconditionally stable)
-/// on the samples with α linear between them; `DAMAGE = 2.9903·max|δ|`.
+/// DAMAGE along one axis: `δ̈ + c δ̇ + k δ = α(t)` from rest with `α`
+/// linear between the samples, `DAMAGE = 2.9903·max|δ|`. Each interval is
+/// stepped exactly (the oscillator is linear: a ramp's particular solution
+/// plus the decaying free motion, [`Oscillator`]), and `max|δ|` is taken
+/// over the whole motion: at the samples and at every turning point
+/// (`δ̇ = 0`) between two, however far apart they are ([`Motion`]). So it
+/// is the same however coarsely a piecewise-linear `α` is sampled; the
+/// UVA reference code's Newmark-β (average acceleration) at the samples
+/// converges to it (on its own example trace, sagittal axis, 0.216 574
+/// against 0.216 579 1 here, which SciPy's DOP853 at rtol 1e-12 gives to
+/// 1e-12: `tests/damage.rs`). `None` with fewer than two samples, one not
+/// finite, or times not strictly increasing.
 pub fn damage(t: &[f64], alpha: &[f64]) -> Option<f64> {
     let n = t.len().min(alpha.len());
-    if n < 2 {
+    if n < 2
+        || !t[..n].iter().chain(&alpha[..n]).all(|x| x.is_finite())
+        || t[..n].windows(2).any(|w| w[1] <= w[0])
+    {
         return None;
     }
-    let (k, c) = (DAMAGE_K, DAMAGE_C);
-    let (gamma, beta) = (0.5, 0.25);
+    let osc = Oscillator::new(DAMAGE_K, DAMAGE_C);
     let (mut d, mut v) = (0.0, 0.0);
-    let mut a = alpha[0];
     let mut max: f64 = 0.0;
+    // The last interval's free motion, reused while the step is the same.
+    let mut free: Option<(f64, [f64; 4])> = None;
     for i in 1..n {
-        let dt = t[i] - t[i - 1];
-        let pred_v = v + dt * (1.0 - gamma) * a;
-        let pred_d = d + dt * v + dt * dt * (0.5 - beta) * a;
-        let a_new =
-            (alpha[i] - c * pred_v - k * pred_d) / (1.0 + c * gamma * dt + k * beta * dt * dt);
-        v = pred_v + dt * gamma * a_new;
-        d = pred_d + dt * dt * beta * a_new;
-        a = a_new;
+        let h = t[i] - t[i - 1];
+        let phi = match free {
+            Some((last, phi)) if last == h => phi,
+            _ => {
+                let phi = osc.transition(h);
+                free = Some((h, phi));
+                phi
+            }
+        };
+        let ramp = osc.ramp(alpha[i - 1], (alpha[i] - alpha[i - 1]) / h);
+        let (d1, v1) = ramp.step(&phi, h, d, v);
+        // `δ̈` at the ends, from the equation of motion.
+        let a0 = alpha[i - 1] - osc.c * v - osc.k * d;
+        let a1 = alpha[i] - osc.c * v1 - osc.k * d1;
+        if h < osc.half_period && a0 * a1 > 0.0 {
+            // `δ̈`'s zeros are half a period apart, so it has none inside:
+            // `δ̇` is monotone and crosses zero at most once.
+            if v * v1 < 0.0 {
+                let motion = ramp.motion(&osc, d, v);
+                max = max.max(motion.turning_point((0.0, v), (h, v1)).abs());
+            }
+        } else {
+            ramp.motion(&osc, d, v)
+                .extremes(h, [d, v, a0], [d1, v1, a1], |x| max = max.max(x.abs()));
+        }
+        (d, v) = (d1, v1);
         max = max.max(d.abs());
     }
     Some(DAMAGE_BETA * max)
+}
+
+/// The free motion's decay beyond which [`Motion::extremes`] stops
+/// looking for turning points: after `40/σ` (0.58 s for DAMAGE) it is
+/// `e⁻⁴⁰ ≈ 4·10⁻¹⁸` of what it was, and `δ` is its monotone ramp to
+/// within that.
+const DECAYED: f64 = 40.0;
+
+/// The damped oscillator `δ̈ + c δ̇ + k δ = f(t)`, underdamped
+/// (`c² < 4k`, as DAMAGE's is: ζ ≈ 0.45).
+#[derive(Debug, Clone, Copy)]
+struct Oscillator {
+    k: f64,
+    c: f64,
+    /// Decay rate `c/2`, s⁻¹.
+    sigma: f64,
+    /// Damped angular frequency `√(k − σ²)`, rad/s.
+    omega: f64,
+    /// `π/ω`, s: the spacing of the free motion's (and so of `δ̈`'s)
+    /// zeros.
+    half_period: f64,
+}
+
+/// The oscillator's response to a ramp `f = f₀ + r τ` over one interval:
+/// the particular solution `δ_p = a + b τ` and the free motion about it.
+#[derive(Debug, Clone, Copy)]
+struct Ramp {
+    a: f64,
+    b: f64,
+}
+
+/// One interval's motion in closed form, `τ` from its start:
+/// `δ = a + b τ + e^{−στ}(p₀ cos ωτ + q₀ sin ωτ)`, `δ̇` and `δ̈` alike
+/// with `(p₁, q₁)`, `(p₂, q₂)` (the ramp's part has no `δ̈`).
+#[derive(Debug, Clone, Copy)]
+struct Motion {
+    a: f64,
+    b: f64,
+    sigma: f64,
+    omega: f64,
+    half_period: f64,
+    pq: [(f64, f64); 3],
+}
+
+impl Oscillator {
+    fn new(k: f64, c: f64) -> Self {
+        let sigma = 0.5 * c;
+        debug_assert!(sigma * sigma < k, "underdamped");
+        let omega = (k - sigma * sigma).sqrt();
+        Oscillator {
+            k,
+            c,
+            sigma,
+            omega,
+            half_period: std::f64::consts::PI / omega,
+        }
+    }
+
+    /// The free motion's transition matrix over `h` (row-major 2 × 2 on
+    /// `(δ, δ̇)`): `e^{−σh}` times the rotation-like part.
+    fn transition(&self, h: f64) -> [f64; 4] {
+        let (sn, cs) = super::trig::sin_cos_any(self.omega * h);
+        let e = super::trig::exp(-self.sigma * h);
+        let (w, s) = (self.omega, self.sigma);
+        [
+            e * (cs + s / w * sn),
+            e * sn / w,
+            -e * self.k * sn / w,
+            e * (cs - s / w * sn),
+        ]
+    }
+
+    /// The particular solution for `f = f₀ + r τ`: `k b = r`, `k a + c b = f₀`.
+    fn ramp(&self, f0: f64, r: f64) -> Ramp {
+        let b = r / self.k;
+        Ramp {
+            a: (f0 - self.c * b) / self.k,
+            b,
+        }
+    }
+}
+
+impl Ramp {
+    /// `(δ, δ̇)` after `h` from `(d, v)`, `phi` the transition over `h`.
+    fn step(&self, phi: &[f64; 4], h: f64, d: f64, v: f64) -> (f64, f64) {
+        let (e, de) = (d - self.a, v - self.b);
+        (
+            self.a + self.b * h + phi[0] * e + phi[1] * de,
+            self.b + phi[2] * e + phi[3] * de,
+        )
+    }
+
+    /// The motion from `(d, v)` at the interval's start.
+    fn motion(&self, osc: &Oscillator, d: f64, v: f64) -> Motion {
+        let (w, s) = (osc.omega, osc.sigma);
+        // `d/dτ e^{−στ}(p cos + q sin) = e^{−στ}((qω − σp) cos − (pω + σq) sin)`.
+        let derive = |(p, q): (f64, f64)| (q * w - s * p, -(p * w + s * q));
+        let (e, de) = (d - self.a, v - self.b);
+        let p0 = (e, (de + s * e) / w);
+        let p1 = derive(p0);
+        Motion {
+            a: self.a,
+            b: self.b,
+            sigma: s,
+            omega: w,
+            half_period: osc.half_period,
+            pq: [p0, p1, derive(p1)],
+        }
+    }
+}
+
+impl Motion {
+    /// `[δ, δ̇, δ̈]` at `τ`.
+    fn at(&self, tau: f64) -> [f64; 3] {
+        let (sn, cs) = super::trig::sin_cos_any(self.omega * tau);
+        let e = super::trig::exp(-self.sigma * tau);
+        let free = |(p, q): (f64, f64)| e * (p * cs + q * sn);
+        [
+            self.a + self.b * tau + free(self.pq[0]),
+            self.b + free(self.pq[1]),
+            free(self.pq[2]),
+        ]
+    }
+
+    /// `visit(δ)` at every turning point inside `(0, h)` and at the ends
+    /// of the pieces it is cut into, `start` and `end` the `[δ, δ̇, δ̈]`
+    /// at 0 and `h`. Pieces shorter than half a period hold at most one
+    /// zero of `δ̈`; cut there, `δ̇` is monotone on each part, so a
+    /// turning point is where it changes sign, found by
+    /// [`Motion::turning_point`]. Pieces stop where the free motion has
+    /// decayed ([`DECAYED`]): at most 26 of them.
+    fn extremes(&self, h: f64, start: [f64; 3], end: [f64; 3], mut visit: impl FnMut(f64)) {
+        let span = h.min(DECAYED / self.sigma);
+        let pieces = (span / self.half_period).floor() as usize + 1;
+        let mut lo = (0.0, start);
+        for j in 1..=pieces {
+            let tau = if j == pieces {
+                span
+            } else {
+                span * j as f64 / pieces as f64
+            };
+            let hi = if tau == h {
+                (h, end)
+            } else {
+                (tau, self.at(tau))
+            };
+            let mut turn = |x: (f64, [f64; 3]), y: (f64, [f64; 3])| {
+                if x.1[1] * y.1[1] < 0.0 {
+                    visit(self.turning_point((x.0, x.1[1]), (y.0, y.1[1])));
+                }
+            };
+            if lo.1[2] * hi.1[2] < 0.0 {
+                let mid = regula_falsi(|x| self.at(x)[2], (lo.0, lo.1[2]), (hi.0, hi.1[2]));
+                let mid = (mid, self.at(mid));
+                turn(lo, mid);
+                turn(mid, hi);
+            } else {
+                turn(lo, hi);
+            }
+            visit(hi.1[0]);
+            lo = hi;
+        }
+    }
+
+    /// `δ` where `δ̇` crosses zero between `lo` and `hi` (each `(τ, δ̇)`,
+    /// of opposite signs, `δ̇` monotone between them).
+    fn turning_point(&self, lo: (f64, f64), hi: (f64, f64)) -> f64 {
+        self.at(regula_falsi(|x| self.at(x)[1], lo, hi))[0]
+    }
+}
+
+/// A zero of `f` between `lo` and `hi` (each `(x, f(x))`, of opposite
+/// signs) by regula falsi, Illinois variant (a stale end's value halved),
+/// to 1e-9 of the bracket: where it finds a turning point `δ` is flat, so
+/// that error in `τ` leaves `δ` right to ~1e-18 of `h²·δ̈`.
+fn regula_falsi(f: impl Fn(f64) -> f64, mut lo: (f64, f64), mut hi: (f64, f64)) -> f64 {
+    let tol = 1e-9 * (hi.0 - lo.0);
+    let mut side = 0i8;
+    for _ in 0..100 {
+        if hi.0 - lo.0 <= tol {
+            break;
+        }
+        let x = (lo.0 - lo.1 * (hi.0 - lo.0) / (hi.1 - lo.1)).clamp(lo.0, hi.0);
+        let fx = f(x);
+        if fx == 0.0 {
+            return x;
+        }
+        if (fx > 0.0) == (lo.1 > 0.0) {
+            lo = (x, fx);
+            if side == -1 {
+                hi.1 *= 0.5;
+            }
+            side = -1;
+        } else {
+            hi = (x, fx);
+            if side == 1 {
+                lo.1 *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    0.5 * (lo.0 + hi.0)
 }
 
 /// Rowson & Duma (2013) combined probability from peak linear
@@ -354,13 +631,21 @@ mod tests {
             .map(|&x| if (0.05..0.06).contains(&x) { 80.0 } else { 0.0 })
             .collect();
         let h = hic(&t, &a, 0.015).unwrap();
-        // The trapezoid ramps at the pulse edges (one sample each) make the
-        // sampled pulse a trapezoid: compare with its exact maximum.
-        let expected = 0.01 * 80f64.powf(2.5);
+        // Sampled, the pulse is 100 samples at 80 g (0.05 … 0.0599 s) with a
+        // one-sample trapezoid ramp at each edge. The plateau alone,
+        // 0.0099 s at 80 g, beats taking in a ramp (0.01 s at 79.6 g:
+        // 0.98755·; both ramps 0.0101 s at 79.2 g: 0.9852·): HIC is
+        // 0.0099·80^2.5 over [0.05, 0.0599], against the continuous
+        // pulse's 0.01·80^2.5.
+        let expected = 0.0099 * 80f64.powf(2.5);
         assert!(
-            (h.value - expected).abs() / expected < 0.02,
+            (h.value - expected).abs() <= 1e-9 * expected,
             "{} vs {expected}",
             h.value
+        );
+        assert!(
+            (h.t1 - 0.05).abs() < 1e-12 && (h.t2 - 0.0599).abs() < 1e-12,
+            "{h:?}"
         );
     }
 
@@ -490,6 +775,144 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// A step of angular acceleration from rest, `α = A`: the oscillator's
+    /// closed form, first overshoot at `π/ω`, `max δ = (A/k)(1 +
+    /// e^{−σπ/ω})`. The step is linear between any samples, so DAMAGE is
+    /// this however coarsely (and unevenly) it is sampled: to 1e-12, where
+    /// Newmark-β at 5 ms is 2.2 % off.
+    #[test]
+    fn damage_of_a_step_is_closed_form_at_any_sampling() {
+        let osc = Oscillator::new(DAMAGE_K, DAMAGE_C);
+        let a = 1000.0;
+        let want = DAMAGE_BETA * a / DAMAGE_K
+            * (1.0 + (-osc.sigma * std::f64::consts::PI / osc.omega).exp());
+        // (0.05 and 0.3 s: the overshoot and more turning points between
+        // two samples, the motion from rest, `δ̇ = 0`, at the first.)
+        for dt in [1e-4, 1e-3, 5e-3, 0.013, 0.05, 0.3] {
+            let t: Vec<f64> = (0..=(0.3 / dt) as usize).map(|i| i as f64 * dt).collect();
+            let d = damage(&t, &vec![a; t.len()]).unwrap();
+            assert!((d - want).abs() <= 1e-12 * want, "dt {dt}: {d} vs {want}");
+        }
+        let mut rng = crate::testkit::Xorshift::new(7);
+        let mut t = vec![0.0];
+        while *t.last().unwrap() < 0.3 {
+            let last = *t.last().unwrap();
+            t.push(last + 4e-3 * (0.25 + rng.uniform()));
+        }
+        let d = damage(&t, &vec![a; t.len()]).unwrap();
+        assert!((d - want).abs() <= 1e-12 * want, "uneven: {d} vs {want}");
+        // Newmark-β (average acceleration) at the samples, as the UVA code
+        // steps: 1.0e-5 high at 0.1 ms, 1.1e-3 at 1 ms, 2.2e-2 at 5 ms.
+        let newmark = |dt: f64| {
+            let (k, c) = (DAMAGE_K, DAMAGE_C);
+            let (mut d, mut v, mut acc, mut max) = (0.0f64, 0.0, a, 0.0f64);
+            for _ in 0..(0.3 / dt) as usize {
+                let (pv, pd) = (v + 0.5 * dt * acc, d + dt * v + 0.25 * dt * dt * acc);
+                acc = (a - c * pv - k * pd) / (1.0 + 0.5 * c * dt + 0.25 * k * dt * dt);
+                (v, d) = (pv + 0.5 * dt * acc, pd + 0.25 * dt * dt * acc);
+                max = max.max(d.abs());
+            }
+            DAMAGE_BETA * max
+        };
+        assert!((newmark(1e-4) - want).abs() < 2e-5 * want);
+        assert!((newmark(5e-3) - want).abs() > 0.01 * want);
+    }
+
+    /// A piecewise-linear `α` given only at its knots and the same
+    /// function sampled every ≤ 50 µs: one motion, so the same DAMAGE (the
+    /// turning points between the knots found, not the knots' values).
+    /// Knots 5 ms apart on a smooth pulse, and random ones 1–80 ms apart
+    /// (one to nearly four of the oscillator's half periods, 23 ms, so
+    /// several turning points between two knots) ending with a 2 s gap;
+    /// a short pulse followed by a long gap.
+    #[test]
+    fn damage_of_a_piecewise_linear_pulse_does_not_depend_on_sampling() {
+        let resampled = |knots_t: &[f64], knots_a: &[f64]| {
+            let (mut t, mut a) = (Vec::new(), Vec::new());
+            for k in 0..knots_t.len() - 1 {
+                let h = knots_t[k + 1] - knots_t[k];
+                let m = (h / 5e-5).ceil() as usize;
+                for j in 0..m {
+                    let f = j as f64 / m as f64;
+                    t.push(knots_t[k] + f * h);
+                    a.push(knots_a[k] + f * (knots_a[k + 1] - knots_a[k]));
+                }
+            }
+            t.push(*knots_t.last().unwrap());
+            a.push(*knots_a.last().unwrap());
+            (t, a)
+        };
+        let smooth_t: Vec<f64> = (0..=60).map(|i| i as f64 * 5e-3).collect();
+        let smooth_a: Vec<f64> = smooth_t
+            .iter()
+            .map(|&x| {
+                4000.0 * (-((x - 0.02) / 0.008f64).powi(2)).exp()
+                    - 1500.0 * (-((x - 0.05) / 0.01f64).powi(2)).exp()
+            })
+            .collect();
+        // A triangular 8 ms pulse, then nothing for 0.19 s: the motion's
+        // largest swings are inside that gap.
+        let gap = (vec![0.0, 0.004, 0.008, 0.2], vec![0.0, 4000.0, 0.0, 0.0]);
+        let mut records = vec![(smooth_t, smooth_a), gap];
+        let mut rng = crate::testkit::Xorshift::new(11);
+        for _ in 0..4 {
+            let (mut t, mut a) = (vec![0.0], vec![0.0]);
+            while *t.last().unwrap() < 0.4 {
+                let last = *t.last().unwrap();
+                t.push(last + 1e-3 + 0.079 * rng.uniform());
+                a.push(4000.0 * (2.0 * rng.uniform() - 1.0));
+            }
+            let last = *t.last().unwrap();
+            t.push(last + 2.0);
+            a.push(0.0);
+            records.push((t, a));
+        }
+        for (knots_t, knots_a) in &records {
+            let coarse = damage(knots_t, knots_a).unwrap();
+            let (t, a) = resampled(knots_t, knots_a);
+            let fine = damage(&t, &a).unwrap();
+            assert!(coarse > 0.05, "{coarse}");
+            assert!((coarse - fine).abs() <= 1e-9 * fine, "{coarse} vs {fine}");
+        }
+        let (t, mut a) = resampled(&records[0].0, &records[0].1);
+        // A sample that is not finite: no DAMAGE (not the one before it).
+        a[100] = f64::NAN;
+        assert_eq!(damage(&t, &a), None);
+        // Times not increasing: none either.
+        assert_eq!(damage(&[0.0, 1e-3, 1e-3], &[1.0, 2.0, 3.0]), None);
+    }
+
+    /// The pair count HIC is held to, against counting every pair; and for
+    /// a simulation's times before they exist.
+    #[test]
+    fn hic_pairs_count_every_pair_within_the_window() {
+        let mut rng = crate::testkit::Xorshift::new(3);
+        let mut t = vec![0.0];
+        for _ in 1..500 {
+            let last = *t.last().unwrap();
+            t.push(last + 2e-4 * (0.1 + 2.0 * rng.uniform()));
+        }
+        for w in [0.015, 0.036] {
+            let mut want = 0u64;
+            for i in 0..t.len() {
+                want += (i + 1..t.len())
+                    .filter(|&j| t[j] - t[i] <= w * (1.0 + 1e-12))
+                    .count() as u64;
+            }
+            assert_eq!(hic_pairs(&t, w), want);
+        }
+        let rate = 1e4;
+        let grid: Vec<f64> = (0..3001).map(|i| i as f64 / rate).collect();
+        assert_eq!(
+            hic_pairs_of(3001, |i| i as f64 / rate, 0.036),
+            hic_pairs(&grid, 0.036)
+        );
+        // 360 later samples within 36 ms of each but the last 360.
+        assert_eq!(hic_pairs(&grid, 0.036), 360 * 3001 - 360 * 361 / 2);
+        assert_eq!(hic(&[0.0, 1e-3], &[f64::INFINITY, 1.0], 0.015), None);
+        assert_eq!(peak(&[0.0, 1e-3], &[1.0, f64::NAN]), None);
     }
 
     #[test]

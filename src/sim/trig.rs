@@ -193,6 +193,46 @@ pub fn sin_cos_any(x: f64) -> (f64, f64) {
     }
 }
 
+/// `ln 2` split for a Cody–Waite reduction: a 32-bit head (so `n · LN2_HI`
+/// is exact for `|n| < 2²¹`) and the rest.
+const LN2_HI: f64 = 0.693_147_180_369_123_8; // 0x1.62e42feep-1
+const LN2_LO: f64 = 1.908_214_929_270_587_7e-10; // ln 2 − LN2_HI
+
+/// `eˣ` with the same bits on every processor (libm picks an FMA variant
+/// of `exp` at load time on some): `n = round(x / ln 2)`, `r = x − n ln 2`
+/// by Cody–Waite (`|r| ≤ ln 2 / 2`), the Taylor polynomial to `r¹⁴`
+/// (truncation below 2e-19 relative) by Horner's rule, times `2ⁿ` from
+/// the exponent bits. No fused multiply-add is formed. Within two ulps
+/// of libm (tested); 0 below −745.2, ∞ above 709.79, NaN for NaN.
+pub fn exp(x: f64) -> f64 {
+    if x.is_nan() {
+        return x;
+    }
+    if x > 709.79 {
+        return f64::INFINITY;
+    }
+    if x < -745.2 {
+        return 0.0;
+    }
+    let n = (x * std::f64::consts::LOG2_E).round();
+    let r = (x - n * LN2_HI) - n * LN2_LO;
+    let mut p = inv_fact(14);
+    for k in (0..14).rev() {
+        p = p * r + inv_fact(k);
+    }
+    let n = n as i64;
+    let scale = |e: i64| f64::from_bits(((e + 1023) as u64) << 52);
+    if n < -1020 {
+        // 2ⁿ is subnormal: scale in two steps (the result is then below
+        // 2.2e-308, where this rounding hardly matters).
+        p * scale(n + 600) * scale(-600)
+    } else if n > 1023 {
+        p * scale(n - 1) * 2.0
+    } else {
+        p * scale(n)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -235,6 +275,30 @@ mod tests {
         eprintln!("worst {worst} ulps");
         assert!(worst <= 2.0, "{worst} ulps");
         assert_eq!(sin_cos(0.0), (0.0, 1.0));
+    }
+
+    #[test]
+    fn exp_agrees_with_libm_to_two_ulps() {
+        let mut worst: f64 = 0.0;
+        let mut x = -745.0;
+        while x < 709.7 {
+            let (got, want) = (exp(x), x.exp());
+            // Relative, in ulps of the value (subnormals: absolute).
+            let e = (got - want).abs() / (want.abs().max(f64::MIN_POSITIVE) * f64::EPSILON);
+            worst = worst.max(e);
+            x += 0.0137;
+        }
+        for i in -100_000..=0 {
+            let x = i as f64 * 1e-5;
+            let e = (exp(x) - x.exp()).abs() / (x.exp() * f64::EPSILON);
+            worst = worst.max(e);
+        }
+        eprintln!("exp: worst {worst} ulps");
+        assert!(worst <= 2.0, "{worst} ulps");
+        assert_eq!(exp(0.0), 1.0);
+        assert_eq!(exp(-800.0), 0.0);
+        assert_eq!(exp(800.0), f64::INFINITY);
+        assert!(exp(f64::NAN).is_nan());
     }
 
     /// The shortcut within ±π/4 changes no value; beyond the limit (and
