@@ -156,8 +156,9 @@ pub struct Limits {
         default_value_t = 20_000_000
     )]
     pub max_job_grid_cells: usize,
-    /// Most output samples of a simulation (`duration × sample_rate + 1`)
-    /// and most input samples of a metrics request.
+    /// Most output samples of a simulation (`duration × sample_rate + 1`),
+    /// most input samples of a metrics request, and of a fit trial (there
+    /// at most 1 000 000, a trace force's limit).
     #[arg(long, env = "HEADNECK_MAX_SAMPLES", default_value_t = 1_000_000)]
     pub max_samples: usize,
     /// Most integrator steps of one simulation.

@@ -327,7 +327,13 @@ async fn multipart_trials_as_csv() {
         (
             body.replacen("\n0.01,", "\n0.008,", 1),
             "/trials/0/t/5".to_string(),
-            "CSV row 7: times must be strictly increasing",
+            "CSV line 7: times must be strictly increasing",
+        ),
+        // Blank lines are skipped but counted, as an editor counts them.
+        (
+            body.replacen("\n0.01,", "\n\n\n0.008,", 1),
+            "/trials/0/t/5".to_string(),
+            "CSV line 9: times must be strictly increasing",
         ),
         (
             body.replace(&csv, &in_ms),
@@ -347,7 +353,7 @@ async fn multipart_trials_as_csv() {
         (
             body.replace(&csv, &csv.replacen("\n", "\n0,0,0,0\n", 1)),
             "/trials/0/t/1".to_string(),
-            "CSV row 3: times must be strictly increasing",
+            "CSV line 3: times must be strictly increasing",
         ),
     ] {
         let r = send(&app, upload(bad)).await;
@@ -378,7 +384,7 @@ async fn multipart_trials_as_csv() {
     many.push_str(&format!("--{boundary}--\r\n"));
     let r = send(&app, upload(many)).await;
     r.assert_problem_says("/trials", "21 trials; at most 20");
-    r.assert_problem_says("/trials/1/t/5", "CSV row 7");
+    r.assert_problem_says("/trials/1/t/5", "CSV line 7");
     assert_eq!(
         r.json()["errors"].as_array().unwrap().len(),
         2,

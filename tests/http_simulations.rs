@@ -152,6 +152,99 @@ async fn hic_is_absent_when_the_samples_are_sparser_than_its_window() {
     assert!(f(&v["hic15"]) > 0.0 && f(&v["hic36"]) > 0.0, "{v}");
 }
 
+/// HIC judges every pair of samples within 36 ms: a request whose
+/// samples hold more than `MAX_HIC_PAIRS` such pairs is refused before
+/// any work, naming the field that makes them (a spike train of that many
+/// would hold a core for minutes; measured in `MAX_HIC_PAIRS`'s docs).
+#[tokio::test]
+async fn hic_pairs_are_bounded() {
+    use headneck::sim::metrics::{MAX_HIC_PAIRS, hic_pairs_of};
+    let app = app();
+    // 100 MHz over 1.5 ms: 150 001 samples, all within 36 ms of each other.
+    let mut req = lab();
+    req["sample_rate"] = json!(1e8);
+    req["duration"] = json!(0.0015);
+    assert!(hic_pairs_of(150_001, |i| i as f64 / 1e8, 0.036) > MAX_HIC_PAIRS);
+    post(&app, "/v1/simulations", &req)
+        .await
+        .assert_problem_says(
+            "/sample_rate",
+            "HIC judges every pair of samples within 36 ms",
+        );
+    // Without metrics (CSV), the same samples are answered.
+    let r = post(&app, "/v1/simulations?format=csv", &req).await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    assert_eq!(r.text().lines().count(), 150_002);
+    // Measured kinematics: 130 000 samples 0.1 µs apart (8.45e9 pairs)
+    // with a linear acceleration are refused on `/t`; with an angular
+    // velocity only (no HIC) they are answered.
+    let n = 130_000;
+    let mut lin = String::from("t,linear_acceleration\n");
+    let mut omega = String::from("t,angular_velocity\n");
+    for i in 0..n {
+        let t = i as f64 * 1e-7;
+        lin.push_str(&format!("{t},100\n"));
+        omega.push_str(&format!("{t},1\n"));
+    }
+    send(&app, metrics_csv(lin))
+        .await
+        .assert_problem_says("/t", "these 130000 times give 8449935000 pairs");
+    let r = send(&app, metrics_csv(omega)).await;
+    assert_eq!(r.status, 200, "{}", r.text());
+}
+
+/// The JSON metrics are the library's own metrics of the same trace, bit
+/// for bit (the plumbing loses or converts nothing); and HIC over HTTP
+/// reads `[ax, ay]` pairs in m/s² as the resultant in g: a rectangular
+/// pulse of 80 g split over both axes gives its closed form.
+#[tokio::test]
+async fn metrics_over_http_are_the_librarys() {
+    let app = app();
+    let v = post(&app, "/v1/simulations", &lab()).await.json();
+    let mut spec = testkit::lab_impact(2000.0);
+    spec.setup.tolerances.max_steps = 1_000_000;
+    let m = simulate(&spec, &|| false).unwrap().metrics();
+    let got = &v["metrics"];
+    assert_eq!(f(&got["hic15"]), m.hic15.unwrap().value);
+    assert_eq!(f(&got["hic15_window"][0]), m.hic15.unwrap().t1);
+    assert_eq!(f(&got["hic36"]), m.hic36.unwrap().value);
+    assert_eq!(f(&got["bric"]), m.bric.unwrap());
+    assert_eq!(f(&got["damage"]), m.damage.unwrap());
+    assert_eq!(
+        f(&got["concussion_probability"]),
+        m.concussion_probability.unwrap()
+    );
+    assert_eq!(
+        f(&got["peak_linear_acceleration"]["value"]),
+        m.peak_linear_acceleration.unwrap().value
+    );
+    // 80 g at 0.05 … 0.0599 s, 0.1 ms apart, as [0.6, 0.8]·80·g0 m/s².
+    let g80 = 80.0 * headneck::sim::metrics::G0;
+    let t: Vec<f64> = (0..2000).map(|i| i as f64 * 1e-4).collect();
+    let pairs: Vec<[f64; 2]> = t
+        .iter()
+        .map(|&x| {
+            if (0.05..0.06).contains(&x) {
+                [0.6 * g80, 0.8 * g80]
+            } else {
+                [0.0, 0.0]
+            }
+        })
+        .collect();
+    let r = post(
+        &app,
+        "/v1/kinematics/metrics",
+        &json!({"t": t, "linear_acceleration": pairs}),
+    )
+    .await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    // The sampled plateau's HIC (see the library's rectangular-pulse test).
+    let want = 0.0099 * 80f64.powf(2.5);
+    let hic15 = f(&r.json()["hic15"]);
+    assert!((hic15 - want).abs() <= 1e-9 * want, "{hic15} vs {want}");
+    assert!((f(&r.json()["peak_linear_acceleration_g"]) - 80.0).abs() < 1e-12);
+}
+
 #[tokio::test]
 async fn impulse_trace_fixed_torso_and_switches() {
     let app = app();
@@ -453,9 +546,20 @@ async fn kinematics_metrics_json_and_csv() {
         .await
         .assert_problem_says("/t/1", "decimal comma; write a decimal point (`0.0001`)");
     // A bad cell names its column and row.
-    let bad = csv.replacen("\n0.0001,", "\n0.0001x,", 1);
-    let req = metrics_csv(bad);
-    send(&app, req).await.assert_problem(422, Some("/t/1"));
+    send(
+        &app,
+        metrics_csv(csv.replacen("\n0.0001,", "\n0.0001x,", 1)),
+    )
+    .await
+    .assert_problem_says("/t/1", "CSV line 3: `0.0001x` is not a finite number");
+    // A time out of order: the message gives its line in the file, blank
+    // lines counted (two here, after the header).
+    let late = csv
+        .replacen('\n', "\n\n\n", 1)
+        .replacen("\n0.0002,", "\n0.00005,", 1);
+    send(&app, metrics_csv(late))
+        .await
+        .assert_problem_says("/t/2", "CSV line 6: times must be strictly increasing");
     for (body, field) in [
         (
             json!({"t": [0.0, 0.001, 0.001], "angular_velocity": [1, 2, 3]}),

@@ -22,7 +22,7 @@ pub struct FitOptions {
     pub generations: usize,
     /// Most Levenberg–Marquardt iterations (default 40).
     pub local_iterations: usize,
-    /// Further starts of the local stage (default 8, as
+    /// Further starts of the local stage (default 8, what
     /// [`FitOptions::default_local_starts`] gives for the default budget):
     /// the best candidates of the global stage's initial population, each
     /// refined as the global stage's best is; the lowest cost found wins.
@@ -52,12 +52,13 @@ impl FitOptions {
 
 impl Default for FitOptions {
     fn default() -> Self {
+        let (population, generations) = (32, 30);
         FitOptions {
             seed: 1,
-            population: 32,
-            generations: 30,
+            population,
+            generations,
             local_iterations: 40,
-            local_starts: 8,
+            local_starts: FitOptions::default_local_starts(population, generations),
         }
     }
 }
@@ -1093,11 +1094,8 @@ mod tests {
     /// few or none; a large one no more than 8.
     #[test]
     fn further_starts_scale_with_the_global_budget() {
-        let d = FitOptions::default();
-        assert_eq!(
-            FitOptions::default_local_starts(d.population, d.generations),
-            d.local_starts
-        );
+        // The default budget's 8, as the docs say.
+        assert_eq!(FitOptions::default().local_starts, 8);
         assert_eq!(FitOptions::default_local_starts(16, 12), 1);
         assert_eq!(FitOptions::default_local_starts(8, 3), 0);
         assert_eq!(FitOptions::default_local_starts(256, 1000), 8);

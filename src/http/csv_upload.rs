@@ -5,11 +5,17 @@
 //! a semicolon (lab software and spreadsheets in many locales write tabs
 //! or semicolons; no column name holds one of them). Cells are trimmed; a
 //! UTF-8 byte-order mark is skipped. A cell written with a decimal comma
-//! (`0,001`) is refused with a hint rather than misread.
+//! (`0,001`) is refused with a hint rather than misread. Blank lines are
+//! skipped; an error names the file's line (as an editor counts them, the
+//! header's included), not the sample's index.
 
-/// A reader over `bytes` with the header row's separator.
+/// A reader over `bytes` with the header row's separator (the header
+/// being the first line that is not blank, as the reader takes it).
 pub fn reader(bytes: &[u8]) -> csv::Reader<&[u8]> {
-    let header = bytes.split(|b| *b == b'\n').next().unwrap_or_default();
+    let header = bytes
+        .split(|b| *b == b'\n')
+        .find(|l| l.iter().any(|b| !b.is_ascii_whitespace()))
+        .unwrap_or_default();
     let delimiter = [b',', b'\t', b';']
         .into_iter()
         .find(|d| header.contains(d))
@@ -20,19 +26,63 @@ pub fn reader(bytes: &[u8]) -> csv::Reader<&[u8]> {
         .from_reader(bytes)
 }
 
-/// A cell as a finite number, or why not (`row` as the user counts it:
-/// the header is row 1).
-pub fn number(cell: &str, row: usize) -> Result<f64, String> {
+/// The file lines records start on (1 is the first line, blank lines
+/// counted), as a user finds them in an editor; records asked in order.
+///
+/// Not `csv::Position::line`: after blank lines it gives the first blank
+/// line's number (rust-csv issue #208, open), and its byte offset points
+/// there too, so the blank lines from that offset are skipped here.
+pub struct Lines<'a> {
+    bytes: &'a [u8],
+    /// Bytes counted so far, and the line they end on.
+    at: usize,
+    line: u64,
+}
+
+impl<'a> Lines<'a> {
+    /// Lines of the table `bytes` (what [`reader`] reads).
+    pub fn new(bytes: &'a [u8]) -> Self {
+        Lines {
+            bytes,
+            at: 0,
+            line: 1,
+        }
+    }
+
+    /// The line `rec` starts on (0 if the reader gave no position).
+    pub fn of(&mut self, rec: &csv::StringRecord) -> u64 {
+        let Some(p) = rec.position() else {
+            return 0;
+        };
+        let mut start =
+            usize::try_from(p.byte()).map_or(self.bytes.len(), |b| b.min(self.bytes.len()));
+        while start < self.bytes.len() && matches!(self.bytes[start], b'\n' | b'\r') {
+            start += 1;
+        }
+        if start > self.at {
+            let newlines = self.bytes[self.at..start]
+                .iter()
+                .filter(|b| **b == b'\n')
+                .count();
+            self.line += newlines as u64;
+            self.at = start;
+        }
+        self.line
+    }
+}
+
+/// A cell as a finite number, or why not (`line` as [`Lines`] gives it).
+pub fn number(cell: &str, line: u64) -> Result<f64, String> {
     if let Some(v) = cell.parse::<f64>().ok().filter(|v| v.is_finite()) {
         return Ok(v);
     }
     let point = cell.replacen(',', ".", 1);
     if cell.contains(',') && point.parse::<f64>().is_ok_and(f64::is_finite) {
         return Err(format!(
-            "CSV row {row}: `{cell}` has a decimal comma; write a decimal point (`{point}`)"
+            "CSV line {line}: `{cell}` has a decimal comma; write a decimal point (`{point}`)"
         ));
     }
-    Err(format!("CSV row {row}: `{cell}` is not a finite number"))
+    Err(format!("CSV line {line}: `{cell}` is not a finite number"))
 }
 
 #[cfg(test)]
@@ -60,6 +110,19 @@ mod tests {
             assert_eq!(table(body), want, "{}", String::from_utf8_lossy(body));
         }
         assert_eq!(table(b"t\n0\n1\n"), vec![vec!["t"], vec!["0"], vec!["1"]]);
+        // A blank first line: the header (and its separator) is the next.
+        assert_eq!(table(b"\r\nt\tw\n0\t1.5\n0.001\t2\n"), want);
+    }
+
+    #[test]
+    fn records_know_their_file_line() {
+        let table = b"\nt,w\n0,1\n\n\n0.001,2\r\n\r\n3,4\n5,6\n";
+        let mut lines = Lines::new(table);
+        let at: Vec<u64> = reader(table)
+            .records()
+            .map(|rec| lines.of(&rec.unwrap()))
+            .collect();
+        assert_eq!(at, vec![3, 6, 8, 9]);
     }
 
     #[test]
@@ -67,7 +130,7 @@ mod tests {
         assert_eq!(number("-1.5e-3", 2), Ok(-1.5e-3));
         let e = number("0,001", 3).unwrap_err();
         assert!(
-            e.contains("row 3") && e.contains("decimal comma") && e.contains("`0.001`"),
+            e.contains("CSV line 3:") && e.contains("decimal comma") && e.contains("`0.001`"),
             "{e}"
         );
         for bad in ["", "abc", "NaN", "inf", "1e999", "1,2,3"] {

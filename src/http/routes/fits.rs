@@ -26,7 +26,7 @@ use crate::{
         },
     },
     jobs::Job,
-    sim::{Preload, Tolerances},
+    sim::{Preload, Tolerances, force::MAX_TRACE_SAMPLES},
 };
 
 /// Routes of this module.
@@ -138,6 +138,14 @@ pub fn prepare(req: &FitRequest, max_samples: usize) -> ApiResult<(FitProblem, F
             format!("{} trials; at most {MAX_TRIALS}", req.trials.len()),
         );
     }
+    // A trace force holds at most `MAX_TRACE_SAMPLES`, and a CSV trial's
+    // force has the measurement's times: the measurement is held to the
+    // smaller limit, so it is the one a too-long CSV trial is told of.
+    let (max_samples, limit) = if max_samples > MAX_TRACE_SAMPLES {
+        (MAX_TRACE_SAMPLES, "a trace force's")
+    } else {
+        (max_samples, "--max-samples")
+    };
     let mut trials = Vec::new();
     for (i, tr) in req.trials.iter().enumerate().take(MAX_TRIALS) {
         let base = format!("/trials/{i}");
@@ -158,7 +166,7 @@ pub fn prepare(req: &FitRequest, max_samples: usize) -> ApiResult<(FitProblem, F
         } else if n > max_samples {
             issues.push(
                 format!("{base}/measured/t"),
-                format!("{n} samples exceed the limit of {max_samples} (--max-samples)"),
+                format!("{n} samples exceed the limit of {max_samples} ({limit})"),
             );
             ok = false;
         } else if let Some(k) = m.t.iter().position(|x| !x.is_finite() || *x < 0.0) {
@@ -537,10 +545,12 @@ pub fn run_job(
     }
 }
 
-/// Parse one trial CSV (`t,force_x,force_y,angular_velocity`).
-fn trial_csv(i: usize, bytes: &[u8]) -> ApiResult<FitTrialSpec> {
+/// Parse one trial CSV (`t,force_x,force_y,angular_velocity`), with the
+/// file line of each sample (for [`csv_fields`]).
+fn trial_csv(i: usize, bytes: &[u8]) -> ApiResult<(FitTrialSpec, Vec<u64>)> {
     let base = format!("/trials/{i}");
     let mut rdr = crate::http::csv_upload::reader(bytes);
+    let mut at = crate::http::csv_upload::Lines::new(bytes);
     let headers = rdr
         .headers()
         .map_err(|e| ApiError::malformed(format!("trial {i} CSV header: {e}")))?
@@ -559,17 +569,19 @@ fn trial_csv(i: usize, bytes: &[u8]) -> ApiResult<FitTrialSpec> {
         })?;
     }
     let mut cols: [Vec<f64>; 4] = Default::default();
+    let mut lines = Vec::new();
     for (row, rec) in rdr.records().enumerate() {
-        let rec =
-            rec.map_err(|e| ApiError::malformed(format!("trial {i} CSV row {}: {e}", row + 2)))?;
+        let rec = rec.map_err(|e| ApiError::malformed(format!("trial {i}: {e}")))?;
+        let line = at.of(&rec);
         for k in 0..4 {
-            let v = crate::http::csv_upload::number(rec.get(idx[k]).unwrap_or(""), row + 2)
+            let v = crate::http::csv_upload::number(rec.get(idx[k]).unwrap_or(""), line)
                 .map_err(|m| ApiError::invalid_field(format!("{base}/{}/{row}", need[k]), m))?;
             cols[k].push(v);
         }
+        lines.push(line);
     }
     let [t, fx, fy, w] = cols;
-    Ok(FitTrialSpec {
+    let trial = FitTrialSpec {
         force: ForceSpec {
             kind: super::simulations::ForceType::Trace,
             peak: None,
@@ -585,19 +597,23 @@ fn trial_csv(i: usize, bytes: &[u8]) -> ApiResult<FitTrialSpec> {
             t,
             angular_velocity: w,
         },
-    })
+    };
+    Ok((trial, lines))
 }
 
 /// A fit request's field errors as a multipart upload names them: a
-/// trial's CSV column (`/trials/0/t/5`, its CSV row in the message, the
-/// header being row 1) rather than the JSON object it became
+/// trial's CSV column (`/trials/0/t/5`, the file line of that sample in
+/// the message, `lines[0][5]`) rather than the JSON object it became
 /// (`/trials/0/measured/t/5`, the trace force's `/trials/0/force/t`,
 /// `/trials/0/force` for both force columns). The trace force's times are
 /// the measurement's, so the force's error on them is dropped where the
 /// measurement's times have one (the same fault: too few or too many
 /// samples, out of order, negative). Other fields (`/trials`, those of the
 /// `settings` part) are unchanged.
-fn csv_fields(errors: Vec<crate::http::error::FieldError>) -> Vec<crate::http::error::FieldError> {
+fn csv_fields(
+    errors: Vec<crate::http::error::FieldError>,
+    lines: &[Vec<u64>],
+) -> Vec<crate::http::error::FieldError> {
     use crate::http::error::FieldError;
     /// Where a renamed error came from.
     #[derive(PartialEq)]
@@ -608,6 +624,8 @@ fn csv_fields(errors: Vec<crate::http::error::FieldError>) -> Vec<crate::http::e
         ForceTimes,
         /// A column (the measurement's, or a force component).
         Column,
+        /// The force as a whole (both force columns), zero at every sample.
+        ZeroLoad,
     }
     let renamed: Vec<(FieldError, Origin, String)> = errors
         .into_iter()
@@ -631,16 +649,24 @@ fn csv_fields(errors: Vec<crate::http::error::FieldError>) -> Vec<crate::http::e
                 (Some("force"), None) => {
                     let field = format!("/trials/{i}/force_x");
                     let message = format!("force_x and force_y: {}", e.message);
-                    return (FieldError { field, message }, Origin::Column, String::new());
+                    return (
+                        FieldError { field, message },
+                        Origin::ZeroLoad,
+                        String::new(),
+                    );
                 }
                 _ => return (e, Origin::Other, String::new()),
             };
             let key = format!("/trials/{i}/{column}");
+            let line = |k: usize| {
+                let at = i.parse::<usize>().ok().and_then(|i| lines.get(i)?.get(k));
+                at.map_or_else(|| format!("sample {k}"), |l| format!("CSV line {l}"))
+            };
             match parts.next().map(str::parse::<usize>) {
                 Some(Ok(k)) => (
                     FieldError {
                         field: format!("{key}/{k}"),
-                        message: format!("CSV row {}: {}", k + 2, e.message),
+                        message: format!("{}: {}", line(k), e.message),
                     },
                     from,
                     key,
@@ -671,7 +697,12 @@ fn csv_fields(errors: Vec<crate::http::error::FieldError>) -> Vec<crate::http::e
     out
 }
 
-async fn read_request(state: &AppState, req: Request) -> ApiResult<(FitRequest, bool)> {
+/// The request, and for a multipart upload each trial CSV's file lines
+/// (for [`csv_fields`]).
+async fn read_request(
+    state: &AppState,
+    req: Request,
+) -> ApiResult<(FitRequest, Option<Vec<Vec<u64>>>)> {
     let ct = req.headers().get(header::CONTENT_TYPE).cloned();
     let is_multipart = ct
         .as_ref()
@@ -683,6 +714,7 @@ async fn read_request(state: &AppState, req: Request) -> ApiResult<(FitRequest, 
             .await
             .map_err(|e| ApiError::malformed(e.body_text()))?;
         let mut trials = Vec::new();
+        let mut lines = Vec::new();
         let mut settings: Option<axum::body::Bytes> = None;
         while let Some(field) = mp
             .next_field()
@@ -698,7 +730,11 @@ async fn read_request(state: &AppState, req: Request) -> ApiResult<(FitRequest, 
                 _ => ApiError::malformed(format!("multipart: {}", e.body_text())),
             })?;
             match name.as_str() {
-                "trial" => trials.push(trial_csv(trials.len(), &data)?),
+                "trial" => {
+                    let (trial, at) = trial_csv(trials.len(), &data)?;
+                    trials.push(trial);
+                    lines.push(at);
+                }
                 "settings" if settings.is_some() => {
                     return Err(ApiError::invalid_field(
                         "/settings",
@@ -716,12 +752,12 @@ async fn read_request(state: &AppState, req: Request) -> ApiResult<(FitRequest, 
         }
         Ok((
             with_trials(settings.as_deref().unwrap_or(b"{}"), &trials)?,
-            true,
+            Some(lines),
         ))
     } else if is_json(ct.as_ref()) {
         Ok((
             parse_json(&crate::http::extract::body_bytes(req, state).await?)?,
-            false,
+            None,
         ))
     } else {
         Err(ApiError::unsupported_media_type(
@@ -765,7 +801,7 @@ fn with_trials(settings: &[u8], trials: &[FitTrialSpec]) -> ApiResult<FitRequest
 /// Submit a fit; answers 202 with the job and its `Location`.
 #[utoipa::path(post, path = "/v1/fits", tag = "jobs",
     request_body(
-        description = "JSON, or `multipart/form-data` with one part named `trial` per CSV file (columns `t,force_x,force_y,angular_velocity`, separated by commas, tabs or semicolons as the header row is, numbers with a decimal point; the force columns become a trace force) and an optional part `settings` holding the JSON fields other than `trials`. Errors in a CSV part name its column (`/trials/0/angular_velocity`; `force_x` for both force columns) and the cell where one is at fault (`/trials/0/t/5`, the message giving the CSV row, the header being row 1, blank lines not counted).",
+        description = "JSON, or `multipart/form-data` with one part named `trial` per CSV file (columns `t,force_x,force_y,angular_velocity`, separated by commas, tabs or semicolons as the header row is, numbers with a decimal point; the force columns become a trace force) and an optional part `settings` holding the JSON fields other than `trials`. Errors in a CSV part name its column (`/trials/0/angular_velocity`; `force_x` for both force columns) and the cell where one is at fault (`/trials/0/t/5`, the message giving the file's line, blank lines and the header counted).",
         content((FitRequest = "application/json"), (String = "multipart/form-data"))
     ),
     params(JsonOnlyQuery),
@@ -784,17 +820,14 @@ pub async fn submit(
     _: JsonOnly,
     req: Request,
 ) -> ApiResult<Response> {
-    let (fit_req, from_csv) = read_request(&state, req).await?;
+    let (fit_req, csv_lines) = read_request(&state, req).await?;
     let max = state.limits.max_samples;
     let pool: Arc<crate::jobs::Pool> = state.pool.clone();
     state
         .blocking(move || {
-            prepare(&fit_req, max).map_err(|e| {
-                if from_csv {
-                    e.rename_fields(csv_fields)
-                } else {
-                    e
-                }
+            prepare(&fit_req, max).map_err(|e| match &csv_lines {
+                Some(lines) => e.rename_fields(|errors| csv_fields(errors, lines)),
+                None => e,
             })?;
             let text = serde_json::to_string(&fit_req).map_err(ApiError::internal)?;
             super::jobs::accepted(&pool, "fit", &text)
@@ -854,7 +887,7 @@ mod tests {
                     ("/trials", "21 trials; at most 20"),
                     (
                         "/trials/1/t/5",
-                        "CSV row 7: times must be strictly increasing",
+                        "CSV line 9: times must be strictly increasing",
                     ),
                     ("/trials/10/t", "must start at or after 0 s"),
                 ],
@@ -887,8 +920,19 @@ mod tests {
                 ],
             ),
         ];
+        // Trial 1 has two blank lines before its sixth sample.
+        let lines = [vec![], vec![2, 3, 4, 5, 6, 9]];
         for (given, named) in cases {
-            assert_eq!(csv_fields(errors(given)), errors(named), "{given:?}");
+            assert_eq!(
+                csv_fields(errors(given), &lines),
+                errors(named),
+                "{given:?}"
+            );
         }
+        // A cell of a trial whose lines are unknown is named by its index.
+        assert_eq!(
+            csv_fields(errors(&[("/trials/4/measured/t/3", "bad")]), &lines),
+            errors(&[("/trials/4/t/3", "sample 3: bad")])
+        );
     }
 }

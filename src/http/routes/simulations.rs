@@ -22,8 +22,11 @@ use crate::{
     render::{self, Panel, Series, TimePlot},
     sim::{
         ForceError, ForceProfile, ImpactSpec, ImpactTrace, Metrics, Preload, Setup, SimError,
-        Tolerances, impact::sample_count, integrate::IntegrateError, kinematic_metrics,
-        metrics::G0,
+        Tolerances,
+        impact::sample_count,
+        integrate::IntegrateError,
+        kinematic_metrics,
+        metrics::{G0, MAX_HIC_PAIRS, hic_pairs, hic_pairs_of},
     },
 };
 
@@ -225,7 +228,11 @@ pub struct SimulationRequest {
     /// and metrics are read from these samples, so a coarse rate misses
     /// a short blow's peaks (at 100 Hz, a 10 ms pulse's HIC15 reads about
     /// 1/100 of its value): keep 10 kHz, NHTSA's rate for head
-    /// accelerations, when they matter.
+    /// accelerations, when they matter. With metrics (JSON), HIC judges
+    /// every pair of samples within 36 ms of each other, at most
+    /// 8 000 000 000 pairs (≈ 4 s of one core): beyond, a 422 on
+    /// `/sample_rate` (1 000 000 samples fit at up to 223 kHz; 1 MHz fits
+    /// 0.24 s).
     pub sample_rate: Option<f64>,
     /// Hold the initial posture against gravity with a constant preload
     /// `−G(q₀)` (default true; false lets gravity act from t = 0).
@@ -461,7 +468,13 @@ pub(crate) fn check_load_acts(force: &ForceProfile, base: &str, end: f64, issues
     }
 }
 
-fn prepare(req: &SimulationRequest, limits: &crate::config::Limits) -> ApiResult<Prepared> {
+/// Validate a simulation request; `metrics`: whether the answer holds the
+/// injury metrics (JSON), whose HIC is held to [`MAX_HIC_PAIRS`].
+fn prepare(
+    req: &SimulationRequest,
+    limits: &crate::config::Limits,
+    metrics: bool,
+) -> ApiResult<Prepared> {
     let mut issues = Issues::default();
     let model = resolve_model(&req.model, &mut issues);
     let joints = req.joints.resolve("/joints", &mut issues);
@@ -493,6 +506,19 @@ fn prepare(req: &SimulationRequest, limits: &crate::config::Limits) -> ApiResult
                     limits.max_samples
                 ),
             );
+        } else if metrics {
+            let pairs = hic_pairs_of(n as usize, |i| i as f64 / rate, 0.036);
+            if pairs > MAX_HIC_PAIRS {
+                issues.push(
+                    "/sample_rate",
+                    format!(
+                        "the metrics' HIC judges every pair of samples within 36 ms of each other: {n} samples at {} Hz \
+                         give {pairs} pairs, over the limit of {MAX_HIC_PAIRS}; lower sample_rate (NHTSA asks 10 kHz), \
+                         shorten the duration, or ask for CSV (no metrics)",
+                        crate::model::shown(rate)
+                    ),
+                );
+            }
         }
     }
     let mut tol = Tolerances {
@@ -632,7 +658,7 @@ pub async fn simulations(
     let limits = state.limits;
     state
         .blocking_cancellable(move |cancel| {
-            let mut p = prepare(&req, &limits)?;
+            let mut p = prepare(&req, &limits, format == Format::Json)?;
             let tr = crate::sim::simulate(&p.spec, &|| cancel.is_cancelled())
                 .map_err(|e| sim_error(e, &limits))?;
             metrics::counter!("headneck_integrator_steps_total").increment(tr.stats.steps as u64);
@@ -737,7 +763,10 @@ pub struct KinematicsRequest {
     /// acceleration, on average at most 15 ms apart (HIC15's window; head
     /// impacts are sampled at 10 kHz): coarser times, or times in
     /// milliseconds, are refused, as HIC and DAMAGE would read near 0 or
-    /// wrong.
+    /// wrong. With a linear acceleration, HIC judges every pair of samples
+    /// within 36 ms of each other, at most 8 000 000 000 pairs (≈ 4 s of
+    /// one core): 1 000 000 samples fit at up to 223 kHz; more pairs get a
+    /// 422 on `/t`.
     pub t: Vec<f64>,
     /// Head angular velocity, rad/s (for BrIC and its peak).
     pub angular_velocity: Option<Vec<f64>>,
@@ -851,6 +880,19 @@ fn metrics_of(req: &KinematicsRequest, max_samples: usize) -> ApiResult<MetricsO
     if issues.is_empty() && (req.angular_acceleration.is_some() || lin.is_some()) {
         check_impact_sampling(&req.t, &mut issues);
     }
+    if issues.is_empty() && lin.is_some() {
+        let pairs = hic_pairs(&req.t, 0.036);
+        if pairs > MAX_HIC_PAIRS {
+            issues.push(
+                "/t",
+                format!(
+                    "HIC judges every pair of samples within 36 ms of each other: these {n} times give {pairs} pairs, \
+                     over the limit of {MAX_HIC_PAIRS}; resample more coarsely (NHTSA asks 10 kHz) or send a shorter \
+                     record"
+                ),
+            );
+        }
+    }
     if req.angular_velocity.is_none() && req.angular_acceleration.is_none() && lin.is_none() {
         issues.push(
             "/",
@@ -867,9 +909,11 @@ fn metrics_of(req: &KinematicsRequest, max_samples: usize) -> ApiResult<MetricsO
     Ok(MetricsOut::from(&m))
 }
 
-/// Parse the CSV form: a header row naming the columns, one row per sample.
-fn parse_csv(bytes: &[u8]) -> ApiResult<KinematicsRequest> {
+/// Parse the CSV form: a header row naming the columns, one row per
+/// sample; with the file line of each sample.
+fn parse_csv(bytes: &[u8]) -> ApiResult<(KinematicsRequest, Vec<u64>)> {
     let mut rdr = crate::http::csv_upload::reader(bytes);
+    let mut at = crate::http::csv_upload::Lines::new(bytes);
     let headers = rdr
         .headers()
         .map_err(|e| ApiError::malformed(format!("CSV header: {e}")))?
@@ -896,14 +940,17 @@ fn parse_csv(bytes: &[u8]) -> ApiResult<KinematicsRequest> {
     };
     let cols: Vec<(&str, Option<usize>)> = known[1..].iter().map(|n| (*n, idx(n))).collect();
     let mut t = Vec::new();
+    let mut lines = Vec::new();
     let mut data: Vec<Vec<f64>> = vec![Vec::new(); cols.len()];
     for (row, rec) in rdr.records().enumerate() {
-        let rec = rec.map_err(|e| ApiError::malformed(format!("CSV row {}: {e}", row + 2)))?;
+        let rec = rec.map_err(|e| ApiError::malformed(e.to_string()))?;
+        let line = at.of(&rec);
         let cell = |k: usize, name: &str| -> ApiResult<f64> {
-            crate::http::csv_upload::number(rec.get(k).unwrap_or(""), row + 2)
+            crate::http::csv_upload::number(rec.get(k).unwrap_or(""), line)
                 .map_err(|m| ApiError::invalid_field(format!("/{name}/{row}"), m))
         };
         t.push(cell(it, "t")?);
+        lines.push(line);
         for (c, (name, k)) in cols.iter().enumerate() {
             if let Some(k) = k {
                 data[c].push(cell(*k, name)?);
@@ -935,12 +982,34 @@ fn parse_csv(bytes: &[u8]) -> ApiResult<KinematicsRequest> {
             ));
         }
     };
-    Ok(KinematicsRequest {
+    let req = KinematicsRequest {
         t,
         angular_velocity: take("angular_velocity"),
         angular_acceleration: take("angular_acceleration"),
         linear_acceleration: lin,
-    })
+    };
+    Ok((req, lines))
+}
+
+/// Field errors of a CSV body with the file line of a sample they name
+/// (`/t/5` → "CSV line 7: …"), as the cell parser's have it.
+fn with_csv_lines(
+    errors: Vec<crate::http::error::FieldError>,
+    lines: &[u64],
+) -> Vec<crate::http::error::FieldError> {
+    errors
+        .into_iter()
+        .map(|mut e| {
+            let at = e.field.rsplit_once('/').and_then(|(column, k)| {
+                let k = k.parse::<usize>().ok()?;
+                (column.len() > 1 && !column[1..].contains('/')).then(|| lines.get(k))?
+            });
+            if let Some(line) = at {
+                e.message = format!("CSV line {line}: {}", e.message);
+            }
+            e
+        })
+        .collect()
 }
 
 /// Injury metrics of measured kinematics.
@@ -959,7 +1028,7 @@ fn parse_csv(bytes: &[u8]) -> ApiResult<KinematicsRequest> {
         (status = 406, description = "The `Accept` header refuses JSON, the only encoding here", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over the size limit", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 415, description = "Content-Type is neither JSON nor CSV", body = crate::http::error::Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid values; `errors` names each field (for CSV, `/column/row`)", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid values; `errors` names each field (for CSV, `/column/k`, k the sample index from 0, the message giving the line in the file)", body = crate::http::error::Problem, content_type = "application/problem+json"),
     ))]
 pub async fn kinematics_metrics(
     State(state): State<AppState>,
@@ -984,12 +1053,14 @@ pub async fn kinematics_metrics(
     let max = state.limits.max_samples;
     state
         .blocking(move || {
-            let req: KinematicsRequest = if is_csv {
-                parse_csv(&body)?
+            if is_csv {
+                let (req, lines) = parse_csv(&body)?;
+                let m = metrics_of(&req, max)
+                    .map_err(|e| e.rename_fields(|errors| with_csv_lines(errors, &lines)))?;
+                encoding::json(&m)
             } else {
-                parse_json(&body)?
-            };
-            encoding::json(&metrics_of(&req, max)?)
+                encoding::json(&metrics_of(&parse_json(&body)?, max)?)
+            }
         })
         .await
 }
