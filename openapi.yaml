@@ -1899,7 +1899,10 @@ components:
           items:
             type: number
             format: double
-          description: Head angular velocity, rad/s (for BrIC and its peak).
+          description: |-
+            Head angular velocity, rad/s (for BrIC and its peak); each at most
+            1e9 in magnitude, as the two below (beyond any head motion: a unit
+            or file error).
         linear_acceleration:
           type:
           - array
@@ -1907,7 +1910,8 @@ components:
           items: {}
           description: |-
             Head-CoM linear acceleration, m/s²: `[[ax, ay], ...]` components or
-            `[a, ...]` resultant (for HIC, the probability and its peak).
+            `[a, ...]` resultant (for HIC, the probability and its peak); a
+            pair's resultant at most 1e9.
         t:
           type: array
           items:

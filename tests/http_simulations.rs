@@ -245,6 +245,50 @@ async fn metrics_over_http_are_the_librarys() {
     assert!((f(&r.json()["peak_linear_acceleration_g"]) - 80.0).abs() < 1e-12);
 }
 
+/// A measured value beyond any head motion (here 1.5e308, where DAMAGE's
+/// oscillator overflows) is a 422 naming its sample, not a metric left
+/// out; an [ax, ay] pair is judged by its resultant.
+#[tokio::test]
+async fn kinematics_beyond_any_head_motion_are_refused() {
+    let app = app();
+    let t: Vec<f64> = (0..100).map(|i| i as f64 * 1e-4).collect();
+    let mut a = vec![10.0; 100];
+    a[7] = 1.5e308;
+    post(
+        &app,
+        "/v1/kinematics/metrics",
+        &json!({"t": t, "angular_acceleration": a}),
+    )
+    .await
+    .assert_problem_says("/angular_acceleration/7", "beyond any head motion");
+    let mut lin = vec![json!([1.0, 2.0]); 100];
+    lin[3] = json!([8e8, 8e8]);
+    post(
+        &app,
+        "/v1/kinematics/metrics",
+        &json!({"t": t, "linear_acceleration": lin}),
+    )
+    .await
+    .assert_problem_says("/linear_acceleration/3", "at most 1e9");
+    let mut w = vec![1.0; 100];
+    w[99] = -2e9;
+    post(
+        &app,
+        "/v1/kinematics/metrics",
+        &json!({"t": t, "angular_velocity": w}),
+    )
+    .await
+    .assert_problem_says("/angular_velocity/99", "beyond any head motion");
+    a[7] = 1e9;
+    let r = post(
+        &app,
+        "/v1/kinematics/metrics",
+        &json!({"t": t, "angular_acceleration": a}),
+    )
+    .await;
+    assert_eq!(r.status, 200, "{}", r.text());
+}
+
 #[tokio::test]
 async fn impulse_trace_fixed_torso_and_switches() {
     let app = app();

@@ -301,13 +301,15 @@ fn sliding_max(v: &[f64], end: &[usize]) -> Vec<f64> {
 /// stepped exactly (the oscillator is linear: a ramp's particular solution
 /// plus the decaying free motion, [`Oscillator`]), and `max|δ|` is taken
 /// over the whole motion: at the samples and at every turning point
-/// (`δ̇ = 0`) between two, however far apart they are ([`Motion`]). So it
+/// (`δ̇ = 0`) between two, however far apart they are ([`scan`]). So it
 /// is the same however coarsely a piecewise-linear `α` is sampled; the
 /// UVA reference code's Newmark-β (average acceleration) at the samples
 /// converges to it (on its own example trace, sagittal axis, 0.216 574
 /// against 0.216 579 1 here, which SciPy's DOP853 at rtol 1e-12 gives to
-/// 1e-12: `tests/damage.rs`). `None` with fewer than two samples, one not
-/// finite, or times not strictly increasing.
+/// 1e-12: `tests/damage.rs`). Intervals with `ωh ≤ 0.02` are stepped
+/// by their Taylor series ([`Series`]) instead, which stays exact as `h`
+/// shrinks. `None` with fewer than two samples, one not finite, times
+/// not strictly increasing, or a motion that overflows.
 pub fn damage(t: &[f64], alpha: &[f64]) -> Option<f64> {
     let n = t.len().min(alpha.len());
     if n < 2
@@ -319,41 +321,53 @@ pub fn damage(t: &[f64], alpha: &[f64]) -> Option<f64> {
     let osc = Oscillator::new(DAMAGE_K, DAMAGE_C);
     let (mut d, mut v) = (0.0, 0.0);
     let mut max: f64 = 0.0;
-    // The last interval's free motion, reused while the step is the same.
+    // The last interval's free motion, reused while the step is the same
+    // to within the times' own rounding (a grid `i/rate`'s steps differ in
+    // their last bits; recomputed each, it cost 130 µs of 3001 samples).
     let mut free: Option<(f64, [f64; 4])> = None;
     for i in 1..n {
         let h = t[i] - t[i - 1];
-        let phi = match free {
-            Some((last, phi)) if last == h => phi,
-            _ => {
-                let phi = osc.transition(h);
-                free = Some((h, phi));
-                phi
-            }
-        };
-        let ramp = osc.ramp(alpha[i - 1], (alpha[i] - alpha[i - 1]) / h);
-        let (d1, v1) = ramp.step(&phi, h, d, v);
-        // `δ̈` at the ends, from the equation of motion.
-        let a0 = alpha[i - 1] - osc.c * v - osc.k * d;
-        let a1 = alpha[i] - osc.c * v1 - osc.k * d1;
-        if h < osc.half_period && a0 * a1 > 0.0 {
-            // `δ̈`'s zeros are half a period apart, so it has none inside:
-            // `δ̇` is monotone and crosses zero at most once.
-            if v * v1 < 0.0 {
-                let motion = ramp.motion(&osc, d, v);
-                max = max.max(motion.turning_point((0.0, v), (h, v1)).abs());
-            }
+        let (f0, f1) = (alpha[i - 1], alpha[i]);
+        let visit = &mut |x: f64| max = max.max(x.abs());
+        let (d1, v1) = if osc.omega * h <= SERIES_BELOW {
+            let series = Series::new(&osc, h, d, v, f0, f1);
+            let (d1, v1) = series.end();
+            let ends = osc.ends(f0, f1, d, v, d1, v1)?;
+            scan(&series, h, h, osc.half_period, ends, visit);
+            (d1, v1)
         } else {
-            ramp.motion(&osc, d, v)
-                .extremes(h, [d, v, a0], [d1, v1, a1], |x| max = max.max(x.abs()));
-        }
+            let rounding = 4.0 * f64::EPSILON * t[i].abs().max(t[i - 1].abs());
+            let phi = match free {
+                Some((last, phi)) if (last - h).abs() <= rounding => phi,
+                _ => {
+                    let phi = osc.transition(h);
+                    free = Some((h, phi));
+                    phi
+                }
+            };
+            let ramp = osc.ramp(f0, (f1 - f0) / h);
+            let (d1, v1) = ramp.step(&phi, h, d, v);
+            let ends = osc.ends(f0, f1, d, v, d1, v1)?;
+            if !quiet(h, osc.half_period, ends) {
+                let span = h.min(DECAYED / osc.sigma);
+                scan(
+                    &ramp.motion(&osc, d, v),
+                    h,
+                    span,
+                    osc.half_period,
+                    ends,
+                    visit,
+                );
+            }
+            (d1, v1)
+        };
         (d, v) = (d1, v1);
         max = max.max(d.abs());
     }
     Some(DAMAGE_BETA * max)
 }
 
-/// The free motion's decay beyond which [`Motion::extremes`] stops
+/// The free motion's decay beyond which [`scan`] stops
 /// looking for turning points: after `40/σ` (0.58 s for DAMAGE) it is
 /// `e⁻⁴⁰ ≈ 4·10⁻¹⁸` of what it was, and `δ` is its monotone ramp to
 /// within that.
@@ -391,7 +405,6 @@ struct Motion {
     b: f64,
     sigma: f64,
     omega: f64,
-    half_period: f64,
     pq: [(f64, f64); 3],
 }
 
@@ -421,6 +434,17 @@ impl Oscillator {
             -e * self.k * sn / w,
             e * (cs - s / w * sn),
         ]
+    }
+
+    /// `[δ, δ̇, δ̈]` at an interval's two ends, `δ̈` from the equation of
+    /// motion; `None` if one is not finite (an input so large that the
+    /// motion overflows: there is then no DAMAGE to report).
+    fn ends(&self, f0: f64, f1: f64, d: f64, v: f64, d1: f64, v1: f64) -> Option<[[f64; 3]; 2]> {
+        let ends = [
+            [d, v, f0 - self.c * v - self.k * d],
+            [d1, v1, f1 - self.c * v1 - self.k * d1],
+        ];
+        ends.iter().flatten().all(|x| x.is_finite()).then_some(ends)
     }
 
     /// The particular solution for `f = f₀ + r τ`: `k b = r`, `k a + c b = f₀`.
@@ -456,14 +480,18 @@ impl Ramp {
             b: self.b,
             sigma: s,
             omega: w,
-            half_period: osc.half_period,
             pq: [p0, p1, derive(p1)],
         }
     }
 }
 
-impl Motion {
+/// An interval's motion, `τ` from its start.
+trait Path {
     /// `[δ, δ̇, δ̈]` at `τ`.
+    fn at(&self, tau: f64) -> [f64; 3];
+}
+
+impl Path for Motion {
     fn at(&self, tau: f64) -> [f64; 3] {
         let (sn, cs) = super::trig::sin_cos_any(self.omega * tau);
         let e = super::trig::exp(-self.sigma * tau);
@@ -474,52 +502,147 @@ impl Motion {
             free(self.pq[2]),
         ]
     }
+}
 
-    /// `visit(δ)` at every turning point inside `(0, h)` and at the ends
-    /// of the pieces it is cut into, `start` and `end` the `[δ, δ̇, δ̈]`
-    /// at 0 and `h`. Pieces shorter than half a period hold at most one
-    /// zero of `δ̈`; cut there, `δ̇` is monotone on each part, so a
-    /// turning point is where it changes sign, found by
-    /// [`Motion::turning_point`]. Pieces stop where the free motion has
-    /// decayed ([`DECAYED`]): at most 26 of them.
-    fn extremes(&self, h: f64, start: [f64; 3], end: [f64; 3], mut visit: impl FnMut(f64)) {
-        let span = h.min(DECAYED / self.sigma);
-        let pieces = (span / self.half_period).floor() as usize + 1;
-        let mut lo = (0.0, start);
-        for j in 1..=pieces {
-            let tau = if j == pieces {
-                span
-            } else {
-                span * j as f64 / pieces as f64
+/// Steps with `ω h` at most this are taken by [`Series`]: the closed form
+/// loses `≈ 1e-18/h` (relative) to cancellation, the ramp's particular
+/// solution growing as `Δα/h` (1.7 % at `h` = 1 ulp of 0.01 s, found by
+/// review), where the series' terms stay bounded. 1e-3 is `h` ≈ 7.3 µs
+/// (137 kHz), where the closed form is still right to ≈ 1e-13; coarser
+/// records, 10 kHz among them, take the closed form, which costs less.
+const SERIES_BELOW: f64 = 1e-3;
+
+/// Terms of [`Series`]: the next is `≈ (ωh)⁸/8! ≤ 3·10⁻²⁹` of `δ`.
+const SERIES_TERMS: usize = 8;
+
+/// A short interval's motion as its Taylor series in `s = τ/h`,
+/// `δ = Σ yⱼ sʲ`, `yⱼ = hʲ δ⁽ʲ⁾(0)/j!`: from the equation of motion,
+/// `yⱼ₊₂ = Fⱼ − c h yⱼ₊₁/(j+2) − k h² yⱼ/((j+2)(j+1))`, `F₀ = f₀h²/2`,
+/// `F₁ = (f₁ − f₀)h²/6`, the rest 0: no term grows as `h` shrinks.
+#[derive(Debug, Clone, Copy)]
+struct Series {
+    h: f64,
+    y: [f64; SERIES_TERMS],
+}
+
+impl Series {
+    fn new(osc: &Oscillator, h: f64, d: f64, v: f64, f0: f64, f1: f64) -> Self {
+        let mut y = [0.0; SERIES_TERMS];
+        y[0] = d;
+        y[1] = v * h;
+        for j in 0..SERIES_TERMS - 2 {
+            let forced = match j {
+                0 => 0.5 * f0 * h * h,
+                1 => (f1 - f0) * h * h / 6.0,
+                _ => 0.0,
             };
-            let hi = if tau == h {
-                (h, end)
-            } else {
-                (tau, self.at(tau))
-            };
-            let mut turn = |x: (f64, [f64; 3]), y: (f64, [f64; 3])| {
-                if x.1[1] * y.1[1] < 0.0 {
-                    visit(self.turning_point((x.0, x.1[1]), (y.0, y.1[1])));
-                }
-            };
-            if lo.1[2] * hi.1[2] < 0.0 {
-                let mid = regula_falsi(|x| self.at(x)[2], (lo.0, lo.1[2]), (hi.0, hi.1[2]));
-                let mid = (mid, self.at(mid));
-                turn(lo, mid);
-                turn(mid, hi);
-            } else {
-                turn(lo, hi);
-            }
-            visit(hi.1[0]);
-            lo = hi;
+            // `1/(j+2)` and `1/((j+2)(j+1))`, multiplied rather than
+            // divided (the recurrence is a chain).
+            let (r1, r2) = (1.0 / (j + 2) as f64, 1.0 / ((j + 2) * (j + 1)) as f64);
+            y[j + 2] = forced - osc.c * h * y[j + 1] * r1 - osc.k * h * h * y[j] * r2;
         }
+        Series { h, y }
     }
 
-    /// `δ` where `δ̇` crosses zero between `lo` and `hi` (each `(τ, δ̇)`,
-    /// of opposite signs, `δ̇` monotone between them).
-    fn turning_point(&self, lo: (f64, f64), hi: (f64, f64)) -> f64 {
-        self.at(regula_falsi(|x| self.at(x)[1], lo, hi))[0]
+    /// `(δ, δ̇)` at the interval's end.
+    fn end(&self) -> (f64, f64) {
+        let d = self.y.iter().rev().sum();
+        let v = (1..SERIES_TERMS)
+            .rev()
+            .map(|j| j as f64 * self.y[j])
+            .sum::<f64>()
+            / self.h;
+        (d, v)
     }
+}
+
+impl Path for Series {
+    fn at(&self, tau: f64) -> [f64; 3] {
+        let s = tau / self.h;
+        let (mut x, mut dx, mut ddx) = (0.0, 0.0, 0.0);
+        for j in (0..SERIES_TERMS).rev() {
+            let jf = j as f64;
+            x = x * s + self.y[j];
+            if j >= 1 {
+                dx = dx * s + jf * self.y[j];
+            }
+            if j >= 2 {
+                ddx = ddx * s + jf * (jf - 1.0) * self.y[j];
+            }
+        }
+        [x, dx / self.h, ddx / self.h / self.h]
+    }
+}
+
+/// `visit(δ)` at every turning point of `path` inside `(0, h)` (and at
+/// the ends of the pieces it is cut into), `ends` its `[δ, δ̇, δ̈]` at 0
+/// and `h`, `span ≤ h` how far to look ([`DECAYED`]). Where `δ̈` has one
+/// strict sign at both ends of an interval shorter than half a period,
+/// it has no zero inside (its zeros are half a period apart), so `δ̇` is
+/// monotone and a turning point is where it changes sign. Otherwise the
+/// interval is cut into pieces shorter than half a period (at most 26),
+/// each holding at most one zero of `δ̈`; cut there too, `δ̇` is
+/// monotone on each part.
+fn scan(
+    path: &impl Path,
+    h: f64,
+    span: f64,
+    half_period: f64,
+    [start, end]: [[f64; 3]; 2],
+    visit: &mut impl FnMut(f64),
+) {
+    let turn = |x: (f64, [f64; 3]), y: (f64, [f64; 3]), visit: &mut dyn FnMut(f64)| {
+        if opposite(x.1[1], y.1[1]) {
+            let tau = regula_falsi(|tau| path.at(tau)[1], (x.0, x.1[1]), (y.0, y.1[1]));
+            visit(path.at(tau)[0]);
+        }
+    };
+    if h < half_period && same_sign(start[2], end[2]) {
+        turn((0.0, start), (h, end), visit);
+        return;
+    }
+    let pieces = (span / half_period).floor() as usize + 1;
+    let mut lo = (0.0, start);
+    for j in 1..=pieces {
+        let tau = if j == pieces {
+            span
+        } else {
+            span * j as f64 / pieces as f64
+        };
+        let hi = if tau == h {
+            (h, end)
+        } else {
+            (tau, path.at(tau))
+        };
+        if opposite(lo.1[2], hi.1[2]) {
+            let mid = regula_falsi(|x| path.at(x)[2], (lo.0, lo.1[2]), (hi.0, hi.1[2]));
+            let mid = (mid, path.at(mid));
+            turn(lo, mid, visit);
+            turn(mid, hi, visit);
+        } else {
+            turn(lo, hi, visit);
+        }
+        visit(hi.1[0]);
+        lo = hi;
+    }
+}
+
+/// No turning point inside an interval, as [`scan`] would find: the most
+/// common case, told before building the interval's [`Motion`].
+fn quiet(h: f64, half_period: f64, [start, end]: [[f64; 3]; 2]) -> bool {
+    h < half_period && same_sign(start[2], end[2]) && !opposite(start[1], end[1])
+}
+
+/// `x` and `y` of strictly opposite signs (a product would underflow to
+/// 0 for tiny values, found by review: a constant α below 1e-160 read
+/// 0.5–1.5 % low).
+fn opposite(x: f64, y: f64) -> bool {
+    (x < 0.0 && y > 0.0) || (x > 0.0 && y < 0.0)
+}
+
+/// `x` and `y` of one strict sign.
+fn same_sign(x: f64, y: f64) -> bool {
+    (x > 0.0 && y > 0.0) || (x < 0.0 && y < 0.0)
 }
 
 /// A zero of `f` between `lo` and `hi` (each `(x, f(x))`, of opposite
@@ -533,7 +656,15 @@ fn regula_falsi(f: impl Fn(f64) -> f64, mut lo: (f64, f64), mut hi: (f64, f64)) 
         if hi.0 - lo.0 <= tol {
             break;
         }
-        let x = (lo.0 - lo.1 * (hi.0 - lo.0) / (hi.1 - lo.1)).clamp(lo.0, hi.0);
+        // The secant's point, or the middle where it is not strictly
+        // inside (rounding, or a value far below the ends': then the
+        // halving alone would stall on one end).
+        let secant = lo.0 - lo.1 * (hi.0 - lo.0) / (hi.1 - lo.1);
+        let x = if lo.0 < secant && secant < hi.0 {
+            secant
+        } else {
+            0.5 * (lo.0 + hi.0)
+        };
         let fx = f(x);
         if fx == 0.0 {
             return x;
@@ -855,7 +986,12 @@ mod tests {
         // A triangular 8 ms pulse, then nothing for 0.19 s: the motion's
         // largest swings are inside that gap.
         let gap = (vec![0.0, 0.004, 0.008, 0.2], vec![0.0, 4000.0, 0.0, 0.0]);
-        let mut records = vec![(smooth_t, smooth_a), gap];
+        // Two found by review, each passing the tests before it: turning
+        // points in an interval over half a period long but under a
+        // period; and in one under half a period where δ̈ changes sign.
+        let long = (vec![0.0, 0.004, 0.008, 0.0433], vec![0.0, 4000.0, 0.0, 0.0]);
+        let bent = (vec![0.0, 0.021246, 0.024989], vec![-667.0, 369.6, 660.2]);
+        let mut records = vec![(smooth_t, smooth_a), gap, long, bent];
         let mut rng = crate::testkit::Xorshift::new(11);
         for _ in 0..4 {
             let (mut t, mut a) = (vec![0.0], vec![0.0]);
@@ -873,7 +1009,7 @@ mod tests {
             let coarse = damage(knots_t, knots_a).unwrap();
             let (t, a) = resampled(knots_t, knots_a);
             let fine = damage(&t, &a).unwrap();
-            assert!(coarse > 0.05, "{coarse}");
+            assert!(coarse > 0.01, "{coarse}");
             assert!((coarse - fine).abs() <= 1e-9 * fine, "{coarse} vs {fine}");
         }
         let (t, mut a) = resampled(&records[0].0, &records[0].1);
@@ -882,6 +1018,87 @@ mod tests {
         assert_eq!(damage(&t, &a), None);
         // Times not increasing: none either.
         assert_eq!(damage(&[0.0, 1e-3, 1e-3], &[1.0, 2.0, 3.0]), None);
+    }
+
+    /// Two steps of α, the second over a tiny interval (1 ulp of 0.01 s,
+    /// 1e-30 s or 1e-300 s): the superposed closed forms, maximised over a
+    /// 0.1 µs grid. The closed-form step alone lost the state to
+    /// cancellation there (1.7 % and 13 % off, found by review); the
+    /// series keeps it. And inputs that overflow give no DAMAGE (they
+    /// gave `Some(0.0)`, or a panic in the root finder); a tiny α is
+    /// scaled, not lost to underflow.
+    #[test]
+    fn damage_is_exact_over_tiny_intervals_and_refuses_overflow() {
+        let osc = Oscillator::new(DAMAGE_K, DAMAGE_C);
+        let unit = |t: f64| {
+            if t <= 0.0 {
+                0.0
+            } else {
+                let (sn, cs) = (osc.omega * t).sin_cos();
+                (1.0 - (-osc.sigma * t).exp() * (cs + osc.sigma / osc.omega * sn)) / DAMAGE_K
+            }
+        };
+        let cases = [
+            (0.01, 0.01f64.next_up(), 1000.0, 2000.0),
+            (0.0, 1e-30, 1000.0, 2000.0),
+            (0.0, 1e-300, 1e3, 1e10),
+        ];
+        for (t1, t2, a1, a2) in cases {
+            let t = [t1 - 0.01, t1, t2, t1 + 0.29];
+            let d = damage(&t, &[a1, a1, a2, a2]).unwrap();
+            let mut want: f64 = 0.0;
+            for i in 0..=3_000_000 {
+                let x = t[0] + i as f64 * 1e-7;
+                want = want.max((a1 * unit(x - t[0]) + (a2 - a1) * unit(x - t1)).abs());
+            }
+            want *= DAMAGE_BETA;
+            assert!((d - want).abs() <= 1e-9 * want, "{t:?}: {d} vs {want}");
+        }
+        assert_eq!(damage(&[0.0, 1e-4, 2e-4], &[0.0, 1e305, -1e305]), None);
+        assert_eq!(damage(&[0.0, 0.023, 0.1], &[1.5e308; 3]), None);
+        let tiny = 1e-200;
+        let step: Vec<f64> = (0..=300).map(|i| i as f64 * 1e-3).collect();
+        let scaled = damage(&step, &vec![tiny; step.len()]).unwrap() / tiny;
+        let whole = damage(&step, &vec![1.0; step.len()]).unwrap();
+        assert!(
+            (scaled - whole).abs() <= 1e-12 * whole,
+            "{scaled} vs {whole}"
+        );
+    }
+
+    /// [`scan`] visits every turning point of a free motion decaying over
+    /// 0.5 s (σ·0.5 s ≈ 35, inside [`DECAYED`]): each found on a 1 µs grid
+    /// is among the visited values.
+    #[test]
+    fn scan_finds_every_turning_point_of_a_long_interval() {
+        let osc = Oscillator::new(DAMAGE_K, DAMAGE_C);
+        let motion = osc.ramp(0.0, 0.0).motion(&osc, 1.0, 0.0);
+        let h = 0.5;
+        let mut seen = Vec::new();
+        let ends = [motion.at(0.0), motion.at(h)];
+        scan(
+            &motion,
+            h,
+            h.min(DECAYED / osc.sigma),
+            osc.half_period,
+            ends,
+            &mut |x| seen.push(x),
+        );
+        let mut found = 0;
+        let mut last = motion.at(0.0);
+        for i in 1..=500_000 {
+            let now = motion.at(i as f64 * 1e-6);
+            if opposite(last[1], now[1]) {
+                found += 1;
+                let x = now[0];
+                assert!(
+                    seen.iter().any(|&y| (y - x).abs() <= 1e-6 * x.abs()),
+                    "turning point {found} at {x} not visited"
+                );
+            }
+            last = now;
+        }
+        assert!(found >= 20, "{found}");
     }
 
     /// The pair count HIC is held to, against counting every pair; and for

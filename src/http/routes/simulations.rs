@@ -768,16 +768,25 @@ pub struct KinematicsRequest {
     /// one core): 1 000 000 samples fit at up to 223 kHz; more pairs get a
     /// 422 on `/t`.
     pub t: Vec<f64>,
-    /// Head angular velocity, rad/s (for BrIC and its peak).
+    /// Head angular velocity, rad/s (for BrIC and its peak); each at most
+    /// 1e9 in magnitude, as the two below (beyond any head motion: a unit
+    /// or file error).
     pub angular_velocity: Option<Vec<f64>>,
     /// Head angular acceleration, rad/s² (for DAMAGE, the probability and
     /// its peak).
     pub angular_acceleration: Option<Vec<f64>>,
     /// Head-CoM linear acceleration, m/s²: `[[ax, ay], ...]` components or
-    /// `[a, ...]` resultant (for HIC, the probability and its peak).
+    /// `[a, ...]` resultant (for HIC, the probability and its peak); a
+    /// pair's resultant at most 1e9.
     #[schema(value_type = Option<Vec<serde_json::Value>>)]
     pub linear_acceleration: Option<serde_json::Value>,
 }
+
+/// Largest magnitude a measured series may have (rad/s, rad/s², m/s²):
+/// orders of magnitude beyond any head motion (a woodpecker's peck is
+/// ≈ 1 000 g, 10⁴ m/s²), so a value over it is a unit or file error, and
+/// HIC's and DAMAGE's arithmetic stays far from overflow below it.
+const MAX_KINEMATIC_MAGNITUDE: f64 = 1e9;
 
 fn check_series(name: &str, v: &[f64], n: usize, issues: &mut Issues) {
     if v.len() != n {
@@ -787,6 +796,14 @@ fn check_series(name: &str, v: &[f64], n: usize, issues: &mut Issues) {
         );
     } else if let Some(i) = v.iter().position(|x| !x.is_finite()) {
         issues.push(format!("/{name}/{i}"), "must be a finite number");
+    } else if let Some(i) = v.iter().position(|x| x.abs() > MAX_KINEMATIC_MAGNITUDE) {
+        issues.push(
+            format!("/{name}/{i}"),
+            format!(
+                "{} is beyond any head motion (at most 1e9 in magnitude, SI units: rad/s, rad/s², m/s²)",
+                crate::model::shown(v[i])
+            ),
+        );
     }
 }
 
