@@ -1910,8 +1910,8 @@ components:
           items: {}
           description: |-
             Head-CoM linear acceleration, m/s²: `[[ax, ay], ...]` components or
-            `[a, ...]` resultant (for HIC, the probability and its peak); a
-            pair's resultant at most 1e9.
+            `[a, ...]` resultants (≥ 0), one form throughout (for HIC, the
+            probability and its peak); a pair's resultant at most 1e9.
         t:
           type: array
           items:
@@ -2004,7 +2004,11 @@ components:
           format: double
           description: |-
             Rowson & Duma (2013) combined concussion probability, 0–1, from the
-            peak linear (g) and angular (rad/s²) accelerations.
+            peak linear (g) and angular (rad/s²) accelerations. Its fitted
+            cross term is negative (β₃ = −9.2·10⁻⁷ per g·rad/s²), so far beyond
+            the football head impacts it was fitted to the value falls as a
+            blow grows (1.5·10⁻⁹ at 2 000 g with 10⁵ rad/s²): read it within
+            that range only.
         damage:
           type:
           - number

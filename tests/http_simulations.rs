@@ -289,6 +289,44 @@ async fn kinematics_beyond_any_head_motion_are_refused() {
     assert_eq!(r.status, 200, "{}", r.text());
 }
 
+/// A resultant is a magnitude (a signed component is a pair), and a
+/// series is one form throughout; a CSV names each column once (reading
+/// either copy would drop the other), its name a JSON pointer token.
+#[tokio::test]
+async fn kinematics_forms_are_one_thing_each() {
+    let app = app();
+    let t = [0.0, 1e-3, 2e-3];
+    let lin = |v: Value| json!({"t": t, "linear_acceleration": v});
+    post(
+        &app,
+        "/v1/kinematics/metrics",
+        &lin(json!([[3, 4], 5, [0, 0]])),
+    )
+    .await
+    .assert_problem_says("/linear_acceleration/1", "mixes a resultant");
+    post(&app, "/v1/kinematics/metrics", &lin(json!([5, [3, 4], 0])))
+        .await
+        .assert_problem_says("/linear_acceleration/1", "mixes an [ax, ay] pair");
+    post(&app, "/v1/kinematics/metrics", &lin(json!([5, -1000, 0])))
+        .await
+        .assert_problem_says("/linear_acceleration/1", "-1000 is negative");
+    send(
+        &app,
+        metrics_csv("t,linear_acceleration,linear_acceleration\n0,1,1000\n0.001,2,2000\n"),
+    )
+    .await
+    .assert_problem_says("/linear_acceleration", "columns 2 and 3");
+    send(
+        &app,
+        metrics_csv("t,angular_velocity,t\n0,1,0\n0.001,2,0.001\n"),
+    )
+    .await
+    .assert_problem_says("/t", "names `t` twice");
+    send(&app, metrics_csv("t,a/b~c\n0,1\n0.001,2\n"))
+        .await
+        .assert_problem_says("/a~1b~0c", "unknown CSV column `a/b~c`");
+}
+
 #[tokio::test]
 async fn impulse_trace_fixed_torso_and_switches() {
     let app = app();

@@ -71,6 +71,30 @@ impl<'a> Lines<'a> {
     }
 }
 
+/// The first column the header names twice, as `(name, first, second)`
+/// (1-based column numbers): a table's column must be one thing, and
+/// reading either copy would silently drop the other.
+pub fn repeated_column(headers: &csv::StringRecord) -> Option<(&str, usize, usize)> {
+    headers.iter().enumerate().find_map(|(j, h)| {
+        headers
+            .iter()
+            .take(j)
+            .position(|g| g == h)
+            .map(|i| (h, i + 1, j + 1))
+    })
+}
+
+/// The error for [`repeated_column`]'s find, at `{base}/{name}`.
+pub fn repeated_column_error(
+    base: &str,
+    (name, i, j): (&str, usize, usize),
+) -> crate::http::ApiError {
+    crate::http::ApiError::invalid_field(
+        format!("{base}/{}", crate::http::extract::escape(name)),
+        format!("the CSV header names `{name}` twice (columns {i} and {j}); give each column once"),
+    )
+}
+
 /// A cell as a finite number, or why not (`line` as [`Lines`] gives it).
 pub fn number(cell: &str, line: u64) -> Result<f64, String> {
     if let Some(v) = cell.parse::<f64>().ok().filter(|v| v.is_finite()) {
@@ -112,6 +136,15 @@ mod tests {
         assert_eq!(table(b"t\n0\n1\n"), vec![vec!["t"], vec!["0"], vec!["1"]]);
         // A blank first line: the header (and its separator) is the next.
         assert_eq!(table(b"\r\nt\tw\n0\t1.5\n0.001\t2\n"), want);
+    }
+
+    #[test]
+    fn a_column_named_twice_is_found() {
+        let headers = |s: &str| csv::StringRecord::from(s.split(',').collect::<Vec<_>>());
+        assert_eq!(repeated_column(&headers("t,a,b")), None);
+        assert_eq!(repeated_column(&headers("t,a,b,a,t")), Some(("a", 2, 4)));
+        let e = repeated_column_error("/trials/1", ("a/b", 1, 3));
+        assert_eq!(e.errors()[0].field, "/trials/1/a~1b");
     }
 
     #[test]

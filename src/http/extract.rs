@@ -163,7 +163,9 @@ fn rust_numbers_in_words(msg: String) -> String {
     }
 }
 
-fn escape(s: &str) -> String {
+/// `s` as one JSON-pointer reference token (RFC 6901: `~` → `~0`, `/` →
+/// `~1`).
+pub fn escape(s: &str) -> String {
     s.replace('~', "~0").replace('/', "~1")
 }
 

@@ -555,6 +555,9 @@ fn trial_csv(i: usize, bytes: &[u8]) -> ApiResult<(FitTrialSpec, Vec<u64>)> {
         .headers()
         .map_err(|e| ApiError::malformed(format!("trial {i} CSV header: {e}")))?
         .clone();
+    if let Some(twice) = crate::http::csv_upload::repeated_column(&headers) {
+        return Err(crate::http::csv_upload::repeated_column_error(&base, twice));
+    }
     let need = ["t", "force_x", "force_y", "angular_velocity"];
     let mut idx = [0usize; 4];
     for (k, name) in need.iter().enumerate() {

@@ -307,7 +307,11 @@ pub struct MetricsOut {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub damage: Option<f64>,
     /// Rowson & Duma (2013) combined concussion probability, 0–1, from the
-    /// peak linear (g) and angular (rad/s²) accelerations.
+    /// peak linear (g) and angular (rad/s²) accelerations. Its fitted
+    /// cross term is negative (β₃ = −9.2·10⁻⁷ per g·rad/s²), so far beyond
+    /// the football head impacts it was fitted to the value falls as a
+    /// blow grows (1.5·10⁻⁹ at 2 000 g with 10⁵ rad/s²): read it within
+    /// that range only.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub concussion_probability: Option<f64>,
 }
@@ -494,7 +498,19 @@ fn prepare(
         issues.push("/duration", "must be a positive finite time in s");
     } else if rate.is_finite() && rate > 0.0 {
         let n = sample_count(req.duration, rate);
-        if let Some(f) = &force {
+        if n < 2.0 {
+            // One sample, at 0: no motion to report, and a load would be
+            // judged against a window of 0 s.
+            issues.push(
+                "/sample_rate",
+                format!(
+                    "{} Hz over the {} s duration gives 1 sample (at 0 s); the trace needs at least 2: raise \
+                     sample_rate (10 kHz is usual) or lengthen the duration",
+                    crate::model::shown(rate),
+                    crate::model::shown(req.duration)
+                ),
+            );
+        } else if let Some(f) = &force {
             check_load_acts(f, "/force", (n - 1.0) / rate, &mut issues);
         }
         if n > limits.max_samples as f64 {
@@ -776,8 +792,8 @@ pub struct KinematicsRequest {
     /// its peak).
     pub angular_acceleration: Option<Vec<f64>>,
     /// Head-CoM linear acceleration, m/s²: `[[ax, ay], ...]` components or
-    /// `[a, ...]` resultant (for HIC, the probability and its peak); a
-    /// pair's resultant at most 1e9.
+    /// `[a, ...]` resultants (≥ 0), one form throughout (for HIC, the
+    /// probability and its peak); a pair's resultant at most 1e9.
     #[schema(value_type = Option<Vec<serde_json::Value>>)]
     pub linear_acceleration: Option<serde_json::Value>,
 }
@@ -858,9 +874,36 @@ fn metrics_of(req: &KinematicsRequest, max_samples: usize) -> ApiResult<MetricsO
         None | Some(serde_json::Value::Null) => None,
         Some(serde_json::Value::Array(items)) => {
             let mut out = Vec::with_capacity(items.len());
+            let pairs = items.first().is_some_and(|x| x.is_array());
             for (i, it) in items.iter().enumerate() {
+                if it.is_array() != pairs && (it.is_array() || it.is_number()) {
+                    issues.push(
+                        format!("/linear_acceleration/{i}"),
+                        format!(
+                            "mixes {} with the first sample's {}: give [ax, ay] pairs throughout, or resultants \
+                             throughout",
+                            if pairs { "a resultant" } else { "an [ax, ay] pair" },
+                            if pairs { "[ax, ay] pair" } else { "resultant" },
+                        ),
+                    );
+                    break;
+                }
                 match it {
-                    serde_json::Value::Number(x) => out.push(x.as_f64().unwrap_or(f64::NAN)),
+                    serde_json::Value::Number(x) => {
+                        let a = x.as_f64().unwrap_or(f64::NAN);
+                        if a < 0.0 {
+                            issues.push(
+                                format!("/linear_acceleration/{i}"),
+                                format!(
+                                    "{} is negative, but a resultant is a magnitude; give a signed component as \
+                                     [ax, ay] pairs",
+                                    crate::model::shown(a)
+                                ),
+                            );
+                            break;
+                        }
+                        out.push(a)
+                    }
                     serde_json::Value::Array(p)
                         if p.len() == 2 && p.iter().all(|x| x.is_number()) =>
                     {
@@ -943,10 +986,13 @@ fn parse_csv(bytes: &[u8]) -> ApiResult<(KinematicsRequest, Vec<u64>)> {
         "linear_acceleration_y",
         "linear_acceleration",
     ];
+    if let Some(twice) = crate::http::csv_upload::repeated_column(&headers) {
+        return Err(crate::http::csv_upload::repeated_column_error("", twice));
+    }
     for h in headers.iter() {
         if !known.contains(&h) {
             return Err(ApiError::invalid_field(
-                format!("/{h}"),
+                format!("/{}", crate::http::extract::escape(h)),
                 format!("unknown CSV column `{h}`; known: {}", known.join(", ")),
             ));
         }
