@@ -398,6 +398,46 @@ async fn wrong_content_type_is_415() {
     send(&app(), req).await.assert_problem(415, None);
 }
 
+/// A compressed body is refused by name, on every body-reading path
+/// (JSON, CSV and multipart): it used to be parsed as its compressed
+/// bytes and answered 400 "invalid UTF-8". `identity` is accepted.
+#[tokio::test]
+async fn content_encoded_bodies_are_415() {
+    let app = app();
+    let cases = [
+        ("/v1/admittance", "application/json"),
+        ("/v1/kinematics/metrics", "text/csv"),
+        ("/v1/fits", "multipart/form-data; boundary=x"),
+    ];
+    for (path, ct) in cases {
+        for coding in ["gzip", "identity, br"] {
+            let req = axum::http::Request::post(path)
+                .header("content-type", ct)
+                .header("content-encoding", coding)
+                .body(axum::body::Body::from(&b"\x1f\x8b\x08\x00"[..]))
+                .unwrap();
+            let r = send(&app, req).await;
+            r.assert_problem(415, None);
+            assert!(
+                r.json()["detail"]
+                    .as_str()
+                    .unwrap()
+                    .contains("Content-Encoding"),
+                "{path} {coding}: {}",
+                r.text()
+            );
+        }
+    }
+    let req = axum::http::Request::post("/v1/admittance")
+        .header("content-type", "application/json")
+        .header("content-encoding", "identity")
+        .body(axum::body::Body::from(
+            json!({"cases": [case()]}).to_string(),
+        ))
+        .unwrap();
+    assert_eq!(send(&app, req).await.status, 200);
+}
+
 #[tokio::test]
 async fn batch_and_body_limits() {
     let app = app_with(Limits {

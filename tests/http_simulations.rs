@@ -642,6 +642,20 @@ async fn kinematics_metrics_json_and_csv() {
     send(&app, metrics_csv(late))
         .await
         .assert_problem_says("/t/2", "CSV line 6: times must be strictly increasing");
+    // A row short of a cell names the first missing column (it was a 400
+    // naming no field); lines of spaces or empty cells are skipped as
+    // blank lines are, and counted as lines.
+    let short =
+        csv.replacen('\n', "\n  \n,,,,\n", 1)
+            .replacen("\n0.0001,", "\n0.0001\n0.00015,", 1);
+    send(&app, metrics_csv(short)).await.assert_problem_says(
+        "/angular_velocity/1",
+        "CSV line 5 has 1 cell; the header names 5 columns",
+    );
+    let spaced = csv.replacen('\n', "\n  \n,,,,\n", 1);
+    let c = send(&app, metrics_csv(spaced)).await;
+    assert_eq!(c.status, 200, "{}", c.text());
+    assert_eq!(c.json(), all);
     for (body, field) in [
         (
             json!({"t": [0.0, 0.001, 0.001], "angular_velocity": [1, 2, 3]}),

@@ -6,8 +6,10 @@
 //! or semicolons; no column name holds one of them). Cells are trimmed; a
 //! UTF-8 byte-order mark is skipped. A cell written with a decimal comma
 //! (`0,001`) is refused with a hint rather than misread. Blank lines are
-//! skipped; an error names the file's line (as an editor counts them, the
-//! header's included), not the sample's index.
+//! skipped, and so are lines of only spaces or empty cells (a
+//! spreadsheet's trailing `,,,` rows); an error names the file's line (as
+//! an editor counts them, the header's included), not the sample's index.
+//! A row must have one cell per column ([`row_cells`]).
 
 /// A reader over `bytes` with the header row's separator (the header
 /// being the first line that is not blank, as the reader takes it).
@@ -23,7 +25,58 @@ pub fn reader(bytes: &[u8]) -> csv::Reader<&[u8]> {
     csv::ReaderBuilder::new()
         .delimiter(delimiter)
         .trim(csv::Trim::All)
+        .flexible(true)
         .from_reader(bytes)
+}
+
+/// Whether the row `rec` (the `row`-th sample, on file `line`) holds a
+/// sample: `Ok(false)` for a line of only spaces or empty cells, skipped
+/// as blank lines are; a 422 when its cells are not one per column of
+/// `headers`, at `{base}/{column}/{row}`, the column the first missing
+/// cell's (or, for a row too long, the last). The reader is flexible so
+/// these are told here: the csv crate's own error named no field.
+pub fn row_cells(
+    headers: &csv::StringRecord,
+    rec: &csv::StringRecord,
+    line: u64,
+    base: &str,
+    row: usize,
+) -> Result<bool, crate::http::ApiError> {
+    if rec.iter().all(str::is_empty) {
+        return Ok(false);
+    }
+    let (want, got) = (headers.len(), rec.len());
+    if got == want {
+        return Ok(true);
+    }
+    let column = headers.get(got.min(want.saturating_sub(1))).unwrap_or("");
+    let cells = |n: usize| {
+        if n == 1 {
+            "1 cell".to_string()
+        } else {
+            format!("{n} cells")
+        }
+    };
+    let mut detail = format!(
+        "CSV line {line} has {}; the header names {} ({})",
+        cells(got),
+        if want == 1 {
+            "1 column".to_string()
+        } else {
+            format!("{want} columns")
+        },
+        headers.iter().collect::<Vec<_>>().join(",")
+    );
+    if got > want {
+        detail.push_str(
+            "; a decimal comma (`0,001`) splits a cell where `,` separates them: \
+             write a decimal point, or separate cells with `;`",
+        );
+    }
+    Err(crate::http::ApiError::invalid_field(
+        format!("{base}/{}/{row}", crate::http::extract::escape(column)),
+        detail,
+    ))
 }
 
 /// The file lines records start on (1 is the first line, blank lines
@@ -156,6 +209,38 @@ mod tests {
             .map(|rec| lines.of(&rec.unwrap()))
             .collect();
         assert_eq!(at, vec![3, 6, 8, 9]);
+    }
+
+    #[test]
+    fn rows_hold_one_cell_per_column() {
+        let table = b"t,a,b\n0,1,2\n   \n,,\n1,2\n0,001,2,3\n";
+        let mut r = reader(table);
+        let headers = r.headers().unwrap().clone();
+        let mut lines = Lines::new(table);
+        let got: Vec<Result<bool, (String, String)>> = r
+            .records()
+            .map(|rec| {
+                let rec = rec.unwrap();
+                let line = lines.of(&rec);
+                row_cells(&headers, &rec, line, "/trials/0", 1).map_err(|e| {
+                    let e = &e.errors()[0];
+                    (e.field.clone(), e.message.clone())
+                })
+            })
+            .collect();
+        assert_eq!(got[..3], [Ok(true), Ok(false), Ok(false)]);
+        let (field, message) = got[3].clone().unwrap_err();
+        assert_eq!(field, "/trials/0/b/1");
+        assert!(
+            message.starts_with("CSV line 5 has 2 cells; the header names 3 columns (t,a,b)"),
+            "{message}"
+        );
+        let (field, message) = got[4].clone().unwrap_err();
+        assert_eq!(field, "/trials/0/b/1");
+        assert!(
+            message.contains("line 6 has 4 cells") && message.contains("decimal comma"),
+            "{message}"
+        );
     }
 
     #[test]

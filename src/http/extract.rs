@@ -29,8 +29,10 @@ impl<T: DeserializeOwned> FromRequest<AppState> for ApiJson<T> {
     }
 }
 
-/// The whole body, bounded by `--max-body-bytes` (413 naming the limit).
+/// The whole body, bounded by `--max-body-bytes` (413 naming the limit),
+/// and not content-encoded ([`identity_encoded`]).
 pub async fn body_bytes(req: Request, state: &AppState) -> Result<Bytes, ApiError> {
+    identity_encoded(req.headers())?;
     let limit = state.limits.max_body_bytes;
     Bytes::from_request(req, state)
         .await
@@ -38,6 +40,28 @@ pub async fn body_bytes(req: Request, state: &AppState) -> Result<Bytes, ApiErro
             413 => ApiError::too_large(limit),
             _ => ApiError::malformed(e.body_text()),
         })
+}
+
+/// A 415 for a body sent with a `Content-Encoding` other than `identity`
+/// (RFC 9110 §15.5.16): bodies are read as sent, so a gzip body would
+/// otherwise be parsed as its compressed bytes (a found 400 "invalid
+/// UTF-8" that named neither the header nor the fix).
+pub fn identity_encoded(headers: &header::HeaderMap) -> Result<(), ApiError> {
+    for value in headers.get_all(header::CONTENT_ENCODING) {
+        let text = String::from_utf8_lossy(value.as_bytes());
+        let coded = text
+            .split(',')
+            .map(str::trim)
+            .any(|c| !c.is_empty() && !c.eq_ignore_ascii_case("identity"));
+        if coded {
+            return Err(ApiError::unsupported_media_type(format!(
+                "`Content-Encoding: {}` is not accepted; send the body uncompressed \
+                 (responses are gzip-compressed when `Accept-Encoding` allows)",
+                text.trim()
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// Whether a `Content-Type` names JSON.

@@ -573,9 +573,13 @@ fn trial_csv(i: usize, bytes: &[u8]) -> ApiResult<(FitTrialSpec, Vec<u64>)> {
     }
     let mut cols: [Vec<f64>; 4] = Default::default();
     let mut lines = Vec::new();
-    for (row, rec) in rdr.records().enumerate() {
+    for rec in rdr.records() {
         let rec = rec.map_err(|e| ApiError::malformed(format!("trial {i}: {e}")))?;
         let line = at.of(&rec);
+        let row = lines.len();
+        if !crate::http::csv_upload::row_cells(&headers, &rec, line, &base, row)? {
+            continue;
+        }
         for k in 0..4 {
             let v = crate::http::csv_upload::number(rec.get(idx[k]).unwrap_or(""), line)
                 .map_err(|m| ApiError::invalid_field(format!("{base}/{}/{row}", need[k]), m))?;
@@ -713,6 +717,7 @@ async fn read_request(
         .is_some_and(|v| v.to_ascii_lowercase().starts_with("multipart/form-data"));
     let limit = state.limits.max_body_bytes;
     if is_multipart {
+        crate::http::extract::identity_encoded(req.headers())?;
         let mut mp = Multipart::from_request(req, state)
             .await
             .map_err(|e| ApiError::malformed(e.body_text()))?;
@@ -814,7 +819,7 @@ fn with_trials(settings: &[u8], trials: &[FitTrialSpec]) -> ApiResult<FitRequest
         (status = 400, description = "Body not parseable", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 406, description = "The `Accept` header refuses JSON, the only encoding here", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over the size limit", body = crate::http::error::Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Content-Type not JSON or multipart", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Content-Type not JSON or multipart, or the body is content-encoded (send it uncompressed)", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid values; `errors` names each field", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 503, description = "The job queue is full; retry after `Retry-After` seconds", body = crate::http::error::Problem, content_type = "application/problem+json"),
     ))]

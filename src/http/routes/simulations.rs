@@ -663,7 +663,7 @@ fn sim_error(e: SimError, limits: &crate::config::Limits) -> ApiError {
         (status = 400, description = "Body is not valid JSON", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 406, description = "No offered encoding is acceptable", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over the size limit", body = crate::http::error::Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Content-Type is not JSON", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Content-Type is not JSON, or the body is content-encoded (send it uncompressed)", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid values, or over the sample, step or time limits; `errors` names each field", body = crate::http::error::Problem, content_type = "application/problem+json"),
     ))]
 pub async fn simulations(
@@ -1005,9 +1005,13 @@ fn parse_csv(bytes: &[u8]) -> ApiResult<(KinematicsRequest, Vec<u64>)> {
     let mut t = Vec::new();
     let mut lines = Vec::new();
     let mut data: Vec<Vec<f64>> = vec![Vec::new(); cols.len()];
-    for (row, rec) in rdr.records().enumerate() {
+    for rec in rdr.records() {
         let rec = rec.map_err(|e| ApiError::malformed(e.to_string()))?;
         let line = at.of(&rec);
+        let row = lines.len();
+        if !crate::http::csv_upload::row_cells(&headers, &rec, line, "", row)? {
+            continue;
+        }
         let cell = |k: usize, name: &str| -> ApiResult<f64> {
             crate::http::csv_upload::number(rec.get(k).unwrap_or(""), line)
                 .map_err(|m| ApiError::invalid_field(format!("/{name}/{row}"), m))
@@ -1090,7 +1094,7 @@ fn with_csv_lines(
         (status = 400, description = "Body is not valid JSON or CSV", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 406, description = "The `Accept` header refuses JSON, the only encoding here", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over the size limit", body = crate::http::error::Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Content-Type is neither JSON nor CSV", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Content-Type is neither JSON nor CSV, or the body is content-encoded (send it uncompressed)", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid values; `errors` names each field (for CSV, `/column/k`, k the sample index from 0, the message giving the line in the file)", body = crate::http::error::Problem, content_type = "application/problem+json"),
     ))]
 pub async fn kinematics_metrics(
