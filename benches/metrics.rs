@@ -6,12 +6,16 @@
 //!   point), beside `newmark`, the Newmark-β average-acceleration scheme
 //!   of the UVA reference code that it replaced (written here from its
 //!   recurrence, only to time it: it is 2.2 % off at 5 ms sampling).
-//! - `hic15 + hic36` over the lab trace's resultant linear acceleration.
+//! - `hic15 + hic36` over the lab trace's resultant linear acceleration,
+//!   beside the same without the block hulls (`hic_without_hulls`, the
+//!   search before 2026-12-21: the same result).
 //! - `all metrics`: `kinematic_metrics`, as a simulation's answer runs it.
-//! - `hic15 + hic36, spike train`: 1 000 000 samples at 100 kHz drawn
-//!   from {0, 0, 0, 1000, 10⁶} g, which defeats HIC's window bounds, so
-//!   every one of the 3.6·10⁹ sample pairs within the windows is judged
-//!   (`hic_pairs`); the service refuses records over 8·10⁹ pairs.
+//! - `hic_worst`: 1 000 000 samples at 83 kHz (just inside the service's
+//!   bound) of a spike train drawn from {0, 0, 0, 1000, 10⁶} g, which
+//!   defeats HIC's start bounds, so every sample pair within the windows
+//!   is judged (`hic_pairs`), and a sawtooth of 32-sample teeth, which defeats the
+//!   block hulls too; the service refuses records over 3·10⁹ HIC36
+//!   pairs (`MAX_HIC_PAIRS`).
 
 /// The service's allocator (see `src/main.rs`), so the figures are the
 /// service's.
@@ -22,7 +26,9 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use headneck::{
     sim::{
         damage, hic, kinematic_metrics,
-        metrics::{DAMAGE_BETA, DAMAGE_C, DAMAGE_K, G0, hic_pairs},
+        metrics::{
+            DAMAGE_BETA, DAMAGE_C, DAMAGE_K, G0, MAX_HIC_PAIRS, hic_pairs, hic_without_hulls,
+        },
         simulate,
     },
     testkit::{self, Xorshift},
@@ -72,6 +78,17 @@ fn bench(c: &mut Criterion) {
                 ))
             })
         });
+        g.bench_function(
+            format!("hic15 + hic36 without the block hulls, {n} samples"),
+            |b| {
+                b.iter(|| {
+                    black_box((
+                        hic_without_hulls(black_box(t), black_box(&lin_g), 0.015),
+                        hic_without_hulls(t, &lin_g, 0.036),
+                    ))
+                })
+            },
+        );
         g.bench_function(format!("all metrics, {n} samples"), |b| {
             b.iter(|| {
                 black_box(kinematic_metrics(
@@ -89,18 +106,34 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10)
         .warm_up_time(Duration::from_millis(100))
         .measurement_time(Duration::from_secs(15));
+    // 1 000 000 samples at 83 kHz: just inside `MAX_HIC_PAIRS`.
     let n = 1_000_000;
-    let t: Vec<f64> = (0..n).map(|i| i as f64 / 100_000.0).collect();
+    let rate = 83_000.0;
+    let t: Vec<f64> = (0..n).map(|i| i as f64 / rate).collect();
+    assert!(hic_pairs(&t, 0.036) <= MAX_HIC_PAIRS);
+    let pairs = hic_pairs(&t, 0.015) + hic_pairs(&t, 0.036);
     let mut rng = Xorshift::new(7);
     let levels = [0.0, 0.0, 0.0, 1000.0, 1e6];
-    let a: Vec<f64> = (0..n)
+    let spikes: Vec<f64> = (0..n)
         .map(|_| levels[((rng.uniform() * 5.0) as usize).min(4)])
         .collect();
-    let pairs = hic_pairs(&t, 0.015) + hic_pairs(&t, 0.036);
-    g.bench_function(
-        format!("hic15 + hic36, spike train, 1e6 samples at 100 kHz, {pairs} pairs"),
-        |b| b.iter(|| black_box((hic(black_box(&t), &a, 0.015), hic(&t, &a, 0.036)))),
-    );
+    let sawtooth: Vec<f64> = (0..n)
+        .map(|i| 1e6 * (1.0 - (i % 32) as f64 / 32.0))
+        .collect();
+    for (name, a) in [("spike train", &spikes), ("32-sample sawtooth", &sawtooth)] {
+        g.bench_function(
+            format!("hic15 + hic36, {name}, 1e6 samples at 83 kHz, {pairs} pairs"),
+            |b| b.iter(|| black_box((hic(black_box(&t), a, 0.015), hic(&t, a, 0.036)))),
+        );
+        g.bench_function(format!("the same without the block hulls, {name}"), |b| {
+            b.iter(|| {
+                black_box((
+                    hic_without_hulls(black_box(&t), a, 0.015),
+                    hic_without_hulls(&t, a, 0.036),
+                ))
+            })
+        });
+    }
     g.finish();
 }
 

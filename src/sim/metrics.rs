@@ -82,28 +82,41 @@ pub fn peak(t: &[f64], v: &[f64]) -> Option<Peak> {
 /// HIC (MODEL.md §7): the maximum over sample pairs `t₁ < t₂` with
 /// `t₂ − t₁ ≤ window` of `(t₂−t₁)·[∫a dt / (t₂−t₁)]^2.5`, `a` the resultant
 /// acceleration in g, the integral by the trapezoid rule on the samples.
-/// Exact over all sample pairs: bounds rule out most starts, but a
-/// rough record (a train of short spikes) can make it judge every one of
-/// the [`hic_pairs`] pairs, ≈ 0.25–0.32 ns each on one core; a request is
-/// held to [`MAX_HIC_PAIRS`]. `None` when no two samples lie within
+/// Exact over all sample pairs: bounds rule out most starts, and block
+/// hulls ([`Hulls`]) most ends of a rough record's, but a record can
+/// defeat both (a sawtooth of 32-sample teeth) and make it judge every
+/// one of the [`hic_pairs`] pairs, ≈ 0.9 ns each on one core; a request
+/// is held to [`MAX_HIC_PAIRS`]. `None` when no two samples lie within
 /// `window` of each other (fewer than two samples, or samples sparser
 /// than the window): HIC cannot be computed from them, and 0 would read
 /// as "no injury"; `None` too when a sample is not finite. On exact ties
 /// between windows (a flat plateau) the value is the same whichever is
 /// reported; the window is the one the scan's order meets first.
 pub fn hic(t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
-    hic_on(Isa::best(), t, a_g, window)
+    hic_on(Isa::best(), true, t, a_g, window)
+}
+
+/// [`hic`] without the block hulls ([`Hulls`]): the same result, for
+/// the `metrics` benchmark's comparison only.
+#[doc(hidden)]
+pub fn hic_without_hulls(t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
+    hic_on(Isa::best(), false, t, a_g, window)
 }
 
 /// The most pairs of samples within HIC36's 36 ms window of each other
-/// ([`hic_pairs`]) a request may have HIC judge. [`hic`] judges at most
-/// every such pair, ≈ 0.25–0.32 ns each on one core (measured on a spike
-/// train that defeats its bounds: 3.6·10⁹ pairs of 1 000 000 samples at
-/// 100 kHz in 1.15 s, 2·10¹⁰ of 200 000 samples at 20 MHz in 4.7–5.0
-/// s), so HIC15 and HIC36 together take at most ≈ 4 s. A laboratory
-/// record fits with room: 1 000 000 samples (the default
-/// `--max-samples`) at up to 223 kHz.
-pub const MAX_HIC_PAIRS: u64 = 8_000_000_000;
+/// ([`hic_pairs`]) a request may have HIC judge. HIC15 and HIC36 together
+/// judge at most 1.42 times as many (HIC15's windows hold 15/36 of
+/// HIC36's pairs), ≈ 0.9 ns each on one core at worst, so at most ≈ 4 s:
+/// `cargo bench --bench metrics` (2026-12-21) measured 1 000 000 samples
+/// at 83 kHz, just inside this bound (4.23·10⁹ pairs of both), in
+/// 0.91–1.0 s for a spike train (3.5–3.9 s without the hulls) and
+/// 3.96–4.23 s for a sawtooth of 32-sample teeth, which defeats the hulls
+/// too. A laboratory record
+/// fits with room: 1 000 000 samples (the default `--max-samples`) at up
+/// to 83 kHz, 10 s at NHTSA's 10 kHz many times over. (It was 8·10⁹,
+/// documented as ≈ 4 s from a spike train's 0.3 ns per pair: ≈ 10 s at
+/// worst.)
+pub const MAX_HIC_PAIRS: u64 = 3_000_000_000;
 
 /// The pairs of samples `t₁ < t₂` with `t₂ − t₁ ≤ window` that [`hic`]
 /// may judge (O(n), no allocation).
@@ -139,8 +152,9 @@ fn window_ends(
     }
 }
 
-/// [`hic`] with its scan compiled for `isa` (the same result on each).
-fn hic_on(isa: Isa, t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
+/// [`hic`] with its scan compiled for `isa` (the same result on each), and
+/// the block hulls used or not (the same result either way).
+fn hic_on(isa: Isa, hulls: bool, t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
     let n = t.len().min(a_g.len());
     if n < 2 || !a_g[..n].iter().chain(&t[..n]).all(|x| x.is_finite()) {
         return None;
@@ -173,14 +187,40 @@ fn hic_on(isa: Isa, t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
         t1: t[0],
         t2: t[0],
     };
+    // Hulls only where a window spans four blocks or more (at 2 kHz,
+    // HIC36's 72 samples, they cost more than they save).
+    let widest = end
+        .iter()
+        .enumerate()
+        .map(|(i, &e)| e - i)
+        .max()
+        .unwrap_or(0);
+    let hulls = (hulls && widest >= 4 * HULL_BLOCK)
+        .then(|| Hulls::worthwhile(&s, &t[..n]))
+        .flatten();
+    // The ends of the window from `i`: the blocks wholly inside it by
+    // their hulls' vertices, the ends outside those blocks one by one.
     let scan = |i: usize, best: &mut Hic| {
-        isa.run(Scan {
-            s: &s,
-            t: &t[..n],
-            i,
-            end: end[i],
-            best,
-        })
+        let (si, ti) = (s[i], t[i]);
+        let run = |s: &[f64], t: &[f64], best: &mut Hic| isa.run(Scan { si, ti, s, t, best });
+        let Some(hulls) = &hulls else {
+            run(&s[i + 1..end[i]], &t[i + 1..end[i]], best);
+            return;
+        };
+        let (first, last) = (i / HULL_BLOCK + 1, end[i] / HULL_BLOCK);
+        let (a, b) = (first * HULL_BLOCK, last * HULL_BLOCK);
+        // The hulls where they save at least half of the ends (a smooth
+        // record's concave stretches keep every point: three scans there
+        // cost more than one).
+        let pruned = |_: ()| (a - i - 1) + (hulls.start[last] - hulls.start[first]) + (end[i] - b);
+        if first >= last || 4 * pruned(()) > end[i] - i - 1 {
+            run(&s[i + 1..end[i]], &t[i + 1..end[i]], best);
+            return;
+        }
+        run(&s[i + 1..a], &t[i + 1..a], best);
+        let vertices = hulls.start[first]..hulls.start[last];
+        run(&hulls.s[vertices.clone()], &hulls.t[vertices], best);
+        run(&s[b..end[i]], &t[b..end[i]], best);
     };
     // Seed with the starts whose window holds the largest sample (they are
     // scanned once: the pass below skips them).
@@ -201,13 +241,100 @@ fn hic_on(isa: Isa, t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
     Some(best)
 }
 
-/// The windows of [`hic`] from sample `i` to each end `j < end`, the best
-/// so far updated in place.
+/// Ends per block of [`Hulls`].
+const HULL_BLOCK: usize = 32;
+
+/// The upper convex hull of each block of [`HULL_BLOCK`] consecutive
+/// points `(tⱼ, sⱼ)` (the integral against time), its vertices' `s` and
+/// `t` laid end to end in block order.
+///
+/// For a start `i`, HIC's candidate `max(Δs, 0)^2.5 / Δt^1.5` is a
+/// quasi-convex function of the end `(Δt, Δs)` (its sublevel sets
+/// `Δs ≤ c Δt^0.6` are convex), nondecreasing in `Δs`: over a block
+/// wholly inside the window, no end beats the best of the block's upper
+/// hull's vertices (a point below the hull is below a point of one of its
+/// edges, which is no better than that edge's better end). A point is
+/// dropped only when it lies below the hull by more than `1e-9` of the
+/// record's largest `|s|`, so a dropped end is worse than a kept one by
+/// ≥ 1.25·10⁻⁹ of its value, far beyond the rounding of either: the
+/// maximum found, and which window attains it first, stay those of
+/// judging every end. A rough record's block (a random walk) keeps a few
+/// of its 32 points, so most starts judge a fraction of their ends.
+struct Hulls {
+    s: Vec<f64>,
+    t: Vec<f64>,
+    /// `start[b]..start[b + 1]`: block `b`'s vertices.
+    start: Vec<usize>,
+}
+
+impl Hulls {
+    /// The block hulls of `(t, s)`, or `None` when a sample of them (every
+    /// eighth block) keeps over a quarter of its points: a smooth
+    /// record's, whose concave stretches keep every point, where building
+    /// them (≈ 4 ns a point) costs more than they save. The result is the
+    /// same either way; only the time differs.
+    fn worthwhile(s: &[f64], t: &[f64]) -> Option<Self> {
+        let margin = 1e-9 * s.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let n = s.len();
+        let mut sample = Hulls::with_capacity(n / 8 + HULL_BLOCK);
+        let mut points = 0;
+        for block in (0..n).step_by(8 * HULL_BLOCK) {
+            sample.push(s, t, block, margin);
+            points += (n - block).min(HULL_BLOCK);
+        }
+        if 4 * sample.s.len() > points {
+            return None;
+        }
+        let mut hulls = Hulls::with_capacity(n);
+        for block in (0..n).step_by(HULL_BLOCK) {
+            hulls.push(s, t, block, margin);
+        }
+        hulls.start.push(hulls.s.len());
+        Some(hulls)
+    }
+
+    fn with_capacity(n: usize) -> Self {
+        Hulls {
+            s: Vec::with_capacity(n),
+            t: Vec::with_capacity(n),
+            start: Vec::with_capacity(n / HULL_BLOCK + 2),
+        }
+    }
+
+    /// Append the hull of the block from `block`.
+    fn push(&mut self, s: &[f64], t: &[f64], block: usize, margin: f64) {
+        let first = self.s.len();
+        self.start.push(first);
+        for j in block..(block + HULL_BLOCK).min(s.len()) {
+            // Drop the last vertex while it lies below the chord from the
+            // one before it to `j` by more than the margin:
+            // `chord(t₁) − s₁ > margin`, multiplied out by `t[j] − t₀ > 0`
+            // (no division in the loop).
+            while self.s.len() >= first + 2 {
+                let k = self.s.len();
+                let (t0, s0) = (self.t[k - 2], self.s[k - 2]);
+                let (t1, s1) = (self.t[k - 1], self.s[k - 1]);
+                let dt = t[j] - t0;
+                if (s[j] - s0) * (t1 - t0) - (s1 - s0) * dt > margin * dt {
+                    self.s.pop();
+                    self.t.pop();
+                } else {
+                    break;
+                }
+            }
+            self.s.push(s[j]);
+            self.t.push(t[j]);
+        }
+    }
+}
+
+/// The windows of [`hic`] from the start `(ti, si)` to each end
+/// `(t[k], s[k])` in order, the best so far updated in place.
 struct Scan<'a, 'b> {
+    si: f64,
+    ti: f64,
     s: &'a [f64],
     t: &'a [f64],
-    i: usize,
-    end: usize,
     best: &'b mut Hic,
 }
 
@@ -219,8 +346,8 @@ impl Kernel for Scan<'_, '_> {
 
     #[inline(always)]
     fn run(self) {
-        let Scan { s, t, i, end, best } = self;
-        let (si, ti) = (s[i], t[i]);
+        let Scan { si, ti, s, t, best } = self;
+        let end = s.len().min(t.len());
         // `ds^2.5 / dt^1.5 ≤ best` ⟸ `ds > 0` and `ds⁵ ≤ b2 dt³` with
         // `b2 = best² (1 − 1e-9)`: a filter of multiplications only, with a
         // slack far above its rounding. Ends it cannot rule out are judged
@@ -247,7 +374,7 @@ impl Kernel for Scan<'_, '_> {
                 };
             }
         };
-        let mut j = i + 1;
+        let mut j = 0;
         // Blocks of `LANES` ends first ruled out together, with no branch
         // (so in vectors: most blocks of a smooth pulse go at once), then
         // the rest one by one.
@@ -855,7 +982,69 @@ mod tests {
                 }
                 assert!(want.value > 0.0);
                 for isa in Isa::ALL.into_iter().filter(|l| l.available()) {
-                    assert_eq!(hic_on(isa, &t, &a, w), Some(want), "{isa:?} seed {seed}");
+                    for hulls in [false, true] {
+                        assert_eq!(
+                            hic_on(isa, hulls, &t, &a, w),
+                            Some(want),
+                            "{isa:?} seed {seed} hulls {hulls}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    /// On spike trains (the records that defeat HIC's bounds) and a
+    /// noisy random walk, the hull-pruned scan finds the very window of
+    /// judging every pair (value, start and end to the bit), on each
+    /// instruction set, while the block hulls keep under a third of the
+    /// points (so the pruning is exercised, not bypassed).
+    #[test]
+    fn hic_hulls_change_nothing_on_spike_trains() {
+        for seed in 1..=4u64 {
+            let mut rng = crate::testkit::Xorshift::new(seed);
+            let n = 2500;
+            let t: Vec<f64> = (0..n).map(|i| i as f64 / 100_000.0).collect();
+            let levels = [0.0, 0.0, 0.0, 1000.0, 1e6];
+            let a: Vec<f64> = (0..n)
+                .map(|i| match seed {
+                    4 => 50.0 + 40.0 * (rng.uniform() - 0.5) - 1e-3 * i as f64,
+                    _ => levels[((rng.uniform() * 5.0) as usize).min(4)],
+                })
+                .collect();
+            let mut s = vec![0.0; n];
+            for i in 1..n {
+                s[i] = s[i - 1] + 0.5 * (a[i] + a[i - 1]) * (t[i] - t[i - 1]);
+            }
+            let kept = Hulls::worthwhile(&s, &t).map_or(n, |h| h.s.len());
+            assert!(kept * 3 < n, "seed {seed}: {kept} of {n} kept");
+            for w in [0.005, 0.015, 0.036] {
+                let mut want = Hic::default();
+                for i in 0..n {
+                    for j in i + 1..n {
+                        let dt = t[j] - t[i];
+                        if dt > w * (1.0 + 1e-12) {
+                            break;
+                        }
+                        let ds = (s[j] - s[i]).max(0.0);
+                        let v = ds * ds * ds.sqrt() / (dt * dt.sqrt());
+                        if v > want.value {
+                            want = Hic {
+                                value: v,
+                                t1: t[i],
+                                t2: t[j],
+                            };
+                        }
+                    }
+                }
+                for isa in Isa::ALL.into_iter().filter(|l| l.available()) {
+                    for hulls in [false, true] {
+                        assert_eq!(
+                            hic_on(isa, hulls, &t, &a, w),
+                            Some(want),
+                            "{isa:?} seed {seed} window {w} hulls {hulls}"
+                        );
+                    }
                 }
             }
         }
