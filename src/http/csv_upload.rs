@@ -6,27 +6,32 @@
 //! or semicolons; no column name holds one of them). Cells are trimmed; a
 //! UTF-8 byte-order mark is skipped. A cell written with a decimal comma
 //! (`0,001`) is refused with a hint rather than misread. Blank lines are
-//! skipped, and so are lines of only spaces or empty cells (a
-//! spreadsheet's trailing `,,,` rows); an error names the file's line (as
+//! skipped, and so are lines after the header of only spaces or empty
+//! cells (a spreadsheet's trailing `,,,` rows); an error names the file's line (as
 //! an editor counts them, the header's included), not the sample's index.
 //! A row must have one cell per column ([`row_cells`]).
 
 /// A reader over `bytes` with the header row's separator (the header
 /// being the first line that is not blank, as the reader takes it).
 pub fn reader(bytes: &[u8]) -> csv::Reader<&[u8]> {
+    csv::ReaderBuilder::new()
+        .delimiter(separator(bytes))
+        .trim(csv::Trim::All)
+        .flexible(true)
+        .from_reader(bytes)
+}
+
+/// The separator of the table `bytes`: its header row's (the first line
+/// that is not blank) comma, else tab, else semicolon; a comma if none.
+pub fn separator(bytes: &[u8]) -> u8 {
     let header = bytes
         .split(|b| *b == b'\n')
         .find(|l| l.iter().any(|b| !b.is_ascii_whitespace()))
         .unwrap_or_default();
-    let delimiter = [b',', b'\t', b';']
+    [b',', b'\t', b';']
         .into_iter()
         .find(|d| header.contains(d))
-        .unwrap_or(b',');
-    csv::ReaderBuilder::new()
-        .delimiter(delimiter)
-        .trim(csv::Trim::All)
-        .flexible(true)
-        .from_reader(bytes)
+        .unwrap_or(b',')
 }
 
 /// Whether the row `rec` (the `row`-th sample, on file `line`) holds a
@@ -36,6 +41,7 @@ pub fn reader(bytes: &[u8]) -> csv::Reader<&[u8]> {
 /// cell's (or, for a row too long, the last). The reader is flexible so
 /// these are told here: the csv crate's own error named no field.
 pub fn row_cells(
+    separator: u8,
     headers: &csv::StringRecord,
     rec: &csv::StringRecord,
     line: u64,
@@ -65,9 +71,12 @@ pub fn row_cells(
         } else {
             format!("{want} columns")
         },
-        headers.iter().collect::<Vec<_>>().join(",")
+        headers
+            .iter()
+            .collect::<Vec<_>>()
+            .join(&char::from(separator).to_string())
     );
-    if got > want {
+    if got > want && separator == b',' {
         detail.push_str(
             "; a decimal comma (`0,001`) splits a cell where `,` separates them: \
              write a decimal point, or separate cells with `;`",
@@ -222,7 +231,7 @@ mod tests {
             .map(|rec| {
                 let rec = rec.unwrap();
                 let line = lines.of(&rec);
-                row_cells(&headers, &rec, line, "/trials/0", 1).map_err(|e| {
+                row_cells(b',', &headers, &rec, line, "/trials/0", 1).map_err(|e| {
                     let e = &e.errors()[0];
                     (e.field.clone(), e.message.clone())
                 })
@@ -239,6 +248,18 @@ mod tests {
         assert_eq!(field, "/trials/0/b/1");
         assert!(
             message.contains("line 6 has 4 cells") && message.contains("decimal comma"),
+            "{message}"
+        );
+        // With `;` between cells a comma splits none: no such hint, and
+        // the header shown as written.
+        let table = b"t;a\n0;1;2\n";
+        let mut r = reader(table);
+        let headers = r.headers().unwrap().clone();
+        let rec = r.records().next().unwrap().unwrap();
+        let e = row_cells(separator(table), &headers, &rec, 2, "", 0).unwrap_err();
+        let message = &e.errors()[0].message;
+        assert!(
+            message.contains("(t;a)") && !message.contains("decimal comma"),
             "{message}"
         );
     }

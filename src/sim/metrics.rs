@@ -85,7 +85,7 @@ pub fn peak(t: &[f64], v: &[f64]) -> Option<Peak> {
 /// Exact over all sample pairs: bounds rule out most starts, and block
 /// hulls ([`Hulls`]) most ends of a rough record's, but a record can
 /// defeat both (a sawtooth of 32-sample teeth) and make it judge every
-/// one of the [`hic_pairs`] pairs, ≈ 0.9 ns each on one core; a request
+/// one of the [`hic_pairs`] pairs, ≈ 1 ns each on one core; a request
 /// is held to [`MAX_HIC_PAIRS`]. `None` when no two samples lie within
 /// `window` of each other (fewer than two samples, or samples sparser
 /// than the window): HIC cannot be computed from them, and 0 would read
@@ -93,20 +93,20 @@ pub fn peak(t: &[f64], v: &[f64]) -> Option<Peak> {
 /// between windows (a flat plateau) the value is the same whichever is
 /// reported; the window is the one the scan's order meets first.
 pub fn hic(t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
-    hic_on(Isa::best(), true, t, a_g, window)
+    hic_on(Isa::best(), Hulling::Worthwhile, t, a_g, window)
 }
 
 /// [`hic`] without the block hulls ([`Hulls`]): the same result, for
 /// the `metrics` benchmark's comparison only.
 #[doc(hidden)]
 pub fn hic_without_hulls(t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
-    hic_on(Isa::best(), false, t, a_g, window)
+    hic_on(Isa::best(), Hulling::Never, t, a_g, window)
 }
 
 /// The most pairs of samples within HIC36's 36 ms window of each other
 /// ([`hic_pairs`]) a request may have HIC judge. HIC15 and HIC36 together
 /// judge at most 1.42 times as many (HIC15's windows hold 15/36 of
-/// HIC36's pairs), ≈ 0.9 ns each on one core at worst, so at most ≈ 4 s:
+/// HIC36's pairs), ≈ 1 ns each on one core at worst, so at most ≈ 4 s:
 /// `cargo bench --bench metrics` (2026-12-21) measured 1 000 000 samples
 /// at 83 kHz, just inside this bound (4.23·10⁹ pairs of both), in
 /// 0.91–1.0 s for a spike train (3.5–3.9 s without the hulls) and
@@ -154,7 +154,17 @@ fn window_ends(
 
 /// [`hic`] with its scan compiled for `isa` (the same result on each), and
 /// the block hulls used or not (the same result either way).
-fn hic_on(isa: Isa, hulls: bool, t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
+/// Whether [`hic_on`] prunes with [`Hulls`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Hulling {
+    Never,
+    /// Where a sample of them says they pay ([`Hulls::worthwhile`]).
+    Worthwhile,
+    /// Wherever they may (tests: every record exercises them).
+    Always,
+}
+
+fn hic_on(isa: Isa, hulls: Hulling, t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
     let n = t.len().min(a_g.len());
     if n < 2 || !a_g[..n].iter().chain(&t[..n]).all(|x| x.is_finite()) {
         return None;
@@ -195,8 +205,11 @@ fn hic_on(isa: Isa, hulls: bool, t: &[f64], a_g: &[f64], window: f64) -> Option<
         .map(|(i, &e)| e - i)
         .max()
         .unwrap_or(0);
-    let hulls = (hulls && widest >= 4 * HULL_BLOCK)
-        .then(|| Hulls::worthwhile(&s, &t[..n]))
+    // The hulls' drop test holds for increasing times only (the public
+    // `hic` checks no order; found by review: a lost maximum).
+    let increasing = t[..n].windows(2).all(|w| w[1] > w[0]);
+    let hulls = (hulls != Hulling::Never && increasing && widest >= 4 * HULL_BLOCK)
+        .then(|| Hulls::worthwhile(&s, &t[..n], hulls == Hulling::Always))
         .flatten();
     // The ends of the window from `i`: the blocks wholly inside it by
     // their hulls' vertices, the ends outside those blocks one by one.
@@ -209,7 +222,7 @@ fn hic_on(isa: Isa, hulls: bool, t: &[f64], a_g: &[f64], window: f64) -> Option<
         };
         let (first, last) = (i / HULL_BLOCK + 1, end[i] / HULL_BLOCK);
         let (a, b) = (first * HULL_BLOCK, last * HULL_BLOCK);
-        // The hulls where they save at least half of the ends (a smooth
+        // The hulls where they save three quarters of the ends (a smooth
         // record's concave stretches keep every point: three scans there
         // cost more than one).
         let pruned = |_: ()| (a - i - 1) + (hulls.start[last] - hulls.start[first]) + (end[i] - b);
@@ -237,6 +250,13 @@ fn hic_on(isa: Isa, hulls: bool, t: &[f64], a_g: &[f64], window: f64) -> Option<
         if bound > best.value {
             scan(i, &mut best);
         }
+    }
+    // The hulls' margin holds where candidates are computed to full
+    // precision: a subnormal or overflowing best (found by review: HIC
+    // ≈ 4e-321 of accelerations ≈ 1e-129 g moved its window) is found
+    // again without them.
+    if hulls.is_some() && !(best.value.is_finite() && best.value >= 1e-290) {
+        return hic_on(isa, Hulling::Never, t, a_g, window);
     }
     Some(best)
 }
@@ -273,7 +293,7 @@ impl Hulls {
     /// record's, whose concave stretches keep every point, where building
     /// them (≈ 4 ns a point) costs more than they save. The result is the
     /// same either way; only the time differs.
-    fn worthwhile(s: &[f64], t: &[f64]) -> Option<Self> {
+    fn worthwhile(s: &[f64], t: &[f64], always: bool) -> Option<Self> {
         let margin = 1e-9 * s.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         let n = s.len();
         let mut sample = Hulls::with_capacity(n / 8 + HULL_BLOCK);
@@ -282,7 +302,7 @@ impl Hulls {
             sample.push(s, t, block, margin);
             points += (n - block).min(HULL_BLOCK);
         }
-        if 4 * sample.s.len() > points {
+        if !always && 4 * sample.s.len() > points {
             return None;
         }
         let mut hulls = Hulls::with_capacity(n);
@@ -982,11 +1002,11 @@ mod tests {
                 }
                 assert!(want.value > 0.0);
                 for isa in Isa::ALL.into_iter().filter(|l| l.available()) {
-                    for hulls in [false, true] {
+                    for hulls in [Hulling::Never, Hulling::Worthwhile, Hulling::Always] {
                         assert_eq!(
                             hic_on(isa, hulls, &t, &a, w),
                             Some(want),
-                            "{isa:?} seed {seed} hulls {hulls}"
+                            "{isa:?} seed {seed} hulls {hulls:?}"
                         );
                     }
                 }
@@ -1016,7 +1036,7 @@ mod tests {
             for i in 1..n {
                 s[i] = s[i - 1] + 0.5 * (a[i] + a[i - 1]) * (t[i] - t[i - 1]);
             }
-            let kept = Hulls::worthwhile(&s, &t).map_or(n, |h| h.s.len());
+            let kept = Hulls::worthwhile(&s, &t, false).map_or(n, |h| h.s.len());
             assert!(kept * 3 < n, "seed {seed}: {kept} of {n} kept");
             for w in [0.005, 0.015, 0.036] {
                 let mut want = Hic::default();
@@ -1038,11 +1058,11 @@ mod tests {
                     }
                 }
                 for isa in Isa::ALL.into_iter().filter(|l| l.available()) {
-                    for hulls in [false, true] {
+                    for hulls in [Hulling::Never, Hulling::Worthwhile, Hulling::Always] {
                         assert_eq!(
                             hic_on(isa, hulls, &t, &a, w),
                             Some(want),
-                            "{isa:?} seed {seed} window {w} hulls {hulls}"
+                            "{isa:?} seed {seed} window {w} hulls {hulls:?}"
                         );
                     }
                 }

@@ -550,6 +550,7 @@ pub fn run_job(
 fn trial_csv(i: usize, bytes: &[u8]) -> ApiResult<(FitTrialSpec, Vec<u64>)> {
     let base = format!("/trials/{i}");
     let mut rdr = crate::http::csv_upload::reader(bytes);
+    let sep = crate::http::csv_upload::separator(bytes);
     let mut at = crate::http::csv_upload::Lines::new(bytes);
     let headers = rdr
         .headers()
@@ -577,7 +578,7 @@ fn trial_csv(i: usize, bytes: &[u8]) -> ApiResult<(FitTrialSpec, Vec<u64>)> {
         let rec = rec.map_err(|e| ApiError::malformed(format!("trial {i}: {e}")))?;
         let line = at.of(&rec);
         let row = lines.len();
-        if !crate::http::csv_upload::row_cells(&headers, &rec, line, &base, row)? {
+        if !crate::http::csv_upload::row_cells(sep, &headers, &rec, line, &base, row)? {
             continue;
         }
         for k in 0..4 {

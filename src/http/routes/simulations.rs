@@ -973,6 +973,7 @@ fn metrics_of(req: &KinematicsRequest, max_samples: usize) -> ApiResult<MetricsO
 /// sample; with the file line of each sample.
 fn parse_csv(bytes: &[u8]) -> ApiResult<(KinematicsRequest, Vec<u64>)> {
     let mut rdr = crate::http::csv_upload::reader(bytes);
+    let sep = crate::http::csv_upload::separator(bytes);
     let mut at = crate::http::csv_upload::Lines::new(bytes);
     let headers = rdr
         .headers()
@@ -1009,7 +1010,7 @@ fn parse_csv(bytes: &[u8]) -> ApiResult<(KinematicsRequest, Vec<u64>)> {
         let rec = rec.map_err(|e| ApiError::malformed(e.to_string()))?;
         let line = at.of(&rec);
         let row = lines.len();
-        if !crate::http::csv_upload::row_cells(&headers, &rec, line, "", row)? {
+        if !crate::http::csv_upload::row_cells(sep, &headers, &rec, line, "", row)? {
             continue;
         }
         let cell = |k: usize, name: &str| -> ApiResult<f64> {
