@@ -12,18 +12,21 @@
 //! A row must have one cell per column ([`row_cells`]).
 
 /// A reader over `bytes` with the header row's separator (the header
-/// being the first line that is not blank, as the reader takes it).
-pub fn reader(bytes: &[u8]) -> csv::Reader<&[u8]> {
-    csv::ReaderBuilder::new()
-        .delimiter(separator(bytes))
+/// being the first line that is not blank, as the reader takes it), and
+/// that separator (for [`row_cells`]).
+pub fn reader(bytes: &[u8]) -> (csv::Reader<&[u8]>, u8) {
+    let sep = separator(bytes);
+    let reader = csv::ReaderBuilder::new()
+        .delimiter(sep)
         .trim(csv::Trim::All)
         .flexible(true)
-        .from_reader(bytes)
+        .from_reader(bytes);
+    (reader, sep)
 }
 
 /// The separator of the table `bytes`: its header row's (the first line
 /// that is not blank) comma, else tab, else semicolon; a comma if none.
-pub fn separator(bytes: &[u8]) -> u8 {
+fn separator(bytes: &[u8]) -> u8 {
     let header = bytes
         .split(|b| *b == b'\n')
         .find(|l| l.iter().any(|b| !b.is_ascii_whitespace()))
@@ -176,7 +179,7 @@ mod tests {
     use super::*;
 
     fn table(bytes: &[u8]) -> Vec<Vec<String>> {
-        let mut r = reader(bytes);
+        let mut r = reader(bytes).0;
         let mut out = vec![r.headers().unwrap().iter().map(String::from).collect()];
         for rec in r.records() {
             out.push(rec.unwrap().iter().map(String::from).collect());
@@ -214,6 +217,7 @@ mod tests {
         let table = b"\nt,w\n0,1\n\n\n0.001,2\r\n\r\n3,4\n5,6\n";
         let mut lines = Lines::new(table);
         let at: Vec<u64> = reader(table)
+            .0
             .records()
             .map(|rec| lines.of(&rec.unwrap()))
             .collect();
@@ -223,7 +227,7 @@ mod tests {
     #[test]
     fn rows_hold_one_cell_per_column() {
         let table = b"t,a,b\n0,1,2\n   \n,,\n1,2\n0,001,2,3\n";
-        let mut r = reader(table);
+        let (mut r, sep) = reader(table);
         let headers = r.headers().unwrap().clone();
         let mut lines = Lines::new(table);
         let got: Vec<Result<bool, (String, String)>> = r
@@ -231,7 +235,7 @@ mod tests {
             .map(|rec| {
                 let rec = rec.unwrap();
                 let line = lines.of(&rec);
-                row_cells(b',', &headers, &rec, line, "/trials/0", 1).map_err(|e| {
+                row_cells(sep, &headers, &rec, line, "/trials/0", 1).map_err(|e| {
                     let e = &e.errors()[0];
                     (e.field.clone(), e.message.clone())
                 })
@@ -253,10 +257,10 @@ mod tests {
         // With `;` between cells a comma splits none: no such hint, and
         // the header shown as written.
         let table = b"t;a\n0;1;2\n";
-        let mut r = reader(table);
+        let (mut r, sep) = reader(table);
         let headers = r.headers().unwrap().clone();
         let rec = r.records().next().unwrap().unwrap();
-        let e = row_cells(separator(table), &headers, &rec, 2, "", 0).unwrap_err();
+        let e = row_cells(sep, &headers, &rec, 2, "", 0).unwrap_err();
         let message = &e.errors()[0].message;
         assert!(
             message.contains("(t;a)") && !message.contains("decimal comma"),

@@ -225,13 +225,14 @@ fn hic_on(isa: Isa, hulls: Hulling, t: &[f64], a_g: &[f64], window: f64) -> Opti
         // The hulls where they save three quarters of the ends (a smooth
         // record's concave stretches keep every point: three scans there
         // cost more than one).
-        let pruned = |_: ()| (a - i - 1) + (hulls.start[last] - hulls.start[first]) + (end[i] - b);
-        if first >= last || 4 * pruned(()) > end[i] - i - 1 {
+        let vertices = hulls.start[first.min(last)]..hulls.start[last];
+        // (Only evaluated for `first < last`, where `a ≤ b ≤ end[i]`.)
+        let pruned = || (a - i - 1) + vertices.len() + (end[i] - b);
+        if first >= last || 4 * pruned() > end[i] - i - 1 {
             run(&s[i + 1..end[i]], &t[i + 1..end[i]], best);
             return;
         }
         run(&s[i + 1..a], &t[i + 1..a], best);
-        let vertices = hulls.start[first]..hulls.start[last];
         run(&hulls.s[vertices.clone()], &hulls.t[vertices], best);
         run(&s[b..end[i]], &t[b..end[i]], best);
     };
@@ -964,6 +965,53 @@ mod tests {
         }
     }
 
+    /// The trapezoid integral of `a` over `t`, as `hic_on` builds it.
+    fn integral(t: &[f64], a: &[f64]) -> Vec<f64> {
+        let mut s = vec![0.0; t.len()];
+        for i in 1..t.len() {
+            s[i] = s[i - 1] + 0.5 * (a[i] + a[i - 1]) * (t[i] - t[i - 1]);
+        }
+        s
+    }
+
+    /// HIC by judging every window's exact value in order (the first
+    /// largest window), from the integral `s`.
+    fn every_pair(t: &[f64], s: &[f64], w: f64) -> Hic {
+        let mut want = Hic::default();
+        for i in 0..t.len() {
+            for j in i + 1..t.len() {
+                let dt = t[j] - t[i];
+                if dt > w * (1.0 + 1e-12) {
+                    break;
+                }
+                let ds = (s[j] - s[i]).max(0.0);
+                let v = ds * ds * ds.sqrt() / (dt * dt.sqrt());
+                if v > want.value {
+                    want = Hic {
+                        value: v,
+                        t1: t[i],
+                        t2: t[j],
+                    };
+                }
+            }
+        }
+        want
+    }
+
+    /// `hic_on` finds `want` on every instruction set the processor has,
+    /// with the hulls never, where worthwhile, and always.
+    fn every_path_finds(t: &[f64], a: &[f64], w: f64, want: Hic, case: &str) {
+        for isa in Isa::ALL.into_iter().filter(|l| l.available()) {
+            for hulls in [Hulling::Never, Hulling::Worthwhile, Hulling::Always] {
+                assert_eq!(
+                    hic_on(isa, hulls, t, a, w),
+                    Some(want),
+                    "{isa:?} {case} window {w} hulls {hulls:?}"
+                );
+            }
+        }
+    }
+
     /// The blocked, filtered scan finds the very window (value, start and
     /// end to the bit) of judging every window's exact value, on each
     /// instruction set the processor has, on rough signals.
@@ -977,39 +1025,11 @@ mod tests {
                 .iter()
                 .map(|&x| 120.0 * (-((x - 0.03) / 0.01f64).powi(2)).exp() + 20.0 * (u() - 0.3))
                 .collect();
-            let mut s = vec![0.0; t.len()];
-            for i in 1..t.len() {
-                s[i] = s[i - 1] + 0.5 * (a[i] + a[i - 1]) * (t[i] - t[i - 1]);
-            }
+            let s = integral(&t, &a);
             for w in [0.015, 0.036] {
-                let mut want = Hic::default();
-                for i in 0..t.len() {
-                    for j in i + 1..t.len() {
-                        let dt = t[j] - t[i];
-                        if dt > w * (1.0 + 1e-12) {
-                            break;
-                        }
-                        let ds = (s[j] - s[i]).max(0.0);
-                        let v = ds * ds * ds.sqrt() / (dt * dt.sqrt());
-                        if v > want.value {
-                            want = Hic {
-                                value: v,
-                                t1: t[i],
-                                t2: t[j],
-                            };
-                        }
-                    }
-                }
+                let want = every_pair(&t, &s, w);
                 assert!(want.value > 0.0);
-                for isa in Isa::ALL.into_iter().filter(|l| l.available()) {
-                    for hulls in [Hulling::Never, Hulling::Worthwhile, Hulling::Always] {
-                        assert_eq!(
-                            hic_on(isa, hulls, &t, &a, w),
-                            Some(want),
-                            "{isa:?} seed {seed} hulls {hulls:?}"
-                        );
-                    }
-                }
+                every_path_finds(&t, &a, w, want, &format!("seed {seed}"));
             }
         }
     }
@@ -1032,40 +1052,12 @@ mod tests {
                     _ => levels[((rng.uniform() * 5.0) as usize).min(4)],
                 })
                 .collect();
-            let mut s = vec![0.0; n];
-            for i in 1..n {
-                s[i] = s[i - 1] + 0.5 * (a[i] + a[i - 1]) * (t[i] - t[i - 1]);
-            }
+            let s = integral(&t, &a);
             let kept = Hulls::worthwhile(&s, &t, false).map_or(n, |h| h.s.len());
             assert!(kept * 3 < n, "seed {seed}: {kept} of {n} kept");
             for w in [0.005, 0.015, 0.036] {
-                let mut want = Hic::default();
-                for i in 0..n {
-                    for j in i + 1..n {
-                        let dt = t[j] - t[i];
-                        if dt > w * (1.0 + 1e-12) {
-                            break;
-                        }
-                        let ds = (s[j] - s[i]).max(0.0);
-                        let v = ds * ds * ds.sqrt() / (dt * dt.sqrt());
-                        if v > want.value {
-                            want = Hic {
-                                value: v,
-                                t1: t[i],
-                                t2: t[j],
-                            };
-                        }
-                    }
-                }
-                for isa in Isa::ALL.into_iter().filter(|l| l.available()) {
-                    for hulls in [Hulling::Never, Hulling::Worthwhile, Hulling::Always] {
-                        assert_eq!(
-                            hic_on(isa, hulls, &t, &a, w),
-                            Some(want),
-                            "{isa:?} seed {seed} window {w} hulls {hulls:?}"
-                        );
-                    }
-                }
+                let want = every_pair(&t, &s, w);
+                every_path_finds(&t, &a, w, want, &format!("seed {seed}"));
             }
         }
     }
