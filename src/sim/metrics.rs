@@ -169,9 +169,18 @@ fn hic_on(isa: Isa, hulls: Hulling, t: &[f64], a_g: &[f64], window: f64) -> Opti
     if n < 2 || !a_g[..n].iter().chain(&t[..n]).all(|x| x.is_finite()) {
         return None;
     }
+    // HIC is homogeneous: `a` times `c` scales every candidate by
+    // `c^2.5`. The search runs on `a` scaled by a power of four into
+    // [1, 4) (its largest magnitude), so its filter's fifth powers cannot
+    // underflow (they did below ≈ 1e-62 g·s, and ruled every window out:
+    // HIC 0) nor overflow. A power of four scales each candidate by an
+    // exact power of two, `2^(5m)`, so in range the window and value are
+    // those of the unscaled search to the bit.
+    let m = four_power(a_g[..n].iter().fold(0.0f64, |m, x| m.max(x.abs())));
+    let c = scale2(1.0, -2 * m);
     let mut s = vec![0.0; n];
     for i in 1..n {
-        s[i] = s[i - 1] + 0.5 * (a_g[i] + a_g[i - 1]) * (t[i] - t[i - 1]);
+        s[i] = s[i - 1] + 0.5 * (c * a_g[i] + c * a_g[i - 1]) * (t[i] - t[i - 1]);
     }
     // end[i]: first sample beyond the window starting at i.
     let mut end = vec![0usize; n];
@@ -187,7 +196,7 @@ fn hic_on(isa: Isa, hulls: Hulling, t: &[f64], a_g: &[f64], window: f64) -> Opti
     // candidate is dropped that could exceed the best).
     let mut amax = sliding_max(a_g, &end);
     for v in &mut amax {
-        *v = v.max(0.0);
+        *v = (c * *v).max(0.0);
     }
     let smax = sliding_max(&s, &end);
     // A record with no positive integral has HIC 0; its window is then the
@@ -259,7 +268,27 @@ fn hic_on(isa: Isa, hulls: Hulling, t: &[f64], a_g: &[f64], window: f64) -> Opti
     if hulls.is_some() && !(best.value.is_finite() && best.value >= 1e-290) {
         return hic_on(isa, Hulling::Never, t, a_g, window);
     }
+    best.value = scale2(best.value, 5 * m);
     Some(best)
+}
+
+/// The `m` with `x / 4^m` in [1, 4) for `x > 0` (0 for 0), within ±400
+/// (beyond, only for accelerations past 1e240 g or below 1e-240 g, the
+/// scaled record is merely nearer the range).
+fn four_power(x: f64) -> i32 {
+    if x > 0.0 {
+        ((x.log2() / 2.0).floor() as i32).clamp(-400, 400)
+    } else {
+        0
+    }
+}
+
+/// `x · 2^k` for `|k| ≤ 2000`, exact wherever the result is a normal
+/// number, in two factors (`2^k` alone is not a float beyond ±1023).
+fn scale2(x: f64, k: i32) -> f64 {
+    // The float `2^k` for |k| ≤ 1000, from its bits.
+    let p = |k: i32| f64::from_bits(((1023 + k) as u64) << 52);
+    x * p(k / 2) * p(k - k / 2)
 }
 
 /// Ends per block of [`Hulls`].
@@ -1059,6 +1088,42 @@ mod tests {
                 let want = every_pair(&t, &s, w);
                 every_path_finds(&t, &a, w, want, &format!("seed {seed}"));
             }
+        }
+    }
+
+    /// HIC is homogeneous (`a·c` gives `c^2.5` times the value, in the
+    /// same window): scaled by powers of four, the very window and the
+    /// value times the exact power of two, down to accelerations whose
+    /// integral's fifth power underflows (which read HIC 0 when the
+    /// search ran unscaled: every window was ruled out) and up to ones
+    /// whose fifth power overflows; scaled by 1e-100, the same window.
+    #[test]
+    fn hic_is_homogeneous_from_tiny_to_huge_accelerations() {
+        let mut rng = crate::testkit::Xorshift::new(7);
+        let t: Vec<f64> = (0..400).map(|i| i as f64 * 1e-4).collect();
+        let a: Vec<f64> = t
+            .iter()
+            .map(|&x| 90.0 * (-((x - 0.02) / 0.006f64).powi(2)).exp() + 10.0 * rng.uniform())
+            .collect();
+        for w in [0.015, 0.036] {
+            let want = hic(&t, &a, w).unwrap();
+            assert!(want.value > 1.0, "{want:?}");
+            for k in [-120, -60, -35, -8, 3, 40, 110] {
+                let scaled: Vec<f64> = a.iter().map(|x| scale2(*x, 2 * k)).collect();
+                let expect = Hic {
+                    value: scale2(want.value, 5 * k),
+                    ..want
+                };
+                every_path_finds(&t, &scaled, w, expect, &format!("a·4^{k}"));
+            }
+            let tiny: Vec<f64> = a.iter().map(|x| x * 1e-100).collect();
+            let h = hic(&t, &tiny, w).unwrap();
+            assert_eq!((h.t1, h.t2), (want.t1, want.t2));
+            let expect = want.value * 1e-250;
+            assert!(
+                (h.value - expect).abs() <= 1e-12 * expect,
+                "{h:?} vs {expect}"
+            );
         }
     }
 
