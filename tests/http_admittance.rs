@@ -378,11 +378,29 @@ async fn unparseable_bodies_are_400() {
     .await;
     assert!(r.status.is_client_error());
     assert_eq!(r.content_type, "application/problem+json");
-    // Deep nesting stops at serde_json's recursion limit, with a 400.
-    let deep = format!("{}{}", "[".repeat(100_000), "]".repeat(100_000));
-    post_raw(&app, "/v1/admittance", deep)
+    // Deep nesting stops at serde_json's recursion limit, with a 400; a
+    // body that is a deep array is refused as an array (its syntax read
+    // without recursion), never a stack overflow.
+    let deep = |open: &str, close: &str| {
+        format!(
+            "{open}{}{}{close}",
+            "[".repeat(100_000),
+            "]".repeat(100_000)
+        )
+    };
+    post_raw(
+        &app,
+        "/v1/kinematics/metrics",
+        deep("{\"t\": [0, 0.001], \"linear_acceleration\": ", "}"),
+    )
+    .await
+    .assert_problem(400, None);
+    post_raw(&app, "/v1/admittance", deep("{\"cases\": ", "}"))
         .await
-        .assert_problem(400, None);
+        .assert_problem(422, Some("/cases/0/0/0"));
+    post_raw(&app, "/v1/admittance", deep("", ""))
+        .await
+        .assert_problem_says("/", "not an array");
 }
 
 #[tokio::test]
@@ -418,6 +436,13 @@ async fn content_encoded_bodies_are_415() {
                 .unwrap();
             let r = send(&app, req).await;
             r.assert_problem(415, None);
+            assert_eq!(
+                r.headers
+                    .get("accept-encoding")
+                    .map(|v| v.to_str().unwrap()),
+                Some("identity"),
+                "{path} {coding}"
+            );
             assert!(
                 r.json()["detail"]
                     .as_str()
@@ -436,6 +461,29 @@ async fn content_encoded_bodies_are_415() {
         ))
         .unwrap();
     assert_eq!(send(&app, req).await.status, 200);
+}
+
+/// A body that is a JSON array is refused at `/` on every JSON path:
+/// serde reads a struct's fields from an array by position, so
+/// `[[0, 0.001], [1, 2]]` was a kinematics record's `t` and
+/// `angular_velocity`. An unparseable array stays a 400.
+#[tokio::test]
+async fn array_bodies_are_refused_by_name() {
+    let app = app();
+    let bodies = [
+        ("/v1/kinematics/metrics", "[[0, 0.001, 0.002], [1, 2, 3]]"),
+        ("/v1/simulations", " [null, {\"subject\": 1}]"),
+        ("/v1/admittance", "[[]]"),
+        ("/v1/sweeps", "[]"),
+        ("/v1/fits", "\n[]"),
+    ];
+    for (path, body) in bodies {
+        let r = post_raw(&app, path, body).await;
+        r.assert_problem_says("/", "not an array");
+    }
+    post_raw(&app, "/v1/kinematics/metrics", "[[0, 1], [1, 2]")
+        .await
+        .assert_problem(400, None);
 }
 
 #[tokio::test]

@@ -5,23 +5,41 @@
 //! a semicolon (lab software and spreadsheets in many locales write tabs
 //! or semicolons; no column name holds one of them). Cells are trimmed; a
 //! UTF-8 byte-order mark is skipped. A cell written with a decimal comma
-//! (`0,001`) is refused with a hint rather than misread. Blank lines are
-//! skipped, and so are lines after the header of only spaces or empty
-//! cells (a spreadsheet's trailing `,,,` rows); an error names the file's line (as
-//! an editor counts them, the header's included), not the sample's index.
+//! (`0,001`) is refused with a hint rather than misread. Blank lines
+//! (empty or of only spaces) are skipped, before the header and after
+//! it, and so are lines after it of only empty cells (a spreadsheet's
+//! trailing `,,,` rows); an error names the file's line (as an editor
+//! counts them, the header's included), not the sample's index.
 //! A row must have one cell per column ([`row_cells`]).
 
 /// A reader over `bytes` with the header row's separator (the header
-/// being the first line that is not blank, as the reader takes it), and
-/// that separator (for [`row_cells`]).
-pub fn reader(bytes: &[u8]) -> (csv::Reader<&[u8]>, u8) {
-    let sep = separator(bytes);
+/// being the first line that is not blank), that separator (for
+/// [`row_cells`]) and the file lines of its records ([`Lines`]). Lines
+/// before the header of only spaces or tabs are skipped as blank (the
+/// csv crate skips empty lines only, and read `   ` as a header naming
+/// one empty column: a found 422 "unknown CSV column ``").
+pub fn reader(bytes: &[u8]) -> (csv::Reader<&[u8]>, u8, Lines<'_>) {
+    let (mut skip, mut line) = (0, 1);
+    while let Some(nl) = bytes[skip..].iter().position(|b| *b == b'\n') {
+        if !bytes[skip..skip + nl].iter().all(u8::is_ascii_whitespace) {
+            break;
+        }
+        skip += nl + 1;
+        line += 1;
+    }
+    let table = &bytes[skip..];
+    let sep = separator(table);
     let reader = csv::ReaderBuilder::new()
         .delimiter(sep)
         .trim(csv::Trim::All)
         .flexible(true)
-        .from_reader(bytes);
-    (reader, sep)
+        .from_reader(table);
+    let lines = Lines {
+        bytes: table,
+        at: 0,
+        line,
+    };
+    (reader, sep, lines)
 }
 
 /// The separator of the table `bytes`: its header row's (the first line
@@ -104,16 +122,7 @@ pub struct Lines<'a> {
     line: u64,
 }
 
-impl<'a> Lines<'a> {
-    /// Lines of the table `bytes` (what [`reader`] reads).
-    pub fn new(bytes: &'a [u8]) -> Self {
-        Lines {
-            bytes,
-            at: 0,
-            line: 1,
-        }
-    }
-
+impl Lines<'_> {
     /// The line `rec` starts on (0 if the reader gave no position).
     pub fn of(&mut self, rec: &csv::StringRecord) -> u64 {
         let Some(p) = rec.position() else {
@@ -215,21 +224,22 @@ mod tests {
     #[test]
     fn records_know_their_file_line() {
         let table = b"\nt,w\n0,1\n\n\n0.001,2\r\n\r\n3,4\n5,6\n";
-        let mut lines = Lines::new(table);
-        let at: Vec<u64> = reader(table)
-            .0
-            .records()
-            .map(|rec| lines.of(&rec.unwrap()))
-            .collect();
+        let (mut r, _, mut lines) = reader(table);
+        let at: Vec<u64> = r.records().map(|rec| lines.of(&rec.unwrap())).collect();
         assert_eq!(at, vec![3, 6, 8, 9]);
+        // Lines of only spaces before the header are blank lines too.
+        let table = b"  \n\t\r\nt,w\n0,1\n\n2,3\n";
+        let (mut r, _, mut lines) = reader(table);
+        assert_eq!(r.headers().unwrap(), vec!["t", "w"]);
+        let at: Vec<u64> = r.records().map(|rec| lines.of(&rec.unwrap())).collect();
+        assert_eq!(at, vec![4, 6]);
     }
 
     #[test]
     fn rows_hold_one_cell_per_column() {
         let table = b"t,a,b\n0,1,2\n   \n,,\n1,2\n0,001,2,3\n";
-        let (mut r, sep) = reader(table);
+        let (mut r, sep, mut lines) = reader(table);
         let headers = r.headers().unwrap().clone();
-        let mut lines = Lines::new(table);
         let got: Vec<Result<bool, (String, String)>> = r
             .records()
             .map(|rec| {
@@ -257,7 +267,7 @@ mod tests {
         // With `;` between cells a comma splits none: no such hint, and
         // the header shown as written.
         let table = b"t;a\n0;1;2\n";
-        let (mut r, sep) = reader(table);
+        let (mut r, sep, _) = reader(table);
         let headers = r.headers().unwrap().clone();
         let rec = r.records().next().unwrap().unwrap();
         let e = row_cells(sep, &headers, &rec, 2, "", 0).unwrap_err();

@@ -54,6 +54,9 @@ pub struct ApiError {
     /// Field errors beyond those listed in `errors`, counted in `detail`.
     unlisted: usize,
     retry_after: Option<u64>,
+    /// A 415 for a content-encoded body: answered with `Accept-Encoding:
+    /// identity` (RFC 9110 §15.5.16: the codings the server does accept).
+    identity_only: bool,
 }
 
 /// Result type of handlers.
@@ -79,6 +82,7 @@ impl ApiError {
             errors: Vec::new(),
             unlisted: 0,
             retry_after: None,
+            identity_only: false,
         }
     }
 
@@ -95,6 +99,15 @@ impl ApiError {
         e.kind = self.kind;
         e.title = self.title;
         e.retry_after = self.retry_after;
+        e.identity_only = self.identity_only;
+        e
+    }
+
+    /// 415: the body is content-encoded; the response's `Accept-Encoding:
+    /// identity` says what is accepted.
+    pub fn content_encoded(detail: impl Into<String>) -> Self {
+        let mut e = Self::unsupported_media_type(detail);
+        e.identity_only = true;
         e
     }
 
@@ -286,6 +299,12 @@ impl IntoResponse for ApiError {
             res.headers_mut().insert(
                 header::WWW_AUTHENTICATE,
                 HeaderValue::from_static("Bearer realm=\"headneck\""),
+            );
+        }
+        if self.identity_only {
+            res.headers_mut().insert(
+                header::ACCEPT_ENCODING,
+                HeaderValue::from_static("identity"),
             );
         }
         if let Some(s) = self.retry_after {

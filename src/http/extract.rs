@@ -42,8 +42,8 @@ pub async fn body_bytes(req: Request, state: &AppState) -> Result<Bytes, ApiErro
         })
 }
 
-/// A 415 for a body sent with a `Content-Encoding` other than `identity`
-/// (RFC 9110 §15.5.16): bodies are read as sent, so a gzip body would
+/// A 415 for a body sent with a `Content-Encoding` other than `identity`,
+/// with `Accept-Encoding: identity` (RFC 9110 §15.5.16): bodies are read as sent, so a gzip body would
 /// otherwise be parsed as its compressed bytes (a found 400 "invalid
 /// UTF-8" that named neither the header nor the fix).
 pub fn identity_encoded(headers: &header::HeaderMap) -> Result<(), ApiError> {
@@ -54,7 +54,7 @@ pub fn identity_encoded(headers: &header::HeaderMap) -> Result<(), ApiError> {
             .map(str::trim)
             .any(|c| !c.is_empty() && !c.eq_ignore_ascii_case("identity"));
         if coded {
-            return Err(ApiError::unsupported_media_type(format!(
+            return Err(ApiError::content_encoded(format!(
                 "`Content-Encoding: {}` is not accepted; send the body uncompressed \
                  (responses are gzip-compressed when `Accept-Encoding` allows)",
                 text.trim()
@@ -80,7 +80,21 @@ pub fn is_json(ct: Option<&header::HeaderValue>) -> bool {
 }
 
 /// Parse JSON into `T`, mapping errors to problems with a JSON pointer.
+///
+/// Every body is a JSON object: an array is refused at `/` (serde would
+/// read a request's fields from it by position, a found hole: a
+/// kinematics body `[[0, 0.001], [1, 2]]` was read as its `t` and
+/// `angular_velocity`).
 pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
+    if bytes.iter().find(|b| !b.is_ascii_whitespace()) == Some(&b'[') {
+        if let Err(syntax) = serde_json::from_slice::<serde::de::IgnoredAny>(bytes) {
+            return Err(json_error(String::new(), &syntax));
+        }
+        return Err(ApiError::invalid_field(
+            "/",
+            "the body must be a JSON object of named fields, not an array",
+        ));
+    }
     let mut de = serde_json::Deserializer::from_slice(bytes);
     let value = serde_path_to_error::deserialize(&mut de).map_err(|e| {
         // A type error may come before a syntax error later in the body

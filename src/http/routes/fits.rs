@@ -549,8 +549,7 @@ pub fn run_job(
 /// file line of each sample (for [`csv_fields`]).
 fn trial_csv(i: usize, bytes: &[u8]) -> ApiResult<(FitTrialSpec, Vec<u64>)> {
     let base = format!("/trials/{i}");
-    let (mut rdr, sep) = crate::http::csv_upload::reader(bytes);
-    let mut at = crate::http::csv_upload::Lines::new(bytes);
+    let (mut rdr, sep, mut at) = crate::http::csv_upload::reader(bytes);
     let headers = rdr
         .headers()
         .map_err(|e| ApiError::malformed(format!("trial {i} CSV header: {e}")))?

@@ -972,8 +972,7 @@ fn metrics_of(req: &KinematicsRequest, max_samples: usize) -> ApiResult<MetricsO
 /// Parse the CSV form: a header row naming the columns, one row per
 /// sample; with the file line of each sample.
 fn parse_csv(bytes: &[u8]) -> ApiResult<(KinematicsRequest, Vec<u64>)> {
-    let (mut rdr, sep) = crate::http::csv_upload::reader(bytes);
-    let mut at = crate::http::csv_upload::Lines::new(bytes);
+    let (mut rdr, sep, mut at) = crate::http::csv_upload::reader(bytes);
     let headers = rdr
         .headers()
         .map_err(|e| ApiError::malformed(format!("CSV header: {e}")))?
