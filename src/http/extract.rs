@@ -43,9 +43,10 @@ pub async fn body_bytes(req: Request, state: &AppState) -> Result<Bytes, ApiErro
 }
 
 /// A 415 for a body sent with a `Content-Encoding` other than `identity`,
-/// with `Accept-Encoding: identity` (RFC 9110 §15.5.16): bodies are read as sent, so a gzip body would
-/// otherwise be parsed as its compressed bytes (a found 400 "invalid
-/// UTF-8" that named neither the header nor the fix).
+/// answered with `Accept-Encoding: identity` (RFC 9110 §15.5.16): bodies
+/// are read as sent, so a gzip body would otherwise be parsed as its
+/// compressed bytes (a found 400 "invalid UTF-8" that named neither the
+/// header nor the fix).
 pub fn identity_encoded(headers: &header::HeaderMap) -> Result<(), ApiError> {
     for value in headers.get_all(header::CONTENT_ENCODING) {
         let text = String::from_utf8_lossy(value.as_bytes());

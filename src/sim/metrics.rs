@@ -262,9 +262,10 @@ fn hic_on(isa: Isa, hulls: Hulling, t: &[f64], a_g: &[f64], window: f64) -> Opti
         }
     }
     // The hulls' margin holds where candidates are computed to full
-    // precision: a subnormal or overflowing best (found by review: HIC
-    // ≈ 4e-321 of accelerations ≈ 1e-129 g moved its window) is found
-    // again without them.
+    // precision: a subnormal or overflowing best is found again without
+    // them (found by review before the scaling above, which now keeps
+    // such records in range: HIC ≈ 4e-321 of accelerations ≈ 1e-129 g
+    // moved its window).
     if hulls.is_some() && !(best.value.is_finite() && best.value >= 1e-290) {
         return hic_on(isa, Hulling::Never, t, a_g, window);
     }
