@@ -397,7 +397,7 @@ async fn unparseable_bodies_are_400() {
     .assert_problem(400, None);
     post_raw(&app, "/v1/admittance", deep("{\"cases\": ", "}"))
         .await
-        .assert_problem(422, Some("/cases/0/0/0"));
+        .assert_problem(422, Some("/cases/0"));
     post_raw(&app, "/v1/admittance", deep("", ""))
         .await
         .assert_problem_says("/", "not an array");
@@ -427,6 +427,9 @@ async fn content_encoded_bodies_are_415() {
         ("/v1/kinematics/metrics", "text/csv"),
         ("/v1/fits", "multipart/form-data; boundary=x"),
     ];
+    // A compressed body with a wrong media type too: its 415 names the
+    // coding.
+    let cases = cases.into_iter().chain([("/v1/simulations", "text/plain")]);
     for (path, ct) in cases {
         for coding in ["gzip", "identity, br"] {
             let req = axum::http::Request::post(path)
@@ -484,6 +487,29 @@ async fn array_bodies_are_refused_by_name() {
     post_raw(&app, "/v1/kinematics/metrics", "[[0, 1], [1, 2]")
         .await
         .assert_problem(400, None);
+    // Nor is a nested object read from an array: `joints` as four
+    // numbers, `initial` as two, a case as its fields in order (each was
+    // taken by position).
+    let sim = |joints: Value, initial: Value| {
+        json!({"joints": joints, "initial": initial,
+               "force": {"type": "half_sine", "peak": 100, "duration": 0.01},
+               "duration": 0.05, "sample_rate": 1000})
+    };
+    let ok = sim(json!({"subject": 2}), json!({"c7_deg": 5, "oc_deg": 0}));
+    assert_eq!(post(&app, "/v1/simulations", &ok).await.status, 200);
+    for (body, field) in [
+        (sim(json!([20, 30, 3, 3]), json!(null)), "/joints"),
+        (sim(json!({"subject": 2}), json!([5, 0])), "/initial"),
+    ] {
+        post(&app, "/v1/simulations", &body)
+            .await
+            .assert_problem_says(field, "invalid type: sequence");
+    }
+    let c = case();
+    let positional = json!({"cases": [[c["configuration"], c["point"]]]});
+    post(&app, "/v1/admittance", &positional)
+        .await
+        .assert_problem_says("/cases/0", "invalid type: sequence");
 }
 
 #[tokio::test]

@@ -8,7 +8,7 @@ use axum::{
 };
 use serde::de::DeserializeOwned;
 
-use super::{AppState, error::ApiError};
+use super::{AppState, error::ApiError, strict::Strict};
 
 /// JSON body: `Content-Type: application/json` (or any `+json` type),
 /// bounded by the configured body limit, parsed with the path of the first
@@ -20,6 +20,7 @@ impl<T: DeserializeOwned> FromRequest<AppState> for ApiJson<T> {
     type Rejection = ApiError;
 
     async fn from_request(req: Request, state: &AppState) -> Result<Self, ApiError> {
+        identity_encoded(req.headers())?;
         if !is_json(req.headers().get(header::CONTENT_TYPE)) {
             return Err(ApiError::unsupported_media_type(
                 "expected `Content-Type: application/json`",
@@ -85,7 +86,8 @@ pub fn is_json(ct: Option<&header::HeaderValue>) -> bool {
 /// Every body is a JSON object: an array is refused at `/` (serde would
 /// read a request's fields from it by position, a found hole: a
 /// kinematics body `[[0, 0.001], [1, 2]]` was read as its `t` and
-/// `angular_velocity`).
+/// `angular_velocity`), and so is an array anywhere a nested object is
+/// expected, at its field ([`Strict`]).
 pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
     if bytes.iter().find(|b| !b.is_ascii_whitespace()) == Some(&b'[') {
         if let Err(syntax) = serde_json::from_slice::<serde::de::IgnoredAny>(bytes) {
@@ -97,7 +99,7 @@ pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
         ));
     }
     let mut de = serde_json::Deserializer::from_slice(bytes);
-    let value = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+    let value = serde_path_to_error::deserialize(Strict(&mut de)).map_err(|e| {
         // A type error may come before a syntax error later in the body
         // (truncated JSON): an unparseable body is a 400 whatever it holds.
         if let Err(syntax) = serde_json::from_slice::<serde::de::IgnoredAny>(bytes) {
