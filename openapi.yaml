@@ -127,7 +127,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '415':
-          description: Content-Type is not JSON, or the body is content-encoded (send it uncompressed)
+          description: 'Content-Type is not JSON, or the body is content-encoded (send it uncompressed; that answer carries `Accept-Encoding: identity`)'
           content:
             application/problem+json:
               schema:
@@ -204,7 +204,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '415':
-          description: Content-Type not JSON or multipart, or the body is content-encoded (send it uncompressed)
+          description: 'Content-Type not JSON or multipart, or the body is content-encoded (send it uncompressed; that answer carries `Accept-Encoding: identity`)'
           content:
             application/problem+json:
               schema:
@@ -537,7 +537,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '415':
-          description: Content-Type is neither JSON nor CSV, or the body is content-encoded (send it uncompressed)
+          description: 'Content-Type is neither JSON nor CSV, or the body is content-encoded (send it uncompressed; that answer carries `Accept-Encoding: identity`)'
           content:
             application/problem+json:
               schema:
@@ -655,7 +655,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '415':
-          description: Content-Type is not JSON, or the body is content-encoded (send it uncompressed)
+          description: 'Content-Type is not JSON, or the body is content-encoded (send it uncompressed; that answer carries `Accept-Encoding: identity`)'
           content:
             application/problem+json:
               schema:
@@ -742,7 +742,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '415':
-          description: Content-Type is not JSON, or the body is content-encoded (send it uncompressed)
+          description: 'Content-Type is not JSON, or the body is content-encoded (send it uncompressed; that answer carries `Accept-Encoding: identity`)'
           content:
             application/problem+json:
               schema:
@@ -825,7 +825,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '415':
-          description: Content-Type is not JSON, or the body is content-encoded (send it uncompressed)
+          description: 'Content-Type is not JSON, or the body is content-encoded (send it uncompressed; that answer carries `Accept-Encoding: identity`)'
           content:
             application/problem+json:
               schema:
@@ -936,7 +936,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '415':
-          description: Content-Type is not JSON, or the body is content-encoded (send it uncompressed)
+          description: 'Content-Type is not JSON, or the body is content-encoded (send it uncompressed; that answer carries `Accept-Encoding: identity`)'
           content:
             application/problem+json:
               schema:

@@ -208,6 +208,7 @@ pub fn cors(origins: &[String]) -> Result<Option<CorsLayer>, AccessError> {
             .expose_headers([
                 header::LOCATION,
                 header::RETRY_AFTER,
+                header::ACCEPT_ENCODING,
                 axum::http::HeaderName::from_static("x-request-id"),
             ])
             .max_age(std::time::Duration::from_secs(600)),

@@ -14,19 +14,26 @@
 
 /// A reader over `bytes` with the header row's separator (the header
 /// being the first line that is not blank), that separator (for
-/// [`row_cells`]) and the file lines of its records ([`Lines`]). Lines
-/// before the header of only spaces or tabs are skipped as blank (the
+/// [`row_cells`]) and the file lines of its records ([`Lines`]). A UTF-8
+/// byte-order mark is dropped first (Excel's "CSV UTF-8" writes one),
+/// then the lines before the header of only whitespace, as blank (the
 /// csv crate skips empty lines only, and read `   ` as a header naming
-/// one empty column: a found 422 "unknown CSV column ``").
+/// one empty column: a found 422 "unknown CSV column ``"); lines end at
+/// `\n`, `\r\n` or `\r`, as the csv crate ends them.
 pub fn reader(bytes: &[u8]) -> (csv::Reader<&[u8]>, u8, Lines<'_>) {
-    let (mut skip, mut line) = (0, 1);
-    while let Some(nl) = bytes[skip..].iter().position(|b| *b == b'\n') {
-        if !bytes[skip..skip + nl].iter().all(u8::is_ascii_whitespace) {
-            break;
-        }
-        skip += nl + 1;
-        line += 1;
-    }
+    let bytes = bytes.strip_prefix(b"\xef\xbb\xbf").unwrap_or(bytes);
+    let skip = match bytes.iter().position(|b| !b.is_ascii_whitespace()) {
+        Some(p) => bytes[..p]
+            .iter()
+            .rposition(|b| matches!(b, b'\n' | b'\r'))
+            .map_or(0, |k| k + 1),
+        None => bytes.len(),
+    };
+    // Lines skipped: a `\n`, or a `\r` not followed by one, ends each.
+    let ends = (0..skip)
+        .filter(|&k| bytes[k] == b'\n' || (bytes[k] == b'\r' && bytes.get(k + 1) != Some(&b'\n')))
+        .count();
+    let line = 1 + ends as u64;
     let table = &bytes[skip..];
     let sep = separator(table);
     let reader = csv::ReaderBuilder::new()
@@ -227,12 +234,23 @@ mod tests {
         let (mut r, _, mut lines) = reader(table);
         let at: Vec<u64> = r.records().map(|rec| lines.of(&rec.unwrap())).collect();
         assert_eq!(at, vec![3, 6, 8, 9]);
-        // Lines of only spaces before the header are blank lines too.
-        let table = b"  \n\t\r\nt,w\n0,1\n\n2,3\n";
-        let (mut r, _, mut lines) = reader(table);
-        assert_eq!(r.headers().unwrap(), vec!["t", "w"]);
-        let at: Vec<u64> = r.records().map(|rec| lines.of(&rec.unwrap())).collect();
-        assert_eq!(at, vec![4, 6]);
+        // Lines of only spaces before the header are blank lines too,
+        // after a byte-order mark and with any line ending.
+        for table in [
+            &b"  \n\t\r\nt,w\n0,1\n\n2,3\n"[..],
+            b"\xef\xbb\xbf  \n\r\nt,w\n0,1\n\n2,3\n",
+            b"\xef\xbb\xbf\n \rt;w\n0;1\n\n2;3\n",
+        ] {
+            let (mut r, _, mut lines) = reader(table);
+            let name = String::from_utf8_lossy(table);
+            assert_eq!(r.headers().unwrap(), vec!["t", "w"], "{name:?}");
+            let at: Vec<u64> = r.records().map(|rec| lines.of(&rec.unwrap())).collect();
+            assert_eq!(at, vec![4, 6], "{name:?}");
+        }
+        // A table of only blank lines has no header at all.
+        for table in [&b"   "[..], b"\n  ", b"\xef\xbb\xbf \r\n\t"] {
+            assert!(reader(table).0.headers().unwrap().is_empty());
+        }
     }
 
     #[test]

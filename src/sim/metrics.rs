@@ -85,7 +85,8 @@ pub fn peak(t: &[f64], v: &[f64]) -> Option<Peak> {
 /// Exact over all sample pairs: bounds rule out most starts, and block
 /// hulls ([`Hulls`]) most ends of a rough record's, but a record can
 /// defeat both (a sawtooth of 32-sample teeth) and make it judge every
-/// one of the [`hic_pairs`] pairs, ≈ 1 ns each on one core; a request
+/// one of the [`hic_pairs`] pairs, 0.4–1 ns each on one core (a quiet
+/// machine and a loaded one: [`MAX_HIC_PAIRS`]); a request
 /// is held to [`MAX_HIC_PAIRS`]. `None` when no two samples lie within
 /// `window` of each other (fewer than two samples, or samples sparser
 /// than the window): HIC cannot be computed from them, and 0 would read
@@ -106,12 +107,13 @@ pub fn hic_without_hulls(t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
 /// The most pairs of samples within HIC36's 36 ms window of each other
 /// ([`hic_pairs`]) a request may have HIC judge. HIC15 and HIC36 together
 /// judge at most 1.42 times as many (HIC15's windows hold 15/36 of
-/// HIC36's pairs), ≈ 1 ns each on one core at worst, so at most ≈ 4 s:
-/// `cargo bench --bench metrics` (2026-12-21) measured 1 000 000 samples
-/// at 83 kHz, just inside this bound (4.23·10⁹ pairs of both), in
-/// 0.91–1.0 s for a spike train (3.5–3.9 s without the hulls) and
-/// 3.96–4.23 s for a sawtooth of 32-sample teeth, which defeats the hulls
-/// too. A laboratory record
+/// HIC36's pairs), ≈ 1 ns each on one core at worst on a loaded machine,
+/// so at most ≈ 4 s: `cargo bench --bench metrics` (2026-12-21) measured
+/// 1 000 000 samples at 83 kHz, just inside this bound (4.23·10⁹ pairs
+/// of both), in 0.91–1.0 s for a spike train (3.5–3.9 s without the
+/// hulls) and 3.96–4.23 s for a sawtooth of 32-sample teeth, which
+/// defeats the hulls too, beside a CI build; on a quiet machine, 0.55–0.60
+/// s (1.70–1.88 s) and 1.58–1.72 s (0.39 ns a pair). A laboratory record
 /// fits with room: 1 000 000 samples (the default `--max-samples`) at up
 /// to 83 kHz, 10 s at NHTSA's 10 kHz many times over. (It was 8·10⁹,
 /// documented as ≈ 4 s from a spike train's 0.3 ns per pair: ≈ 10 s at
@@ -170,13 +172,19 @@ fn hic_on(isa: Isa, hulls: Hulling, t: &[f64], a_g: &[f64], window: f64) -> Opti
         return None;
     }
     // HIC is homogeneous: `a` times `c` scales every candidate by
-    // `c^2.5`. The search runs on `a` scaled by a power of four into
-    // [1, 4) (its largest magnitude), so its filter's fifth powers cannot
-    // underflow (they did below ≈ 1e-62 g·s, and ruled every window out:
-    // HIC 0) nor overflow. A power of four scales each candidate by an
-    // exact power of two, `2^(5m)`, so in range the window and value are
+    // `c^2.5`. The search runs on `a` scaled by a power of four that
+    // brings its largest positive sample into [1, 4) (but its largest
+    // magnitude no higher than 4^100, so the integral stays finite), so
+    // the filter's fifth powers of the integral stay in range (unscaled,
+    // they underflowed for accelerations ≈ 1e-62 g·s: windows were then
+    // misjudged, and below ≈ 2e-65 all ruled out, HIC 0). A power of
+    // four scales each candidate by an exact power of two, `2^(5m)`, so
+    // while every value stays a normal number the window and value are
     // those of the unscaled search to the bit.
-    let m = four_power(a_g[..n].iter().fold(0.0f64, |m, x| m.max(x.abs())));
+    let (positive, magnitude) = a_g[..n]
+        .iter()
+        .fold((0.0f64, 0.0f64), |(p, m), x| (p.max(*x), m.max(x.abs())));
+    let m = four_power(positive).max(four_power(magnitude) - 100);
     let c = scale2(1.0, -2 * m);
     let mut s = vec![0.0; n];
     for i in 1..n {
@@ -273,9 +281,10 @@ fn hic_on(isa: Isa, hulls: Hulling, t: &[f64], a_g: &[f64], window: f64) -> Opti
     Some(best)
 }
 
-/// The `m` with `x / 4^m` in [1, 4) for `x > 0` (0 for 0), within ±400
-/// (beyond, only for accelerations past 1e240 g or below 1e-240 g, the
-/// scaled record is merely nearer the range).
+/// The `m` with `x / 4^m` in [1, 4) for `x > 0` (up to `log2`'s
+/// rounding at a power of four: any power of four scales exactly), 0 for
+/// 0, within ±400 (beyond, only for accelerations past 1e240 g or below
+/// 1e-240 g, the scaled record is merely nearer the range).
 fn four_power(x: f64) -> i32 {
     if x > 0.0 {
         ((x.log2() / 2.0).floor() as i32).clamp(-400, 400)
@@ -392,6 +401,12 @@ struct Scan<'a, 'b> {
 /// Ends judged at once by [`Scan`]'s filter.
 const LANES: usize = 8;
 
+/// The least `b2 dt³` at which [`Scan`]'s filter rules ends out:
+/// `2^31` times the least normal number, so a fifth power computed
+/// through subnormals (off by at most a few least normals) is far below
+/// it, and below it judging is exact.
+const FILTER_FLOOR: f64 = f64::MIN_POSITIVE * 2_147_483_648.0;
+
 impl Kernel for Scan<'_, '_> {
     type Output = ();
 
@@ -404,9 +419,15 @@ impl Kernel for Scan<'_, '_> {
         // slack far above its rounding. Ends it cannot rule out are judged
         // on their exact value, in order, so the result is the same as
         // judging every end (this start's first largest window).
+        // Only where `b2 dt³` is far above the subnormal range: a fifth
+        // power that underflows is then truly below it (found by review:
+        // at `dt` = 1e-70 s, `ds⁵` and `b2 dt³` both flushed to 0 and
+        // every window was ruled out; the scaling of `a` cannot help
+        // there).
         let cannot_win = |ds: f64, dt: f64, b2: f64| {
             let (ds2, dt2) = (ds * ds, dt * dt);
-            (ds > 0.0) & (ds2 * ds2 * ds <= b2 * dt2 * dt)
+            let rhs = b2 * dt2 * dt;
+            (ds > 0.0) & (ds2 * ds2 * ds <= rhs) & (rhs >= FILTER_FLOOR)
         };
         let judge = |j: usize, best: &mut Hic| {
             let ds = s[j] - si;
@@ -1098,6 +1119,9 @@ mod tests {
     /// integral's fifth power underflows (which read HIC 0 when the
     /// search ran unscaled: every window was ruled out) and up to ones
     /// whose fifth power overflows; scaled by 1e-100, the same window.
+    /// And where the filter's `b2 dt³` underflows (1e-70 s steps), or
+    /// the positive part is tiny beside a negative one, every pair's
+    /// search's window and value to the bit.
     #[test]
     fn hic_is_homogeneous_from_tiny_to_huge_accelerations() {
         let mut rng = crate::testkit::Xorshift::new(7);
@@ -1116,6 +1140,17 @@ mod tests {
                     ..want
                 };
                 every_path_finds(&t, &scaled, w, expect, &format!("a·4^{k}"));
+            }
+            // Tiny time steps (the filter's `b2 dt³` underflows) and a
+            // record whose positive part is tiny beside its negative
+            // part: both read HIC 0 before the review's mends.
+            for (t, a) in [
+                (vec![0.0, 1e-70], vec![1.0, 1.0]),
+                (vec![0.0, 1e-4, 2e-4], vec![1e-100, 1e-100, -4.0]),
+            ] {
+                let want = every_pair(&t, &integral(&t, &a), w);
+                assert!(want.value > 0.0, "{want:?}");
+                every_path_finds(&t, &a, w, want, &format!("{a:?}"));
             }
             let tiny: Vec<f64> = a.iter().map(|x| x * 1e-100).collect();
             let h = hic(&t, &tiny, w).unwrap();

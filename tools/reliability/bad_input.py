@@ -289,7 +289,9 @@ def build_corpus(job_id):
     add(op, "random bytes", "POST", p, JSON, garbage, {400})
     add(op, "NUL bytes", "POST", p, JSON, nuls, {400})
     add(op, "invalid UTF-8 in a string", "POST", p, JSON, bad_utf8, {400})
-    add(op, "10000 nested arrays", "POST", p, JSON, nested_arrays, {400})
+    # A body that is an array is refused as one (422 at `/`), its syntax
+    # read without recursion; 400 had been serde's recursion limit.
+    add(op, "10000 nested arrays", "POST", p, JSON, nested_arrays, {400, 422})
     add(op, "10000 nested objects in model", "POST", p, JSON,
         b'{"model":' + nested_objects + b',"cases":[]}', {400, 422})
     add(op, "c7_deg 1e400", "POST", p, JSON, with_value(ADM_T, "1e400"))

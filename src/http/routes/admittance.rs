@@ -107,7 +107,7 @@ pub fn to_result(a: &model::Admittance, p: &HeadPoint, u: &Direction) -> Admitta
         (status = 400, description = "Body is not valid JSON", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over the size limit", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 406, description = "The `Accept` header refuses JSON, the only encoding here", body = crate::http::error::Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Content-Type is not JSON, or the body is content-encoded (send it uncompressed)", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Content-Type is not JSON, or the body is content-encoded (send it uncompressed; that answer carries `Accept-Encoding: identity`)", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid values; `errors` names each field", body = crate::http::error::Problem, content_type = "application/problem+json"),
     ))]
 pub async fn admittance(

@@ -715,8 +715,10 @@ async fn read_request(
         .and_then(|v| v.to_str().ok())
         .is_some_and(|v| v.to_ascii_lowercase().starts_with("multipart/form-data"));
     let limit = state.limits.max_body_bytes;
+    // Before the media type: a compressed body's 415 says so, whatever
+    // its Content-Type.
+    crate::http::extract::identity_encoded(req.headers())?;
     if is_multipart {
-        crate::http::extract::identity_encoded(req.headers())?;
         let mut mp = Multipart::from_request(req, state)
             .await
             .map_err(|e| ApiError::malformed(e.body_text()))?;
@@ -778,7 +780,12 @@ async fn read_request(
 /// as a JSON body is (the same field names, including inside the object,
 /// and a key given twice refused at its field).
 fn with_trials(settings: &[u8], trials: &[FitTrialSpec]) -> ApiResult<FitRequest> {
-    let v: serde_json::Value = parse_json(settings)?;
+    let array = settings.iter().find(|b| !b.is_ascii_whitespace()) == Some(&b'[');
+    let v: serde_json::Value = if array {
+        serde_json::Value::Null
+    } else {
+        parse_json(settings)?
+    };
     let Some(obj) = v.as_object() else {
         return Err(ApiError::invalid_field(
             "/",
@@ -818,7 +825,7 @@ fn with_trials(settings: &[u8], trials: &[FitTrialSpec]) -> ApiResult<FitRequest
         (status = 400, description = "Body not parseable", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 406, description = "The `Accept` header refuses JSON, the only encoding here", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over the size limit", body = crate::http::error::Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Content-Type not JSON or multipart, or the body is content-encoded (send it uncompressed)", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Content-Type not JSON or multipart, or the body is content-encoded (send it uncompressed; that answer carries `Accept-Encoding: identity`)", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid values; `errors` names each field", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 503, description = "The job queue is full; retry after `Retry-After` seconds", body = crate::http::error::Problem, content_type = "application/problem+json"),
     ))]

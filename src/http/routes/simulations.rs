@@ -663,7 +663,7 @@ fn sim_error(e: SimError, limits: &crate::config::Limits) -> ApiError {
         (status = 400, description = "Body is not valid JSON", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 406, description = "No offered encoding is acceptable", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over the size limit", body = crate::http::error::Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Content-Type is not JSON, or the body is content-encoded (send it uncompressed)", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Content-Type is not JSON, or the body is content-encoded (send it uncompressed; that answer carries `Accept-Encoding: identity`)", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid values, or over the sample, step or time limits; `errors` names each field", body = crate::http::error::Problem, content_type = "application/problem+json"),
     ))]
 pub async fn simulations(
@@ -1093,7 +1093,7 @@ fn with_csv_lines(
         (status = 400, description = "Body is not valid JSON or CSV", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 406, description = "The `Accept` header refuses JSON, the only encoding here", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over the size limit", body = crate::http::error::Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Content-Type is neither JSON nor CSV, or the body is content-encoded (send it uncompressed)", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Content-Type is neither JSON nor CSV, or the body is content-encoded (send it uncompressed; that answer carries `Accept-Encoding: identity`)", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid values; `errors` names each field (for CSV, `/column/k`, k the sample index from 0, the message giving the line in the file)", body = crate::http::error::Problem, content_type = "application/problem+json"),
     ))]
 pub async fn kinematics_metrics(
@@ -1110,6 +1110,7 @@ pub async fn kinematics_metrics(
             .trim()
             .eq_ignore_ascii_case("text/csv")
     });
+    crate::http::extract::identity_encoded(req.headers())?;
     if !is_csv && !is_json(ct) {
         return Err(ApiError::unsupported_media_type(
             "expected `Content-Type: application/json` or `text/csv`",

@@ -307,7 +307,7 @@ pub fn run_job(job: &Job, progress: &mut dyn FnMut(f64) -> bool) -> Result<Strin
         (status = 400, description = "Body is not valid JSON", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 406, description = "The `Accept` header refuses JSON, the only encoding here", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over the size limit", body = crate::http::error::Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Content-Type is not JSON, or the body is content-encoded (send it uncompressed)", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Content-Type is not JSON, or the body is content-encoded (send it uncompressed; that answer carries `Accept-Encoding: identity`)", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid values; `errors` names each field", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 503, description = "Job queue full", body = crate::http::error::Problem, content_type = "application/problem+json"),
     ))]
