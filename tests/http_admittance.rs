@@ -487,9 +487,10 @@ async fn array_bodies_are_refused_by_name() {
     post_raw(&app, "/v1/kinematics/metrics", "[[0, 1], [1, 2]")
         .await
         .assert_problem(400, None);
-    // Nor is a nested object read from an array: `joints` as four
-    // numbers, `initial` as two, a case as its fields in order (each was
-    // taken by position).
+    // Nor is a nested object read from an array: `joints` as its six
+    // fields, `initial` as its two (both were taken by position,
+    // silently), a case as its first two fields (an "invalid length"
+    // before).
     let sim = |joints: Value, initial: Value| {
         json!({"joints": joints, "initial": initial,
                "force": {"type": "half_sine", "peak": 100, "duration": 0.01},
@@ -498,7 +499,10 @@ async fn array_bodies_are_refused_by_name() {
     let ok = sim(json!({"subject": 2}), json!({"c7_deg": 5, "oc_deg": 0}));
     assert_eq!(post(&app, "/v1/simulations", &ok).await.status, 200);
     for (body, field) in [
-        (sim(json!([20, 30, 3, 3]), json!(null)), "/joints"),
+        (
+            sim(json!([20, 30, 3, 3, null, null]), json!(null)),
+            "/joints",
+        ),
         (sim(json!({"subject": 2}), json!([5, 0])), "/initial"),
     ] {
         post(&app, "/v1/simulations", &body)

@@ -145,6 +145,14 @@ async fn activation_study_sync_and_as_a_job() {
             json!({"impulse": 6, "durations": [0.01], "subjects": [7]}),
             "/subjects/0",
         ),
+        // A subject's joints as an array of its six fields: read by
+        // position before (serde_json::from_value), now refused.
+        (
+            json!({"impulse": 6, "durations": [0.01], "subjects": [{
+                "relaxed": [1, 1, 2, 1, null, null],
+                "tensed": {"k_c7": 20, "k_oc": 40, "b_c7": 3, "b_oc": 4}}]}),
+            "/subjects/0/relaxed",
+        ),
         (
             json!({"impulse": 6, "durations": [0.01], "levels": [1.5]}),
             "/levels/0",

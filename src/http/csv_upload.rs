@@ -29,11 +29,7 @@ pub fn reader(bytes: &[u8]) -> (csv::Reader<&[u8]>, u8, Lines<'_>) {
             .map_or(0, |k| k + 1),
         None => bytes.len(),
     };
-    // Lines skipped: a `\n`, or a `\r` not followed by one, ends each.
-    let ends = (0..skip)
-        .filter(|&k| bytes[k] == b'\n' || (bytes[k] == b'\r' && bytes.get(k + 1) != Some(&b'\n')))
-        .count();
-    let line = 1 + ends as u64;
+    let line = 1 + line_ends(bytes, 0..skip);
     let table = &bytes[skip..];
     let sep = separator(table);
     let reader = csv::ReaderBuilder::new()
@@ -49,11 +45,19 @@ pub fn reader(bytes: &[u8]) -> (csv::Reader<&[u8]>, u8, Lines<'_>) {
     (reader, sep, lines)
 }
 
+/// The lines that end within `range` of `bytes`: each `\n`, and each
+/// `\r` not followed by one (the csv crate's line ends).
+fn line_ends(bytes: &[u8], range: std::ops::Range<usize>) -> u64 {
+    range
+        .filter(|&k| bytes[k] == b'\n' || (bytes[k] == b'\r' && bytes.get(k + 1) != Some(&b'\n')))
+        .count() as u64
+}
+
 /// The separator of the table `bytes`: its header row's (the first line
 /// that is not blank) comma, else tab, else semicolon; a comma if none.
 fn separator(bytes: &[u8]) -> u8 {
     let header = bytes
-        .split(|b| *b == b'\n')
+        .split(|b| matches!(b, b'\n' | b'\r'))
         .find(|l| l.iter().any(|b| !b.is_ascii_whitespace()))
         .unwrap_or_default();
     [b',', b'\t', b';']
@@ -141,11 +145,7 @@ impl Lines<'_> {
             start += 1;
         }
         if start > self.at {
-            let newlines = self.bytes[self.at..start]
-                .iter()
-                .filter(|b| **b == b'\n')
-                .count();
-            self.line += newlines as u64;
+            self.line += line_ends(self.bytes, self.at..start);
             self.at = start;
         }
         self.line
@@ -247,6 +247,13 @@ mod tests {
             let at: Vec<u64> = r.records().map(|rec| lines.of(&rec.unwrap())).collect();
             assert_eq!(at, vec![4, 6], "{name:?}");
         }
+        // Lines that end in a lone CR (old Mac files) count as lines,
+        // and their header's separator is found.
+        let table = b"t;w\r0;1\r\r2;3\r";
+        let (mut r, sep, mut lines) = reader(table);
+        assert_eq!((r.headers().unwrap().len(), sep), (2, b';'));
+        let at: Vec<u64> = r.records().map(|rec| lines.of(&rec.unwrap())).collect();
+        assert_eq!(at, vec![2, 4]);
         // A table of only blank lines has no header at all.
         for table in [&b"   "[..], b"\n  ", b"\xef\xbb\xbf \r\n\t"] {
             assert!(reader(table).0.headers().unwrap().is_empty());

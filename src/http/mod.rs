@@ -11,7 +11,7 @@ mod metrics;
 pub mod openapi;
 mod routes;
 pub mod serve;
-mod strict;
+pub(crate) mod strict;
 pub mod types;
 
 use std::{path::PathBuf, sync::Arc, time::Duration};

@@ -2,9 +2,10 @@
 //! only.
 //!
 //! serde's derived structs also accept a sequence, reading the fields by
-//! position, and serde_json hands them one for any JSON array: so
-//! `"joints": [20, 30, 3, 3]` or `"initial": [10, 5]` was accepted
-//! silently as whatever fields came first (a found hole). [`Strict`]
+//! position, and serde_json hands them one for any JSON array: so an
+//! array of one element per field, `"initial": [10, 5]` or `"joints":
+//! [20, 30, 3, 3, null, null]`, was accepted silently as those fields in
+//! order (a found hole; a shorter one got "invalid length"). [`Strict`]
 //! wraps a deserializer, and every deserializer it hands to nested values,
 //! and asks for a map wherever a struct is asked for: an array there is
 //! then "invalid type: sequence, expected …" at its field, as any other
@@ -283,7 +284,8 @@ mod tests {
 
     /// Objects read as before, arrays and tuples stay arrays; a struct
     /// given as an array is a type error at its path, at any depth (plain
-    /// serde_json reads each of these by position).
+    /// serde_json reads such arrays by position, or fails on their
+    /// length).
     #[test]
     fn structs_are_read_from_objects_only() {
         let good = r#"{"inner": {"a": 1, "b": null}, "list": [{"a": 2}], "pair": [3, 4], "tuple": [5, 6]}"#;

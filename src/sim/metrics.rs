@@ -215,7 +215,7 @@ fn hic_on(isa: Isa, hulls: Hulling, t: &[f64], a_g: &[f64], window: f64) -> Opti
         t2: t[0],
     };
     // Hulls only where a window spans four blocks or more (at 2 kHz,
-    // HIC36's 72 samples, they cost more than they save).
+    // HIC36's 73 samples, they cost more than they save).
     let widest = end
         .iter()
         .enumerate()
@@ -419,21 +419,25 @@ impl Kernel for Scan<'_, '_> {
         // slack far above its rounding. Ends it cannot rule out are judged
         // on their exact value, in order, so the result is the same as
         // judging every end (this start's first largest window).
-        // Only where `b2 dt³` is far above the subnormal range: a fifth
-        // power that underflows is then truly below it (found by review:
-        // at `dt` = 1e-70 s, `ds⁵` and `b2 dt³` both flushed to 0 and
-        // every window was ruled out; the scaling of `a` cannot help
-        // there).
+        // Only where `b2 dt³` is a normal number far above the subnormal
+        // range (and `b2` normal: callers check): a fifth power that
+        // underflows is then truly below it, and one that overflows is
+        // not (found by review: at `dt` = 1e-70 s, `ds⁵` and `b2 dt³`
+        // both flushed to 0, and over windows of 1e63 s both overflowed,
+        // `inf ≤ inf`, and ruled the best window out; the scaling of `a`
+        // helps neither).
+        // (`&`, not `contains`' `&&`: no branch, so the lanes vectorise.)
+        #[allow(clippy::manual_range_contains)]
         let cannot_win = |ds: f64, dt: f64, b2: f64| {
             let (ds2, dt2) = (ds * ds, dt * dt);
             let rhs = b2 * dt2 * dt;
-            (ds > 0.0) & (ds2 * ds2 * ds <= rhs) & (rhs >= FILTER_FLOOR)
+            (ds > 0.0) & (ds2 * ds2 * ds <= rhs) & (rhs >= FILTER_FLOOR) & (rhs <= f64::MAX)
         };
         let judge = |j: usize, best: &mut Hic| {
             let ds = s[j] - si;
             let dt = t[j] - ti;
             let b2 = best.value * best.value * (1.0 - 1e-9);
-            if b2.is_finite() && cannot_win(ds, dt, b2) {
+            if b2.is_normal() && cannot_win(ds, dt, b2) {
                 return;
             }
             let ds = ds.max(0.0);
@@ -453,7 +457,7 @@ impl Kernel for Scan<'_, '_> {
         while j + LANES <= end {
             let b2 = best.value * best.value * (1.0 - 1e-9);
             let (sb, tb) = (&s[j..j + LANES], &t[j..j + LANES]);
-            let all_out = b2.is_finite()
+            let all_out = b2.is_normal()
                 & sb.iter().zip(tb).fold(true, |out, (&sj, &tj)| {
                     out & cannot_win(sj - si, tj - ti, b2)
                 });
@@ -1141,17 +1145,30 @@ mod tests {
                 };
                 every_path_finds(&t, &scaled, w, expect, &format!("a·4^{k}"));
             }
-            // Tiny time steps (the filter's `b2 dt³` underflows) and a
-            // record whose positive part is tiny beside its negative
-            // part: both read HIC 0 before the review's mends.
-            for (t, a) in [
-                (vec![0.0, 1e-70], vec![1.0, 1.0]),
-                (vec![0.0, 1e-4, 2e-4], vec![1e-100, 1e-100, -4.0]),
+            // Where the filter's `b2 dt³` underflows (1e-70 s steps; a
+            // tiny positive part beside a negative one) or overflows
+            // (steps of 1e62 s): each ruled the best window out before
+            // the reviews' mends.
+            for (t, a, w) in [
+                (vec![0.0, 1e-70], vec![1.0, 1.0], w),
+                (vec![0.0, 1e-4, 2e-4], vec![1e-100, 1e-100, -4.0], w),
+                (vec![0.0, 1e62, 1e63], vec![4.0, 0.0, 3.0], 1e64),
             ] {
                 let want = every_pair(&t, &integral(&t, &a), w);
                 assert!(want.value > 0.0, "{want:?}");
                 every_path_finds(&t, &a, w, want, &format!("{a:?}"));
             }
+            // The scale follows the largest positive sample, not the
+            // largest magnitude: scaled by the magnitude (1), the
+            // positive part's `ds^2.5` is subnormal and inexact. Judged
+            // against every pair of the record scaled by 4^98 (exactly),
+            // its value scaled back (exactly).
+            let (t, a) = (vec![0.0, 1e-6, 2e-6], vec![1e-118, 1e-118, -1.0]);
+            let scaled: Vec<f64> = a.iter().map(|x| scale2(*x, 2 * 98)).collect();
+            let mut want = every_pair(&t, &integral(&t, &scaled), w);
+            want.value = scale2(want.value, -5 * 98);
+            assert!(want.value > 1e-305, "{want:?}");
+            every_path_finds(&t, &a, w, want, "a positive part 1e-118 of the magnitude");
             let tiny: Vec<f64> = a.iter().map(|x| x * 1e-100).collect();
             let h = hic(&t, &tiny, w).unwrap();
             assert_eq!((h.t1, h.t2), (want.t1, want.t2));

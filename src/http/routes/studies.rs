@@ -162,9 +162,11 @@ fn prepare(req: &ActivationRequest) -> ApiResult<ActivationStudy> {
                     continue;
                 }
                 let pair = |key: &str, issues: &mut Issues| {
-                    let spec: Option<JointsSpec> = v
-                        .get(key)
-                        .and_then(|x| serde_json::from_value(x.clone()).ok());
+                    let spec: Option<JointsSpec> = v.get(key).and_then(|x| {
+                        // Read as a body is (`Strict`): an array is
+                        // not fields by position.
+                        JointsSpec::deserialize(crate::http::strict::Strict(x.clone())).ok()
+                    });
                     match spec {
                         Some(j) if j.subject.is_none() => {
                             j.resolve(&format!("{base}/{key}"), issues)
