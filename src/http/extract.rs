@@ -30,10 +30,10 @@ impl<T: DeserializeOwned> FromRequest<AppState> for ApiJson<T> {
     }
 }
 
-/// The whole body, bounded by `--max-body-bytes` (413 naming the limit),
-/// and not content-encoded ([`identity_encoded`]).
+/// The whole body, bounded by `--max-body-bytes` (413 naming the limit).
+/// Callers check [`identity_encoded`] first, before the media type (so a
+/// compressed body's 415 says so whatever its Content-Type).
 pub async fn body_bytes(req: Request, state: &AppState) -> Result<Bytes, ApiError> {
-    identity_encoded(req.headers())?;
     let limit = state.limits.max_body_bytes;
     Bytes::from_request(req, state)
         .await
@@ -81,6 +81,12 @@ pub fn is_json(ct: Option<&header::HeaderValue>) -> bool {
         || (essence.starts_with("application/") && essence.ends_with("+json"))
 }
 
+/// Whether the JSON text `bytes` is an array (its first byte after
+/// whitespace is `[`).
+pub fn is_array(bytes: &[u8]) -> bool {
+    bytes.iter().find(|b| !b.is_ascii_whitespace()) == Some(&b'[')
+}
+
 /// Parse JSON into `T`, mapping errors to problems with a JSON pointer.
 ///
 /// Every body is a JSON object: an array is refused at `/` (serde would
@@ -89,7 +95,7 @@ pub fn is_json(ct: Option<&header::HeaderValue>) -> bool {
 /// `angular_velocity`), and so is an array anywhere a nested object is
 /// expected, at its field ([`Strict`]).
 pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
-    if bytes.iter().find(|b| !b.is_ascii_whitespace()) == Some(&b'[') {
+    if is_array(bytes) {
         if let Err(syntax) = serde_json::from_slice::<serde::de::IgnoredAny>(bytes) {
             return Err(json_error(String::new(), &syntax));
         }

@@ -780,8 +780,7 @@ async fn read_request(
 /// as a JSON body is (the same field names, including inside the object,
 /// and a key given twice refused at its field).
 fn with_trials(settings: &[u8], trials: &[FitTrialSpec]) -> ApiResult<FitRequest> {
-    let array = settings.iter().find(|b| !b.is_ascii_whitespace()) == Some(&b'[');
-    let v: serde_json::Value = if array {
+    let v: serde_json::Value = if crate::http::extract::is_array(settings) {
         serde_json::Value::Null
     } else {
         parse_json(settings)?
