@@ -7,7 +7,7 @@
 //!   of the UVA reference code that it replaced (written here from its
 //!   recurrence, only to time it: it is 2.2 % off at 5 ms sampling).
 //! - `hic15 + hic36` over the lab trace's resultant linear acceleration,
-//!   beside the same without the block hulls (`hic_without_hulls`, the
+//!   beside the same without the block hulls (`hics_without_hulls`, the
 //!   search before 2026-12-21: the same result).
 //! - `all metrics`: `kinematic_metrics`, as a simulation's answer runs it.
 //! - `hic_worst`: 1 000 000 samples at 83 kHz (just inside the service's
@@ -25,9 +25,9 @@ static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 use criterion::{Criterion, criterion_group, criterion_main};
 use headneck::{
     sim::{
-        damage, hic, kinematic_metrics,
+        damage, kinematic_metrics,
         metrics::{
-            DAMAGE_BETA, DAMAGE_C, DAMAGE_K, G0, MAX_HIC_PAIRS, hic_pairs, hic_without_hulls,
+            DAMAGE_BETA, DAMAGE_C, DAMAGE_K, G0, MAX_HIC_PAIRS, hic_pairs, hics, hics_without_hulls,
         },
         simulate,
     },
@@ -71,20 +71,16 @@ fn bench(c: &mut Criterion) {
             b.iter(|| black_box(newmark(black_box(t), black_box(alpha))))
         });
         g.bench_function(format!("hic15 + hic36, {n} samples"), |b| {
-            b.iter(|| {
-                black_box((
-                    hic(black_box(t), black_box(&lin_g), 0.015),
-                    hic(t, &lin_g, 0.036),
-                ))
-            })
+            b.iter(|| black_box(hics(black_box(t), black_box(&lin_g), [0.015, 0.036])))
         });
         g.bench_function(
             format!("hic15 + hic36 without the block hulls, {n} samples"),
             |b| {
                 b.iter(|| {
-                    black_box((
-                        hic_without_hulls(black_box(t), black_box(&lin_g), 0.015),
-                        hic_without_hulls(t, &lin_g, 0.036),
+                    black_box(hics_without_hulls(
+                        black_box(t),
+                        black_box(&lin_g),
+                        [0.015, 0.036],
                     ))
                 })
             },
@@ -123,15 +119,10 @@ fn bench(c: &mut Criterion) {
     for (name, a) in [("spike train", &spikes), ("32-sample sawtooth", &sawtooth)] {
         g.bench_function(
             format!("hic15 + hic36, {name}, 1e6 samples at 83 kHz, {pairs} pairs"),
-            |b| b.iter(|| black_box((hic(black_box(&t), a, 0.015), hic(&t, a, 0.036)))),
+            |b| b.iter(|| black_box(hics(black_box(&t), a, [0.015, 0.036]))),
         );
         g.bench_function(format!("the same without the block hulls, {name}"), |b| {
-            b.iter(|| {
-                black_box((
-                    hic_without_hulls(black_box(&t), a, 0.015),
-                    hic_without_hulls(&t, a, 0.036),
-                ))
-            })
+            b.iter(|| black_box(hics_without_hulls(black_box(&t), a, [0.015, 0.036])))
         });
     }
     g.finish();

@@ -428,8 +428,13 @@ async fn content_encoded_bodies_are_415() {
         ("/v1/fits", "multipart/form-data; boundary=x"),
     ];
     // A compressed body with a wrong media type too: its 415 names the
-    // coding.
-    let cases = cases.into_iter().chain([("/v1/simulations", "text/plain")]);
+    // coding, on each reader (JSON, the kinematics' JSON or CSV, the
+    // fits' JSON or multipart).
+    let cases = cases.into_iter().chain([
+        ("/v1/simulations", "text/plain"),
+        ("/v1/kinematics/metrics", "text/plain"),
+        ("/v1/fits", "text/plain"),
+    ]);
     for (path, ct) in cases {
         for coding in ["gzip", "identity, br"] {
             let req = axum::http::Request::post(path)

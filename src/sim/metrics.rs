@@ -97,11 +97,24 @@ pub fn hic(t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
     hic_on(Isa::best(), Hulling::Worthwhile, t, a_g, window)
 }
 
-/// [`hic`] without the block hulls ([`Hulls`]): the same result, for
+/// [`hic`] over each of `windows`, the record checked, scaled and
+/// integrated once for all of them (HIC15 and HIC36: `[0.015, 0.036]`);
+/// each result is [`hic`]'s for its window.
+pub fn hics<const N: usize>(t: &[f64], a_g: &[f64], windows: [f64; N]) -> [Option<Hic>; N] {
+    let record = HicRecord::new(t, a_g, Hulling::Worthwhile);
+    windows.map(|w| record.as_ref().and_then(|r| r.search(Isa::best(), w)))
+}
+
+/// [`hics`] without the block hulls ([`Hulls`]): the same result, for
 /// the `metrics` benchmark's comparison only.
 #[doc(hidden)]
-pub fn hic_without_hulls(t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
-    hic_on(Isa::best(), Hulling::Never, t, a_g, window)
+pub fn hics_without_hulls<const N: usize>(
+    t: &[f64],
+    a_g: &[f64],
+    windows: [f64; N],
+) -> [Option<Hic>; N] {
+    let record = HicRecord::new(t, a_g, Hulling::Never);
+    windows.map(|w| record.as_ref().and_then(|r| r.search(Isa::best(), w)))
 }
 
 /// The most pairs of samples within HIC36's 36 ms window of each other
@@ -154,8 +167,6 @@ fn window_ends(
     }
 }
 
-/// [`hic`] with its scan compiled for `isa` (the same result on each), and
-/// the block hulls used or not (the same result either way).
 /// Whether [`hic_on`] prunes with [`Hulls`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Hulling {
@@ -166,119 +177,192 @@ enum Hulling {
     Always,
 }
 
+/// [`hic`] with its scan compiled for `isa` (the same result on each), and
+/// the block hulls used or not (the same result either way).
 fn hic_on(isa: Isa, hulls: Hulling, t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
-    let n = t.len().min(a_g.len());
-    if n < 2 || !a_g[..n].iter().chain(&t[..n]).all(|x| x.is_finite()) {
-        return None;
+    HicRecord::new(t, a_g, hulls)?.search(isa, window)
+}
+
+/// A record prepared once for HIC's search over any window: checked,
+/// scaled and integrated (HIC15 and HIC36 share it).
+struct HicRecord<'a> {
+    t: &'a [f64],
+    a_g: &'a [f64],
+    /// The search runs on `a · 4^-m` (`c = 4^-m`), see [`HicRecord::new`].
+    m: i32,
+    c: f64,
+    /// The trapezoid integral of the scaled `a` from `t[0]`.
+    s: Vec<f64>,
+    /// Times strictly increasing (the public `hic` checks no order).
+    increasing: bool,
+    /// `s` non-decreasing: times increasing and no sample negative (the
+    /// service's magnitudes), so the largest `s` over a window is its
+    /// last (adding a non-negative number never lowers a float).
+    monotone: bool,
+    /// The first largest sample.
+    peak: usize,
+    hulling: Hulling,
+    /// The block hulls of `(t, s)`, built at the first window wide
+    /// enough to use them ([`Hulls::worthwhile`]'s answer kept either way).
+    hulls: std::cell::OnceCell<Option<Hulls>>,
+}
+
+impl<'a> HicRecord<'a> {
+    /// `None` with fewer than two samples or one not finite.
+    fn new(t: &'a [f64], a_g: &'a [f64], hulling: Hulling) -> Option<Self> {
+        let n = t.len().min(a_g.len());
+        let (t, a_g) = (&t[..n], &a_g[..n]);
+        if n < 2 || !a_g.iter().chain(t).all(|x| x.is_finite()) {
+            return None;
+        }
+        // HIC is homogeneous: `a` times `c` scales every candidate by
+        // `c^2.5`. The search runs on `a` scaled by a power of four that
+        // brings its largest positive sample into [1, 4) (but its largest
+        // magnitude no higher than 4^100, so the integral stays finite),
+        // so the filter's fifth powers of the integral stay in range
+        // (unscaled, they underflowed for accelerations ≈ 1e-62 g·s:
+        // windows were then misjudged, and below ≈ 2e-65 all ruled out,
+        // HIC 0). A power of four scales each candidate by an exact power
+        // of two, `2^(5m)`, so while every value stays a normal number the
+        // window and value are those of the unscaled search to the bit.
+        let (positive, magnitude, least) = a_g
+            .iter()
+            .fold((0.0f64, 0.0f64, f64::INFINITY), |(p, m, l), x| {
+                (p.max(*x), m.max(x.abs()), l.min(*x))
+            });
+        let m = four_power(positive).max(four_power(magnitude) - 100);
+        let c = scale2(1.0, -2 * m);
+        let mut s = vec![0.0; n];
+        for i in 1..n {
+            s[i] = s[i - 1] + 0.5 * (c * a_g[i] + c * a_g[i - 1]) * (t[i] - t[i - 1]);
+        }
+        let increasing = t.windows(2).all(|w| w[1] > w[0]);
+        // The first largest sample (its windows seed the search).
+        let peak = (0..n).fold(0, |b, k| if a_g[k] > a_g[b] { k } else { b });
+        Some(HicRecord {
+            t,
+            a_g,
+            m,
+            c,
+            s,
+            increasing,
+            monotone: increasing && least >= 0.0,
+            peak,
+            hulling,
+            hulls: std::cell::OnceCell::new(),
+        })
     }
-    // HIC is homogeneous: `a` times `c` scales every candidate by
-    // `c^2.5`. The search runs on `a` scaled by a power of four that
-    // brings its largest positive sample into [1, 4) (but its largest
-    // magnitude no higher than 4^100, so the integral stays finite), so
-    // the filter's fifth powers of the integral stay in range (unscaled,
-    // they underflowed for accelerations ≈ 1e-62 g·s: windows were then
-    // misjudged, and below ≈ 2e-65 all ruled out, HIC 0). A power of
-    // four scales each candidate by an exact power of two, `2^(5m)`, so
-    // while every value stays a normal number the window and value are
-    // those of the unscaled search to the bit.
-    let (positive, magnitude) = a_g[..n]
-        .iter()
-        .fold((0.0f64, 0.0f64), |(p, m), x| (p.max(*x), m.max(x.abs())));
-    let m = four_power(positive).max(four_power(magnitude) - 100);
-    let c = scale2(1.0, -2 * m);
-    let mut s = vec![0.0; n];
-    for i in 1..n {
-        s[i] = s[i - 1] + 0.5 * (c * a_g[i] + c * a_g[i - 1]) * (t[i] - t[i - 1]);
+
+    /// HIC over windows up to `window`; `None` when no two samples lie
+    /// within it.
+    fn search(&self, isa: Isa, window: f64) -> Option<Hic> {
+        self.search_with(isa, window, self.hulling)
     }
-    // end[i]: first sample beyond the window starting at i.
-    let mut end = vec![0usize; n];
-    window_ends(n, |i| t[i], window, |i, e| end[i] = e);
-    if end.iter().enumerate().all(|(i, &e)| e <= i + 1) {
-        return None;
-    }
-    // amax[i]: max of a over [i, end[i]) (at least 0), smax[i]: max of the
-    // integral s there. For any end j of a window from i, with
-    // `ds = s_j − s_i ≤ dt · amax`, the candidate `ds^2.5 / dt^1.5` is at
-    // most `span · amax^2.5` and at most `ds · amax^1.5 ≤ (smax − s_i) ·
-    // amax^1.5`; the smaller bound lets most starts be skipped exactly (no
-    // candidate is dropped that could exceed the best).
-    let mut amax = sliding_max(a_g, &end);
-    for v in &mut amax {
-        *v = (c * *v).max(0.0);
-    }
-    let smax = sliding_max(&s, &end);
-    // A record with no positive integral has HIC 0; its window is then the
-    // record's first instant (not t = 0, which may lie outside it).
-    let mut best = Hic {
-        value: 0.0,
-        t1: t[0],
-        t2: t[0],
-    };
-    // Hulls only where a window spans four blocks or more (at 2 kHz,
-    // HIC36's 73 samples, they cost more than they save).
-    let widest = end
-        .iter()
-        .enumerate()
-        .map(|(i, &e)| e - i)
-        .max()
-        .unwrap_or(0);
-    // The hulls' drop test holds for increasing times only (the public
-    // `hic` checks no order; found by review: a lost maximum).
-    let increasing = t[..n].windows(2).all(|w| w[1] > w[0]);
-    let hulls = (hulls != Hulling::Never && increasing && widest >= 4 * HULL_BLOCK)
-        .then(|| Hulls::worthwhile(&s, &t[..n], hulls == Hulling::Always))
-        .flatten();
-    // The ends of the window from `i`: the blocks wholly inside it by
-    // their hulls' vertices, the ends outside those blocks one by one.
-    let scan = |i: usize, best: &mut Hic| {
-        let (si, ti) = (s[i], t[i]);
-        let run = |s: &[f64], t: &[f64], best: &mut Hic| isa.run(Scan { si, ti, s, t, best });
-        let Some(hulls) = &hulls else {
-            run(&s[i + 1..end[i]], &t[i + 1..end[i]], best);
-            return;
+
+    /// [`HicRecord::search`] with the hulls used as `hulling` says
+    /// (`Never`, or the record's own).
+    fn search_with(&self, isa: Isa, window: f64, hulling: Hulling) -> Option<Hic> {
+        let HicRecord { t, a_g, c, .. } = *self;
+        let s = &self.s[..];
+        let n = t.len();
+        // end[i]: first sample beyond the window starting at i; with the
+        // widest window's count of samples.
+        let mut end = vec![0usize; n];
+        let mut widest = 0;
+        window_ends(
+            n,
+            |i| t[i],
+            window,
+            |i, e| {
+                end[i] = e;
+                widest = widest.max(e - i);
+            },
+        );
+        if widest < 2 {
+            return None;
+        }
+        // amax[i]: max of a over [i, end[i]) (at least 0, scaled below),
+        // smax[i]: max of the integral s there (its last value where `s`
+        // is monotone). For any end j of a window from i, with
+        // `ds = s_j − s_i ≤ dt · amax`, the candidate `ds^2.5 / dt^1.5` is
+        // at most `span · amax^2.5` and at most `ds · amax^1.5 ≤ (smax −
+        // s_i) · amax^1.5`; the smaller bound lets most starts be skipped
+        // exactly (no candidate is dropped that could exceed the best).
+        let amax = sliding_max(a_g, &end);
+        let smax = (!self.monotone).then(|| sliding_max(s, &end));
+        // A record with no positive integral has HIC 0; its window is then
+        // the record's first instant (not t = 0, which may lie outside it).
+        let mut best = Hic {
+            value: 0.0,
+            t1: t[0],
+            t2: t[0],
         };
-        let (first, last) = (i / HULL_BLOCK + 1, end[i] / HULL_BLOCK);
-        let (a, b) = (first * HULL_BLOCK, last * HULL_BLOCK);
-        // The hulls where they save three quarters of the ends (a smooth
-        // record's concave stretches keep every point: three scans there
-        // cost more than one).
-        let vertices = hulls.start[first.min(last)]..hulls.start[last];
-        // (Only evaluated for `first < last`, where `a ≤ b ≤ end[i]`.)
-        let pruned = || (a - i - 1) + vertices.len() + (end[i] - b);
-        if first >= last || 4 * pruned() > end[i] - i - 1 {
-            run(&s[i + 1..end[i]], &t[i + 1..end[i]], best);
-            return;
-        }
-        run(&s[i + 1..a], &t[i + 1..a], best);
-        run(&hulls.s[vertices.clone()], &hulls.t[vertices], best);
-        run(&s[b..end[i]], &t[b..end[i]], best);
-    };
-    // Seed with the starts whose window holds the largest sample (they are
-    // scanned once: the pass below skips them).
-    let peak = (0..n).fold(0, |b, k| if a_g[k] > a_g[b] { k } else { b });
-    let mut seeded = peak + 1;
-    for i in (0..=peak).rev().take_while(|&i| end[i] > peak) {
-        scan(i, &mut best);
-        seeded = i;
-    }
-    for i in (0..seeded).chain(peak + 1..n) {
-        let span = t[end[i] - 1] - t[i];
-        let a15 = amax[i] * amax[i].sqrt();
-        let bound = (span * amax[i] * a15).min((smax[i] - s[i]).max(0.0) * a15);
-        if bound > best.value {
+        // Hulls only where a window spans four blocks or more (at 2 kHz,
+        // HIC36's 73 samples, they cost more than they save). The hulls'
+        // drop test holds for increasing times only (found by review: a
+        // lost maximum).
+        let hulls = (hulling != Hulling::Never && self.increasing && widest >= 4 * HULL_BLOCK)
+            .then(|| {
+                self.hulls
+                    .get_or_init(|| Hulls::worthwhile(s, t, self.hulling == Hulling::Always))
+                    .as_ref()
+            })
+            .flatten();
+        // The ends of the window from `i`: the blocks wholly inside it by
+        // their hulls' vertices, the ends outside those blocks one by one.
+        let scan = |i: usize, best: &mut Hic| {
+            let (si, ti) = (s[i], t[i]);
+            let run = |s: &[f64], t: &[f64], best: &mut Hic| isa.run(Scan { si, ti, s, t, best });
+            let Some(hulls) = hulls else {
+                run(&s[i + 1..end[i]], &t[i + 1..end[i]], best);
+                return;
+            };
+            let (first, last) = (i / HULL_BLOCK + 1, end[i] / HULL_BLOCK);
+            let (a, b) = (first * HULL_BLOCK, last * HULL_BLOCK);
+            // The hulls where they save three quarters of the ends (a
+            // smooth record's concave stretches keep every point: three
+            // scans there cost more than one).
+            let vertices = hulls.start[first.min(last)]..hulls.start[last];
+            // (Only evaluated for `first < last`, where `a ≤ b ≤ end[i]`.)
+            let pruned = || (a - i - 1) + vertices.len() + (end[i] - b);
+            if first >= last || 4 * pruned() > end[i] - i - 1 {
+                run(&s[i + 1..end[i]], &t[i + 1..end[i]], best);
+                return;
+            }
+            run(&s[i + 1..a], &t[i + 1..a], best);
+            run(&hulls.s[vertices.clone()], &hulls.t[vertices], best);
+            run(&s[b..end[i]], &t[b..end[i]], best);
+        };
+        // Seed with the starts whose window holds the largest sample (they
+        // are scanned once: the pass below skips them).
+        let peak = self.peak;
+        let mut seeded = peak + 1;
+        for i in (0..=peak).rev().take_while(|&i| end[i] > peak) {
             scan(i, &mut best);
+            seeded = i;
         }
+        for i in (0..seeded).chain(peak + 1..n) {
+            let e = end[i];
+            let span = t[e - 1] - t[i];
+            let top = smax.as_ref().map_or(s[e - 1], |smax| smax[i]);
+            let am = (c * amax[i]).max(0.0);
+            let a15 = am * am.sqrt();
+            let bound = (span * am * a15).min((top - s[i]).max(0.0) * a15);
+            if bound > best.value {
+                scan(i, &mut best);
+            }
+        }
+        // The hulls' margin holds where candidates are computed to full
+        // precision: a subnormal or overflowing best is found again without
+        // them (found by review before the scaling above, which now keeps
+        // such records in range: HIC ≈ 4e-321 of accelerations ≈ 1e-129 g
+        // moved its window).
+        if hulls.is_some() && !(best.value.is_finite() && best.value >= 1e-290) {
+            return self.search_with(isa, window, Hulling::Never);
+        }
+        best.value = scale2(best.value, 5 * self.m);
+        Some(best)
     }
-    // The hulls' margin holds where candidates are computed to full
-    // precision: a subnormal or overflowing best is found again without
-    // them (found by review before the scaling above, which now keeps
-    // such records in range: HIC ≈ 4e-321 of accelerations ≈ 1e-129 g
-    // moved its window).
-    if hulls.is_some() && !(best.value.is_finite() && best.value >= 1e-290) {
-        return hic_on(isa, Hulling::Never, t, a_g, window);
-    }
-    best.value = scale2(best.value, 5 * m);
-    Some(best)
 }
 
 /// The `m` with `x / 4^m` in [1, 4) for `x > 0` (up to `log2`'s
@@ -509,7 +593,7 @@ fn sliding_max(v: &[f64], end: &[usize]) -> Vec<f64> {
 /// UVA reference code's Newmark-β (average acceleration) at the samples
 /// converges to it (on its own example trace, sagittal axis, 0.216 574
 /// against 0.216 579 1 here, which SciPy's DOP853 at rtol 1e-12 gives to
-/// 1e-12: `tests/damage.rs`). Intervals with `ωh ≤ 0.02` are stepped
+/// 1e-12: `tests/damage.rs`). Intervals with `ωh ≤ 1e-3` ([`SERIES_BELOW`]) are stepped
 /// by their Taylor series ([`Series`]) instead, which stays exact as `h`
 /// shrinks. `None` with fewer than two samples, one not finite, times
 /// not strictly increasing, or a motion that overflows.
@@ -921,8 +1005,7 @@ pub fn kinematic_metrics(
             time: p.time,
         });
         let g: Vec<f64> = l.iter().map(|x| x.abs() / G0).collect();
-        m.hic15 = hic(t, &g, 0.015);
-        m.hic36 = hic(t, &g, 0.036);
+        [m.hic15, m.hic36] = hics(t, &g, [0.015, 0.036]);
     }
     if let (Some(pa), Some(pl)) = (m.peak_angular_acceleration, m.peak_linear_acceleration) {
         m.concussion_probability = Some(concussion_probability(pl.value / G0, pa.value.abs()));
@@ -1054,7 +1137,9 @@ mod tests {
     }
 
     /// `hic_on` finds `want` on every instruction set the processor has,
-    /// with the hulls never, where worthwhile, and always.
+    /// with the hulls never, where worthwhile, and always; and so does
+    /// a record searched at half the window first (as HIC15 before
+    /// HIC36), whose hulls that search may have built.
     fn every_path_finds(t: &[f64], a: &[f64], w: f64, want: Hic, case: &str) {
         for isa in Isa::ALL.into_iter().filter(|l| l.available()) {
             for hulls in [Hulling::Never, Hulling::Worthwhile, Hulling::Always] {
@@ -1063,8 +1148,14 @@ mod tests {
                     Some(want),
                     "{isa:?} {case} window {w} hulls {hulls:?}"
                 );
+                let record = HicRecord::new(t, a, hulls).unwrap();
+                let half = record.search(isa, 0.5 * w);
+                assert_eq!(half, hic_on(isa, hulls, t, a, 0.5 * w), "{case}");
+                assert_eq!(record.search(isa, w), Some(want), "{case}, after w/2");
             }
         }
+        let [half, whole] = hics(t, a, [0.5 * w, w]);
+        assert_eq!((half, whole), (hic(t, a, 0.5 * w), Some(want)), "{case}");
     }
 
     /// The blocked, filtered scan finds the very window (value, start and
@@ -1177,6 +1268,30 @@ mod tests {
                 (h.value - expect).abs() <= 1e-12 * expect,
                 "{h:?} vs {expect}"
             );
+        }
+    }
+
+    /// A window whose integral falls after its best end (a pulse, then a
+    /// deep negative stretch within the window), away from the largest
+    /// sample: the start bound must use the largest integral within the
+    /// window, not its last (which holds only where no sample is
+    /// negative). Judged against every pair.
+    #[test]
+    fn hic_bound_holds_where_the_integral_falls() {
+        let t: Vec<f64> = (0..1200).map(|i| i as f64 * 1e-4).collect();
+        let a: Vec<f64> = t
+            .iter()
+            .map(|&x| match x {
+                x if (0.01..0.015).contains(&x) => 100.0,
+                x if (0.015..0.025).contains(&x) => -300.0,
+                x if (0.1..0.10005).contains(&x) => 150.0,
+                _ => 0.0,
+            })
+            .collect();
+        for w in [0.015, 0.036] {
+            let want = every_pair(&t, &integral(&t, &a), w);
+            assert!(want.value > 400.0 && want.t1 >= 0.01, "{want:?}");
+            every_path_finds(&t, &a, w, want, "a falling integral");
         }
     }
 

@@ -16,4 +16,4 @@ pub use impact::{
     simulate, simulate_at, simulate_with,
 };
 pub use integrate::{Breakpoint, Dopri5, Integrator, Tolerances};
-pub use metrics::{Metrics, Peak, damage, hic, kinematic_metrics};
+pub use metrics::{Metrics, Peak, damage, hic, hics, kinematic_metrics};
