@@ -120,13 +120,15 @@ pub fn hics_without_hulls<const N: usize>(
 /// The most pairs of samples within HIC36's 36 ms window of each other
 /// ([`hic_pairs`]) a request may have HIC judge. HIC15 and HIC36 together
 /// judge at most 1.42 times as many (HIC15's windows hold 15/36 of
-/// HIC36's pairs), ≈ 1 ns each on one core at worst on a loaded machine,
-/// so at most ≈ 4 s: `cargo bench --bench metrics` (2026-12-21) measured
+/// HIC36's pairs): `cargo bench --bench metrics` (2026-12-21) measured
 /// 1 000 000 samples at 83 kHz, just inside this bound (4.23·10⁹ pairs
-/// of both), in 0.91–1.0 s for a spike train (3.5–3.9 s without the
-/// hulls) and 3.96–4.23 s for a sawtooth of 32-sample teeth, which
-/// defeats the hulls too, beside a CI build; on a quiet machine, 0.55–0.60
-/// s (1.70–1.88 s) and 1.58–1.72 s (0.39 ns a pair). A laboratory record
+/// of both), on a quiet machine in 0.55–0.60 s for a spike train
+/// (1.70–1.88 s without the hulls) and 1.58–1.72 s for a sawtooth of
+/// 32-sample teeth, which defeats the hulls too (0.39 ns a pair); beside
+/// a CI build, 0.91–1.0 s (3.5–3.9 s) and 3.96–4.23 s; in this machine's
+/// slowest hour measured (every bench read 1.4–2× its quiet figure),
+/// 2.2–2.7 s (9.4 s) and 8.2–9.5 s (2.1 ns a pair), well inside the
+/// 60 s `--request-timeout-s`. A laboratory record
 /// fits with room: 1 000 000 samples (the default `--max-samples`) at up
 /// to 83 kHz, 10 s at NHTSA's 10 kHz many times over. (It was 8·10⁹,
 /// documented as ≈ 4 s from a spike train's 0.3 ns per pair: ≈ 10 s at
