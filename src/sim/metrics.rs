@@ -101,8 +101,7 @@ pub fn hic(t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
 /// integrated once for all of them (HIC15 and HIC36: `[0.015, 0.036]`);
 /// each result is [`hic`]'s for its window.
 pub fn hics<const N: usize>(t: &[f64], a_g: &[f64], windows: [f64; N]) -> [Option<Hic>; N] {
-    let record = HicRecord::new(t, a_g, Hulling::Worthwhile);
-    windows.map(|w| record.as_ref().and_then(|r| r.search(Isa::best(), w)))
+    hics_on(Hulling::Worthwhile, t, a_g, windows)
 }
 
 /// [`hics`] without the block hulls ([`Hulls`]): the same result, for
@@ -113,7 +112,17 @@ pub fn hics_without_hulls<const N: usize>(
     a_g: &[f64],
     windows: [f64; N],
 ) -> [Option<Hic>; N] {
-    let record = HicRecord::new(t, a_g, Hulling::Never);
+    hics_on(Hulling::Never, t, a_g, windows)
+}
+
+/// [`hics`] with the hulls used as `hulling` says.
+fn hics_on<const N: usize>(
+    hulling: Hulling,
+    t: &[f64],
+    a_g: &[f64],
+    windows: [f64; N],
+) -> [Option<Hic>; N] {
+    let record = HicRecord::new(t, a_g, hulling);
     windows.map(|w| record.as_ref().and_then(|r| r.search(Isa::best(), w)))
 }
 
@@ -126,8 +135,9 @@ pub fn hics_without_hulls<const N: usize>(
 /// (1.70–1.88 s without the hulls) and 1.58–1.72 s for a sawtooth of
 /// 32-sample teeth, which defeats the hulls too (0.39 ns a pair); beside
 /// a CI build, 0.91–1.0 s (3.5–3.9 s) and 3.96–4.23 s; in this machine's
-/// slowest hour measured (every bench read 1.4–2× its quiet figure),
-/// 2.2–2.7 s (9.4 s) and 8.2–9.5 s (2.1 ns a pair), well inside the
+/// slowest hour measured (the impact and DAMAGE benches read 1.4–2× their
+/// quiet figures, these 4–5×), 2.2–2.7 s (9.4 s) and 8.2–9.6 s (2.1 ns a
+/// pair), well inside the
 /// 60 s `--request-timeout-s`. A laboratory record
 /// fits with room: 1 000 000 samples (the default `--max-samples`) at up
 /// to 83 kHz, 10 s at NHTSA's 10 kHz many times over. (It was 8·10⁹,
