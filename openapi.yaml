@@ -1923,9 +1923,9 @@ components:
             impacts are sampled at 10 kHz): coarser times, or times in
             milliseconds, are refused, as HIC and DAMAGE would read near 0 or
             wrong. With a linear acceleration, HIC judges every pair of samples
-            within 36 ms of each other, at most 3 000 000 000 pairs (1.7 s of
-            one core at worst on a quiet machine, 8.8 s in the slowest hour
-            measured): 1 000 000 samples fit at up to 83 kHz; more
+            within 36 ms of each other, at most 3 000 000 000 pairs (1.2 s of
+            one core for the worst record found, in the slowest hour measured):
+            1 000 000 samples fit at up to 83 kHz; more
             pairs get a 422 on `/t`.
       additionalProperties: false
     LandmarkInfo:
@@ -2763,8 +2763,8 @@ components:
             1/100 of its value): keep 10 kHz, NHTSA's rate for head
             accelerations, when they matter. With metrics (JSON), HIC judges
             every pair of samples within 36 ms of each other, at most
-            3 000 000 000 pairs (1.7 s of one core at worst on a quiet machine,
-            8.8 s in the slowest hour measured): beyond, a 422 on
+            3 000 000 000 pairs (1.2 s of one core for the worst record found,
+            in the slowest hour measured): beyond, a 422 on
             `/sample_rate` (1 000 000 samples fit at up to 83 kHz; 1 MHz fits
             0.1 s).
         tolerances:

@@ -129,20 +129,19 @@ fn hics_on<const N: usize>(
 /// The most pairs of samples within HIC36's 36 ms window of each other
 /// ([`hic_pairs`]) a request may have HIC judge. HIC15 and HIC36 together
 /// judge at most 1.42 times as many (HIC15's windows hold 15/36 of
-/// HIC36's pairs): `cargo bench --bench metrics` (2026-12-21) measured
-/// 1 000 000 samples at 83 kHz, just inside this bound (4.23·10⁹ pairs
-/// of both), on a quiet machine in 0.55–0.60 s for a spike train
-/// (1.70–1.88 s without the hulls) and 1.58–1.72 s for a sawtooth of
-/// 32-sample teeth, which defeats the hulls too (0.39 ns a pair); beside
-/// a CI build, 0.91–1.0 s (3.5–3.9 s) and 3.96–4.23 s; in this machine's
-/// slowest hour measured (the impact and DAMAGE benches read 1.4–2× their
-/// quiet figures, these 4–5×), 2.2–2.7 s (9.4 s) and 8.2–9.6 s (2.1 ns a
-/// pair), well inside the
-/// 60 s `--request-timeout-s`. A laboratory record
-/// fits with room: 1 000 000 samples (the default `--max-samples`) at up
-/// to 83 kHz, 10 s at NHTSA's 10 kHz many times over. (It was 8·10⁹,
-/// documented as ≈ 4 s from a spike train's 0.3 ns per pair: ≈ 10 s at
-/// worst.)
+/// HIC36's pairs). On 1 000 000 samples at 83 kHz, just inside this bound
+/// (4.23·10⁹ pairs of both), `cargo bench --bench metrics` measured, in
+/// this machine's slowest hour yet (2026-12-24, paired runs): a spike
+/// train 0.79–1.10 s, and a sawtooth of 32-sample teeth, the worst record
+/// found, 1.17 s. Before the block bound over ends (`END_BLOCK`), which
+/// rules most of their ends out at once, the same records took 4.6–5.2 s
+/// and 18.3 s (4.3 ns a pair: the sawtooth had every end filtered), in
+/// the same runs; on a quiet machine 0.57 s and 1.65 s (2026-12-21). A
+/// block the bound cannot rule out is filtered as before, after one test,
+/// so no record is searched slower than by that search: inside the 60 s
+/// `--request-timeout-s` either way. A laboratory record fits with room:
+/// 1 000 000 samples (the default `--max-samples`) at up to 83 kHz, 10 s
+/// at NHTSA's 10 kHz many times over.
 pub const MAX_HIC_PAIRS: u64 = 3_000_000_000;
 
 /// The pairs of samples `t₁ < t₂` with `t₂ − t₁ ≤ window` that [`hic`]
@@ -322,9 +321,19 @@ impl<'a> HicRecord<'a> {
             .flatten();
         // The ends of the window from `i`: the blocks wholly inside it by
         // their hulls' vertices, the ends outside those blocks one by one.
+        let monotone = self.monotone;
         let scan = |i: usize, best: &mut Hic| {
             let (si, ti) = (s[i], t[i]);
-            let run = |s: &[f64], t: &[f64], best: &mut Hic| isa.run(Scan { si, ti, s, t, best });
+            let run = |s: &[f64], t: &[f64], best: &mut Hic| {
+                isa.run(Scan {
+                    si,
+                    ti,
+                    s,
+                    t,
+                    best,
+                    monotone,
+                })
+            };
             let Some(hulls) = hulls else {
                 run(&s[i + 1..end[i]], &t[i + 1..end[i]], best);
                 return;
@@ -492,10 +501,17 @@ struct Scan<'a, 'b> {
     s: &'a [f64],
     t: &'a [f64],
     best: &'b mut Hic,
+    /// `s` non-decreasing and `t` increasing, so a block of ends is ruled
+    /// out by its last integral against its first time ([`END_BLOCK`]).
+    monotone: bool,
 }
 
 /// Ends judged at once by [`Scan`]'s filter.
 const LANES: usize = 8;
+
+/// Ends ruled out together by [`Scan`]'s block bound on a monotone
+/// record: four groups of [`LANES`].
+const END_BLOCK: usize = 4 * LANES;
 
 /// The least `b2 dt³` at which [`Scan`]'s filter rules ends out:
 /// `2^31` times the least normal number, so a fifth power computed
@@ -508,7 +524,14 @@ impl Kernel for Scan<'_, '_> {
 
     #[inline(always)]
     fn run(self) {
-        let Scan { si, ti, s, t, best } = self;
+        let Scan {
+            si,
+            ti,
+            s,
+            t,
+            best,
+            monotone,
+        } = self;
         let end = s.len().min(t.len());
         // `ds^2.5 / dt^1.5 ≤ best` ⟸ `ds > 0` and `ds⁵ ≤ b2 dt³` with
         // `b2 = best² (1 − 1e-9)`: a filter of multiplications only, with a
@@ -546,11 +569,10 @@ impl Kernel for Scan<'_, '_> {
                 };
             }
         };
-        let mut j = 0;
-        // Blocks of `LANES` ends first ruled out together, with no branch
-        // (so in vectors: most blocks of a smooth pulse go at once), then
+        // Groups of `LANES` ends first ruled out together, with no branch
+        // (so in vectors: most groups of a smooth pulse go at once), then
         // the rest one by one.
-        while j + LANES <= end {
+        let group = |j: usize, best: &mut Hic| {
             let b2 = best.value * best.value * (1.0 - 1e-9);
             let (sb, tb) = (&s[j..j + LANES], &t[j..j + LANES]);
             let all_out = b2.is_normal()
@@ -562,6 +584,31 @@ impl Kernel for Scan<'_, '_> {
                     judge(k, best);
                 }
             }
+        };
+        let mut j = 0;
+        // On a monotone record, first whole blocks of `END_BLOCK` ends,
+        // each ruled out at once where its corner cannot win: the block's
+        // last integral against its first time. Every end `k` of the block
+        // has `s[k] − si ≤ s[last] − si` and `t[k] − ti ≥ t[first] − ti`
+        // (rounding is monotone, so the computed differences too), and the
+        // candidate grows with `Δs` and falls with `Δt`: its exact value
+        // is at most the corner's, which the filter puts below
+        // `best·(1 − 5e-10)`, far beyond the few ulps of computing it. So
+        // no end of the block could have replaced the best (only a larger
+        // value does), and the result is that of judging every end.
+        if monotone {
+            while j + END_BLOCK <= end {
+                let b2 = best.value * best.value * (1.0 - 1e-9);
+                if !(b2.is_normal() && cannot_win(s[j + END_BLOCK - 1] - si, t[j] - ti, b2)) {
+                    for g in (j..j + END_BLOCK).step_by(LANES) {
+                        group(g, best);
+                    }
+                }
+                j += END_BLOCK;
+            }
+        }
+        while j + LANES <= end {
+            group(j, best);
             j += LANES;
         }
         for k in j..end {
