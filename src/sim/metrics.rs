@@ -133,12 +133,14 @@ fn hics_on<const N: usize>(
 /// (4.23·10⁹ pairs of both), `cargo bench --bench metrics` measured, in
 /// this machine's slowest hour yet (2026-12-24, paired runs): a spike
 /// train 0.79–1.10 s, and a sawtooth of 32-sample teeth, the worst record
-/// found, 1.17 s. Before the block bound over ends (`END_BLOCK`), which
-/// rules most of their ends out at once, the same records took 4.6–5.2 s
-/// and 18.3 s (4.3 ns a pair: the sawtooth had every end filtered), in
-/// the same runs; on a quiet machine 0.57 s and 1.65 s (2026-12-21). A
-/// block the bound cannot rule out is filtered as before, after one test,
-/// so no record is searched slower than by that search: inside the 60 s
+/// found (none was built to defeat the bound below), 1.17–1.18 s. Before
+/// the block bound over ends (`END_BLOCK`), which rules most of their
+/// ends out at once, the same records took 4.6–5.2 s and 18.3–18.4 s
+/// (4.3 ns a pair: the sawtooth had every end filtered), in the same
+/// runs; on a quiet machine 0.57 s and 1.65 s (2026-12-21; the new search
+/// has no quiet figure yet). A block the bound cannot rule out is
+/// filtered as before, after one more test, so no record costs more than
+/// that search plus one test per 32 ends: inside the 60 s
 /// `--request-timeout-s` either way. A laboratory record fits with room:
 /// 1 000 000 samples (the default `--max-samples`) at up to 83 kHz, 10 s
 /// at NHTSA's 10 kHz many times over.

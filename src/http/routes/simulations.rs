@@ -230,8 +230,11 @@ pub struct SimulationRequest {
     /// 1/100 of its value): keep 10 kHz, NHTSA's rate for head
     /// accelerations, when they matter. With metrics (JSON), HIC judges
     /// every pair of samples within 36 ms of each other, at most
-    /// 3 000 000 000 pairs (1.2 s of one core for the worst record found,
-    /// in the slowest hour measured): beyond, a 422 on
+    /// 3 000 000 000 pairs (the worst record found took 1.2 s of one core
+    /// in the slowest hour measured; no record costs more than the search
+    /// before its block bound plus one test per 32 ends, and that search's
+    /// worst took 18.4 s there, inside the 60 s request timeout): beyond,
+    /// a 422 on
     /// `/sample_rate` (1 000 000 samples fit at up to 83 kHz; 1 MHz fits
     /// 0.1 s).
     pub sample_rate: Option<f64>,
@@ -781,9 +784,12 @@ pub struct KinematicsRequest {
     /// impacts are sampled at 10 kHz): coarser times, or times in
     /// milliseconds, are refused, as HIC and DAMAGE would read near 0 or
     /// wrong. With a linear acceleration, HIC judges every pair of samples
-    /// within 36 ms of each other, at most 3 000 000 000 pairs (1.2 s of
-    /// one core for the worst record found, in the slowest hour measured):
-    /// 1 000 000 samples fit at up to 83 kHz; more
+    /// within 36 ms of each other, at most 3 000 000 000 pairs (the worst
+    /// record found took 1.2 s of one core in the slowest hour measured;
+    /// no record costs more than the search before its block bound plus
+    /// one test per 32 ends, and that search's worst took 18.4 s there,
+    /// inside the 60 s request timeout): 1 000 000 samples fit at up to
+    /// 83 kHz; more
     /// pairs get a 422 on `/t`.
     pub t: Vec<f64>,
     /// Head angular velocity, rad/s (for BrIC and its peak); each at most
