@@ -554,10 +554,13 @@ impl Kernel for Scan<'_, '_> {
             let rhs = b2 * dt2 * dt;
             (ds > 0.0) & (ds2 * ds2 * ds <= rhs) & (rhs >= FILTER_FLOOR) & (rhs <= f64::MAX)
         };
+        // The filter's `b2` for the best so far (one slack for every test:
+        // the exactness argument needs the same one in each).
+        let slack = |best: &Hic| best.value * best.value * (1.0 - 1e-9);
         let judge = |j: usize, best: &mut Hic| {
             let ds = s[j] - si;
             let dt = t[j] - ti;
-            let b2 = best.value * best.value * (1.0 - 1e-9);
+            let b2 = slack(best);
             if b2.is_normal() && cannot_win(ds, dt, b2) {
                 return;
             }
@@ -575,7 +578,7 @@ impl Kernel for Scan<'_, '_> {
         // (so in vectors: most groups of a smooth pulse go at once), then
         // the rest one by one.
         let group = |j: usize, best: &mut Hic| {
-            let b2 = best.value * best.value * (1.0 - 1e-9);
+            let b2 = slack(best);
             let (sb, tb) = (&s[j..j + LANES], &t[j..j + LANES]);
             let all_out = b2.is_normal()
                 & sb.iter().zip(tb).fold(true, |out, (&sj, &tj)| {
@@ -600,7 +603,7 @@ impl Kernel for Scan<'_, '_> {
         // value does), and the result is that of judging every end.
         if monotone {
             while j + END_BLOCK <= end {
-                let b2 = best.value * best.value * (1.0 - 1e-9);
+                let b2 = slack(best);
                 if !(b2.is_normal() && cannot_win(s[j + END_BLOCK - 1] - si, t[j] - ti, b2)) {
                     for g in (j..j + END_BLOCK).step_by(LANES) {
                         group(g, best);
