@@ -1239,7 +1239,9 @@ components:
           items:
             type: number
             format: double
-          description: Damping bounds `[lo, hi]`, N·m·s/rad (default `[0, 30]`).
+          description: |-
+            Damping bounds `[lo, hi]`, N·m·s/rad (default `[0, 30]`; `hi` at
+            most 1e9).
         k:
           type:
           - array
@@ -1247,7 +1249,9 @@ components:
           items:
             type: number
             format: double
-          description: Stiffness bounds `[lo, hi]`, N·m/rad (default `[0, 1000]`).
+          description: |-
+            Stiffness bounds `[lo, hi]`, N·m/rad (default `[0, 1000]`; `hi` at
+            most 1e9, as any joint value).
       additionalProperties: false
     CellValue:
       type: object
@@ -1454,7 +1458,10 @@ components:
           format: int64
           description: |-
             Seed of the global stage (default 1): the same request and seed give
-            the same result.
+            the same result. An integer from 0 to 2⁵³ − 1 = 9 007 199 254 740 991,
+            so that it reads exactly in every JSON parser (JavaScript's numbers
+            are doubles) and the answer's `seed` is the one sent.
+          maximum: 9007199254740991
           minimum: 0
         trials:
           type: array
@@ -1587,7 +1594,8 @@ components:
         seed:
           type: integer
           format: int64
-          description: Seed used.
+          description: Seed used (at most 2⁵³ − 1).
+          maximum: 9007199254740991
           minimum: 0
         settings:
           $ref: '#/components/schemas/ModelChoices'
@@ -1850,25 +1858,25 @@ components:
           - number
           - 'null'
           format: double
-          description: C7 damping, N·m·s/rad (≥ 0).
+          description: C7 damping, N·m·s/rad (≥ 0, at most 1e9).
         b_oc:
           type:
           - number
           - 'null'
           format: double
-          description: OC damping, N·m·s/rad (≥ 0).
+          description: OC damping, N·m·s/rad (≥ 0, at most 1e9).
         k_c7:
           type:
           - number
           - 'null'
           format: double
-          description: C7 stiffness, N·m/rad (≥ 0).
+          description: 'C7 stiffness, N·m/rad (≥ 0, at most 1e9: Table II''s stiffest is 78).'
         k_oc:
           type:
           - number
           - 'null'
           format: double
-          description: OC stiffness, N·m/rad (≥ 0).
+          description: 'OC stiffness, N·m/rad (≥ 0, at most 1e9: Table II''s stiffest is 78).'
         subject:
           type:
           - integer
@@ -2019,8 +2027,8 @@ components:
           - 'null'
           format: double
           description: |-
-            Sagittal DAMAGE (Gabler, Crandall & Panzer 2018), from the angular
-            acceleration.
+            Sagittal DAMAGE (Gabler, Crandall & Panzer, Ann. Biomed. Eng.
+            47:1971–1981, 2019; online 2018), from the angular acceleration.
         hic15:
           type:
           - number
@@ -2185,43 +2193,43 @@ components:
           - number
           - 'null'
           format: double
-          description: Torso mass `m_B`, kg (> 0; unused with a fixed torso).
+          description: Torso mass `m_B`, kg (> 0, at most 1e9; unused with a fixed torso).
         gravity:
           type:
           - number
           - 'null'
           format: double
-          description: Gravitational acceleration, m/s² (≥ 0; 0 switches gravity off).
+          description: Gravitational acceleration, m/s² (≥ 0, at most 1e9; 0 switches gravity off).
         head_inertia:
           type:
           - number
           - 'null'
           format: double
-          description: Head moment of inertia about its CoM `H_zz`, kg·m² (> 0).
+          description: Head moment of inertia about its CoM `H_zz`, kg·m² (> 0, at most 1e9).
         head_mass:
           type:
           - number
           - 'null'
           format: double
-          description: Head mass `m_H`, kg (> 0).
+          description: Head mass `m_H`, kg (> 0, at most 1e9).
         lower_link_length:
           type:
           - number
           - 'null'
           format: double
-          description: Lower link length `L` (C7 → OC), m (> 0).
+          description: Lower link length `L` (C7 → OC), m (> 0, at most 1e9).
         neck_inertia:
           type:
           - number
           - 'null'
           format: double
-          description: Neck moment of inertia about its CoM `N_zz`, kg·m² (≥ 0).
+          description: Neck moment of inertia about its CoM `N_zz`, kg·m² (≥ 0, at most 1e9).
         neck_mass:
           type:
           - number
           - 'null'
           format: double
-          description: Neck mass `m_N`, kg (≥ 0).
+          description: Neck mass `m_N`, kg (≥ 0, at most 1e9).
         preset:
           oneOf:
           - $ref: '#/components/schemas/PresetName'
@@ -2237,7 +2245,7 @@ components:
           - number
           - 'null'
           format: double
-          description: Upper link length `h` (OC → head CoM), m (> 0).
+          description: Upper link length `h` (OC → head CoM), m (> 0, at most 1e9).
       additionalProperties: false
     NominalPosture:
       type: object

@@ -477,6 +477,20 @@ async fn fit_bad_inputs_name_the_field() {
             json!({"trials": [trial(150.0, 0.06)], "options": {"local_starts": -1}}),
             "/options/local_starts",
         ),
+        // Seeds past 2^53 - 1 would not read back exactly in JavaScript.
+        (
+            json!({"trials": [trial(150.0, 0.06)], "seed": 9_007_199_254_740_992_u64}),
+            "/seed",
+        ),
+        (
+            json!({"trials": [trial(150.0, 0.06)], "seed": u64::MAX}),
+            "/seed",
+        ),
+        (json!({"trials": [trial(150.0, 0.06)], "seed": -1}), "/seed"),
+        (
+            json!({"trials": [trial(150.0, 0.06)], "bounds": {"k": [0, 1e300]}}),
+            "/bounds/k",
+        ),
         (
             json!({"trials": [{"force": {"type": "half_sine", "peak": 1, "duration": 0.01}}]}),
             "/trials/0/measured",

@@ -447,6 +447,26 @@ async fn simulation_bad_inputs_name_the_field() {
             "/joints/k_c7",
         ),
         (
+            "stiffness beyond any neck (overflowed the integration)",
+            with(json!({"joints": {"k_c7": 1e300, "k_oc": 1, "b_c7": 1, "b_oc": 1}})),
+            "/joints/k_c7",
+        ),
+        (
+            "damping beyond any neck",
+            with(json!({"joints": {"k_c7": 1, "k_oc": 1, "b_c7": 1, "b_oc": 1.1e9}})),
+            "/joints/b_oc",
+        ),
+        (
+            "head mass beyond any linkage",
+            with(json!({"model": {"head_mass": 1e300}})),
+            "/model/head_mass",
+        ),
+        (
+            "gravity beyond any linkage",
+            with(json!({"model": {"gravity": 1e300}})),
+            "/model/gravity",
+        ),
+        (
             "half explicit joints",
             with(json!({"joints": {"k_c7": 1}})),
             "/joints/k_oc",
@@ -513,14 +533,11 @@ async fn simulation_bad_inputs_name_the_field() {
             .await
             .assert_problem_says(&format!("/{key}"), hint);
     }
-    // A load or a parameter that overflows the state: the integrator's
-    // failure is a 422 at /force that says when, in short notation, and
-    // that a joint or model value may be the cause.
-    for patch in [
-        json!({"force": {"type": "half_sine", "peak": 1e300, "duration": 0.07}}),
-        json!({"joints": {"k_c7": 1e300, "k_oc": 30, "b_c7": 3, "b_oc": 3}}),
-        json!({"model": {"gravity": 1e300}}),
-    ] {
+    // A load that overflows the state: the integrator's failure is a 422
+    // at /force that says when, in short notation, and that a joint or
+    // model value may be the cause. (A joint or model value of 1e300 did
+    // the same; they are now held to 1e9 and named, above.)
+    for patch in [json!({"force": {"type": "half_sine", "peak": 1e300, "duration": 0.07}})] {
         let r = post(&app, "/v1/simulations", &with(patch)).await;
         r.assert_problem_says("/force", "the integration failed at t = ");
         r.assert_problem_says("/force", "or a /joints or /model value is extreme");
@@ -560,6 +577,11 @@ async fn simulation_bad_inputs_name_the_field() {
     post(&app, "/v1/simulations", &lab())
         .await
         .assert_problem(422, Some("/duration"));
+    // Its answer names stiff joints as a cause too (a damping of 1e6,
+    // within the parameter bound, needs over 10⁶ steps over 0.3 s).
+    post(&app, "/v1/simulations", &lab())
+        .await
+        .assert_problem_says("/duration", "Joints far stiffer or more damped");
 }
 
 /// `POST /v1/kinematics/metrics` of a CSV table.

@@ -169,31 +169,31 @@ pub struct ModelSpec {
     /// Preset to start from (default `human`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub preset: Option<PresetName>,
-    /// Head mass `m_H`, kg (> 0).
+    /// Head mass `m_H`, kg (> 0, at most 1e9).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub head_mass: Option<f64>,
-    /// Torso mass `m_B`, kg (> 0; unused with a fixed torso).
+    /// Torso mass `m_B`, kg (> 0, at most 1e9; unused with a fixed torso).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub body_mass: Option<f64>,
-    /// Neck mass `m_N`, kg (≥ 0).
+    /// Neck mass `m_N`, kg (≥ 0, at most 1e9).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub neck_mass: Option<f64>,
-    /// Lower link length `L` (C7 → OC), m (> 0).
+    /// Lower link length `L` (C7 → OC), m (> 0, at most 1e9).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub lower_link_length: Option<f64>,
-    /// Upper link length `h` (OC → head CoM), m (> 0).
+    /// Upper link length `h` (OC → head CoM), m (> 0, at most 1e9).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub upper_link_length: Option<f64>,
-    /// Head moment of inertia about its CoM `H_zz`, kg·m² (> 0).
+    /// Head moment of inertia about its CoM `H_zz`, kg·m² (> 0, at most 1e9).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub head_inertia: Option<f64>,
-    /// Neck moment of inertia about its CoM `N_zz`, kg·m² (≥ 0).
+    /// Neck moment of inertia about its CoM `N_zz`, kg·m² (≥ 0, at most 1e9).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub neck_inertia: Option<f64>,
     /// Torso mode (preset's default: human sliding, woodpecker fixed).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub torso: Option<TorsoName>,
-    /// Gravitational acceleration, m/s² (≥ 0; 0 switches gravity off).
+    /// Gravitational acceleration, m/s² (≥ 0, at most 1e9; 0 switches gravity off).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gravity: Option<f64>,
 }
@@ -445,16 +445,16 @@ pub fn resolve_direction(
     expecting = r#"a joints object: {"k_c7", "k_oc", "b_c7", "b_oc"} or {"subject": 1, "activation": 0.5}"#
 )]
 pub struct JointsSpec {
-    /// C7 stiffness, N·m/rad (≥ 0).
+    /// C7 stiffness, N·m/rad (≥ 0, at most 1e9: Table II's stiffest is 78).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub k_c7: Option<f64>,
-    /// OC stiffness, N·m/rad (≥ 0).
+    /// OC stiffness, N·m/rad (≥ 0, at most 1e9: Table II's stiffest is 78).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub k_oc: Option<f64>,
-    /// C7 damping, N·m·s/rad (≥ 0).
+    /// C7 damping, N·m·s/rad (≥ 0, at most 1e9).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub b_c7: Option<f64>,
-    /// OC damping, N·m·s/rad (≥ 0).
+    /// OC damping, N·m·s/rad (≥ 0, at most 1e9).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub b_oc: Option<f64>,
     /// Subject 1–5 of paper Table II.

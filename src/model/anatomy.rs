@@ -128,7 +128,8 @@ pub struct Anatomy {
 impl Anatomy {
     /// Validate parameters. Head and body mass, link lengths and head
     /// inertia must be positive; neck mass and neck inertia may be zero (as
-    /// for the woodpecker); gravity must be non-negative. All finite.
+    /// for the woodpecker); gravity must be non-negative. All finite and at
+    /// most [`super::MAX_PARAMETER`].
     pub fn new(p: AnatomyParams) -> Result<Anatomy, ModelError> {
         let positive = [
             ("head_mass", p.head_mass),
@@ -148,6 +149,8 @@ impl Anatomy {
                 errors.push((field, "must be a finite number".to_string()));
             } else if v <= 0.0 {
                 errors.push((field, format!("must be positive (got {})", shown(v))));
+            } else if let Some(m) = super::too_large(v) {
+                errors.push((field, m));
             }
         }
         for (field, v) in non_negative {
@@ -155,6 +158,8 @@ impl Anatomy {
                 errors.push((field, "must be a finite number".to_string()));
             } else if v < 0.0 {
                 errors.push((field, format!("must not be negative (got {})", shown(v))));
+            } else if let Some(m) = super::too_large(v) {
+                errors.push((field, m));
             }
         }
         if errors.is_empty() {
@@ -249,6 +254,25 @@ mod tests {
         };
         let fields: Vec<_> = errs.iter().map(|e| e.0).collect();
         assert_eq!(fields, ["head_mass", "upper_link_length", "neck_mass"]);
+    }
+
+    /// Every parameter is held to `MAX_PARAMETER` (1e300 overflowed the
+    /// integration at its first step), the bound itself taken.
+    #[test]
+    fn rejects_values_beyond_any_linkage_naming_each_field() {
+        let mut p = Preset::Human.params();
+        p.head_mass = 1e300;
+        p.neck_inertia = 1.0000001e9;
+        p.gravity = super::super::MAX_PARAMETER;
+        let Err(ModelError::InvalidParameters(errs)) = Anatomy::new(p) else {
+            panic!("accepted a head of 1e300 kg");
+        };
+        let fields: Vec<_> = errs.iter().map(|e| e.0).collect();
+        assert_eq!(fields, ["head_mass", "neck_inertia"]);
+        assert!(
+            errs[0].1.contains("1e300 is beyond any head–neck linkage"),
+            "{errs:?}"
+        );
     }
 
     #[test]

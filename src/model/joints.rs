@@ -17,7 +17,8 @@ pub struct JointParams {
 }
 
 impl JointParams {
-    /// Validate: every value finite and non-negative. `field` errors use the
+    /// Validate: every value finite, non-negative and at most
+    /// [`super::MAX_PARAMETER`]. `field` errors use the
     /// API names (`k_c7`, …).
     pub fn validated(self) -> Result<JointParams, ModelError> {
         let mut errors = Vec::new();
@@ -31,6 +32,8 @@ impl JointParams {
                 errors.push((field, "must be a finite number".to_string()));
             } else if v < 0.0 {
                 errors.push((field, format!("must not be negative (got {})", shown(v))));
+            } else if let Some(m) = super::too_large(v) {
+                errors.push((field, m));
             }
         }
         if errors.is_empty() {
@@ -158,6 +161,19 @@ mod tests {
         assert!((half.k_oc - (0.552 + 30.10) / 2.0).abs() < 1e-12);
         assert!(s.at(1.5).is_err());
         assert!(s.at(f64::NAN).is_err());
+    }
+
+    /// Joint values are held to `MAX_PARAMETER`, the bound itself taken.
+    #[test]
+    fn rejects_values_beyond_any_neck_naming_each_field() {
+        let max = super::super::MAX_PARAMETER;
+        let ok = jp(max, 0.0, max, 1.0);
+        assert_eq!(ok.validated(), Ok(ok));
+        let Err(ModelError::InvalidParameters(errs)) = jp(1e300, 1.0, 1.0, 2e9).validated() else {
+            panic!("accepted a stiffness of 1e300");
+        };
+        let fields: Vec<_> = errs.iter().map(|e| e.0).collect();
+        assert_eq!(fields, ["k_c7", "b_oc"]);
     }
 
     #[test]

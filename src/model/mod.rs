@@ -43,6 +43,25 @@ impl ModelError {
     }
 }
 
+/// Largest magnitude of any model or joint parameter, in its SI unit
+/// (kg, m, kg·m², m/s², N·m/rad, N·m·s/rad): orders of magnitude beyond any
+/// head–neck linkage (the human preset's largest value is its 100 kg torso;
+/// paper Table II's stiffest joint is 78 N·m/rad), so a larger value is a
+/// unit or typing error. Above it the arithmetic overflows: a head mass or
+/// a C7 stiffness of 1e300 failed the integration at its first step, where
+/// 1e9 and 1e10 simulate.
+pub const MAX_PARAMETER: f64 = 1e9;
+
+/// The message for a parameter over [`MAX_PARAMETER`], or `None`.
+pub(crate) fn too_large(v: f64) -> Option<String> {
+    (v.abs() > MAX_PARAMETER).then(|| {
+        format!(
+            "{} is beyond any head–neck linkage: at most 1e9 in SI units (kg, m, kg·m², m/s², N·m/rad, N·m·s/rad)",
+            shown(v)
+        )
+    })
+}
+
 /// A number for a message: plain decimals where they are short, scientific
 /// notation otherwise. Rust's `{}` prints an `f64` in full decimals, so a
 /// request's `1e300` would come back as 301 digits and a step size that

@@ -9,7 +9,8 @@ pub const G0: f64 = 9.80665;
 /// `ω_ycr`), rad/s.
 pub const BRIC_OMEGA_CRIT: f64 = 56.45;
 
-/// DAMAGE oscillator stiffness (Gabler, Crandall & Panzer 2018), s⁻².
+/// DAMAGE oscillator stiffness (Gabler, Crandall & Panzer, Ann. Biomed.
+/// Eng. 47:1971–1981, 2019; online 2018), s⁻².
 pub const DAMAGE_K: f64 = 23493.0;
 /// DAMAGE oscillator damping, s⁻¹: `5.9148e-3 · k`.
 pub const DAMAGE_C: f64 = 5.9148e-3 * DAMAGE_K;
@@ -515,6 +516,15 @@ const LANES: usize = 8;
 /// record: four groups of [`LANES`].
 const END_BLOCK: usize = 4 * LANES;
 
+#[cfg(test)]
+thread_local! {
+    /// Blocks of ends [`Scan`] tested at their corner, and of them ruled
+    /// out, on this thread: tests only, to show the block bound is
+    /// exercised (a bound that never rules out is slower, not wrong, so
+    /// no result test would catch it).
+    static BLOCKS: std::cell::Cell<(u64, u64)> = const { std::cell::Cell::new((0, 0)) };
+}
+
 /// The least `b2 dt³` at which [`Scan`]'s filter rules ends out:
 /// `2^31` times the least normal number, so a fifth power computed
 /// through subnormals (off by at most a few least normals) is far below
@@ -604,7 +614,13 @@ impl Kernel for Scan<'_, '_> {
         if monotone {
             while j + END_BLOCK <= end {
                 let b2 = slack(best);
-                if !(b2.is_normal() && cannot_win(s[j + END_BLOCK - 1] - si, t[j] - ti, b2)) {
+                let out = b2.is_normal() && cannot_win(s[j + END_BLOCK - 1] - si, t[j] - ti, b2);
+                #[cfg(test)]
+                BLOCKS.with(|c| {
+                    let (tested, skipped) = c.get();
+                    c.set((tested + 1, skipped + u64::from(out)));
+                });
+                if !out {
                     for g in (j..j + END_BLOCK).step_by(LANES) {
                         group(g, best);
                     }
@@ -1241,6 +1257,56 @@ mod tests {
                 assert!(want.value > 0.0);
                 every_path_finds(&t, &a, w, want, &format!("seed {seed}"));
             }
+        }
+    }
+
+    /// The block bound over ends is exercised, not bypassed: on an
+    /// impact-like resultant (a 10 ms half-sine and a decaying ringing,
+    /// 3001 samples at 10 kHz, none negative) over a quarter of the blocks
+    /// tested at their corner are ruled out (73 of 204 for HIC15, 520 of
+    /// 660 for HIC36 when written), on each instruction set and hull mode,
+    /// with the very window of judging every pair; on a record with a
+    /// negative sample no block is tested (the corner bounds no end
+    /// there). A bound that never rules out, or is never tried, is slower,
+    /// not wrong: only a count like this one catches it.
+    #[test]
+    fn hic_block_bound_rules_out_blocks_of_an_impact() {
+        let t: Vec<f64> = (0..3001).map(|i| i as f64 * 1e-4).collect();
+        let pulse = |x: f64| {
+            let p = std::f64::consts::PI;
+            if x < 0.01 {
+                80.0 * (p * x / 0.01).sin()
+            } else {
+                (12.0 * (-(x - 0.01) / 0.04).exp() * (2.0 * p * 25.0 * (x - 0.01)).sin()).abs()
+            }
+        };
+        let a: Vec<f64> = t.iter().map(|&x| pulse(x)).collect();
+        let s = integral(&t, &a);
+        for w in [0.015, 0.036] {
+            let want = every_pair(&t, &s, w);
+            for isa in Isa::ALL.into_iter().filter(|l| l.available()) {
+                for hulls in [Hulling::Never, Hulling::Worthwhile, Hulling::Always] {
+                    BLOCKS.with(|c| c.set((0, 0)));
+                    assert_eq!(
+                        hic_on(isa, hulls, &t, &a, w),
+                        Some(want),
+                        "{isa:?} {hulls:?} {w}"
+                    );
+                    let (tested, skipped) = BLOCKS.with(|c| c.get());
+                    assert!(tested > 0, "{isa:?} {hulls:?} {w}: no block tested");
+                    assert!(
+                        skipped * 4 > tested,
+                        "{isa:?} {hulls:?} {w}: {skipped} of {tested} blocks ruled out"
+                    );
+                }
+            }
+        }
+        let mut signed = a.clone();
+        signed[2000] = -1.0;
+        for isa in Isa::ALL.into_iter().filter(|l| l.available()) {
+            BLOCKS.with(|c| c.set((0, 0)));
+            assert!(hic_on(isa, Hulling::Worthwhile, &t, &signed, 0.015).is_some());
+            assert_eq!(BLOCKS.with(|c| c.get()).0, 0, "{isa:?}");
         }
     }
 

@@ -47,6 +47,11 @@ pub const MAX_TRIALS: usize = 20;
 /// 6 000).
 pub const MAX_TRIAL_SPAN_S: f64 = 10.0;
 
+/// Largest `seed` a fit takes: 2⁵³ − 1, the largest integer every JSON
+/// parser reads exactly (JavaScript's numbers are doubles), so the seed a
+/// client sends is the seed the answer echoes.
+pub const MAX_SEED: u64 = (1 << 53) - 1;
+
 /// Measured response of one trial.
 #[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
 #[serde(
@@ -76,9 +81,11 @@ pub struct FitTrialSpec {
 #[derive(Debug, Clone, Copy, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct BoundsSpec {
-    /// Stiffness bounds `[lo, hi]`, N·m/rad (default `[0, 1000]`).
+    /// Stiffness bounds `[lo, hi]`, N·m/rad (default `[0, 1000]`; `hi` at
+    /// most 1e9, as any joint value).
     pub k: Option<[f64; 2]>,
-    /// Damping bounds `[lo, hi]`, N·m·s/rad (default `[0, 30]`).
+    /// Damping bounds `[lo, hi]`, N·m·s/rad (default `[0, 30]`; `hi` at
+    /// most 1e9).
     pub b: Option<[f64; 2]>,
 }
 
@@ -116,7 +123,10 @@ pub struct FitRequest {
     /// Search bounds.
     pub bounds: Option<BoundsSpec>,
     /// Seed of the global stage (default 1): the same request and seed give
-    /// the same result.
+    /// the same result. An integer from 0 to 2⁵³ − 1 = 9 007 199 254 740 991,
+    /// so that it reads exactly in every JSON parser (JavaScript's numbers
+    /// are doubles) and the answer's `seed` is the one sent.
+    #[schema(maximum = 9_007_199_254_740_991_u64)]
     pub seed: Option<u64>,
     /// Hold the initial posture against gravity (default true).
     pub gravity_preload: Option<bool>,
@@ -244,6 +254,8 @@ pub fn prepare(req: &FitRequest, max_samples: usize) -> ApiResult<(FitProblem, F
             if let Some([lo, hi]) = v {
                 if !lo.is_finite() || !hi.is_finite() || lo < 0.0 {
                     issues.push(format!("/bounds/{name}"), "must be finite and non-negative");
+                } else if let Some(m) = crate::model::too_large(hi) {
+                    issues.push(format!("/bounds/{name}"), m);
                 } else if lo > hi {
                     issues.push(
                         format!("/bounds/{name}"),
@@ -261,6 +273,15 @@ pub fn prepare(req: &FitRequest, max_samples: usize) -> ApiResult<(FitProblem, F
                 }
             }
         }
+    }
+    if let Some(seed) = req.seed.filter(|&x| x > MAX_SEED) {
+        issues.push(
+            "/seed",
+            format!(
+                "{seed} is over 2^53 - 1 = {MAX_SEED}: larger integers do not read exactly in every JSON parser \
+                 (JavaScript's numbers are doubles), so the seed echoed back could differ from the one sent"
+            ),
+        );
     }
     let mut options = FitOptions {
         seed: req.seed.unwrap_or(1),
@@ -382,7 +403,8 @@ pub struct FitResultOut {
     pub elapsed_s: f64,
     /// Parameters with intervals and determinacy.
     pub parameters: Vec<ParameterOut>,
-    /// Seed used.
+    /// Seed used (at most 2⁵³ − 1).
+    #[schema(maximum = 9_007_199_254_740_991_u64)]
     pub seed: u64,
     /// Method.
     pub method: String,

@@ -306,8 +306,8 @@ pub struct MetricsOut {
     /// Sagittal BrIC: `|ω|max / 56.45 rad/s` (Takhounts et al. 2013).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub bric: Option<f64>,
-    /// Sagittal DAMAGE (Gabler, Crandall & Panzer 2018), from the angular
-    /// acceleration.
+    /// Sagittal DAMAGE (Gabler, Crandall & Panzer, Ann. Biomed. Eng.
+    /// 47:1971–1981, 2019; online 2018), from the angular acceleration.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub damage: Option<f64>,
     /// Rowson & Duma (2013) combined concussion probability, 0–1, from the
@@ -624,7 +624,10 @@ fn sim_error(e: SimError, limits: &crate::config::Limits) -> ApiError {
         SimError::Integrate(IntegrateError::TooManySteps(n)) => ApiError::invalid_field(
             "/duration",
             format!(
-                "the integration needed more than {n} steps (--max-integrator-steps); shorten the duration or loosen /tolerances"
+                "the integration needed more than {n} steps (--max-integrator-steps); shorten the duration or loosen \
+                 /tolerances. Joints far stiffer or more damped than a neck's also cause it: the integrator is explicit, \
+                 so its steps shrink to their time scale (damping b_c7 = 1e6 N·m·s/rad needs steps under a microsecond; \
+                 paper Table II's reach 78 N·m/rad and 6 N·m·s/rad)"
             ),
         ),
         SimError::Integrate(IntegrateError::Stopped(why)) => ApiError::invalid_field(
