@@ -1650,7 +1650,7 @@ components:
           items:
             type: number
             format: double
-          description: Trace `F_x`, N, world frame.
+          description: Trace `F_x`, N, world frame (each at most 1e9 in magnitude).
         fy:
           type:
           - array
@@ -1658,19 +1658,21 @@ components:
           items:
             type: number
             format: double
-          description: Trace `F_y`, N, world frame.
+          description: Trace `F_y`, N, world frame (each at most 1e9 in magnitude).
         impulse:
           type:
           - number
           - 'null'
           format: double
-          description: Impulse `∫F dt`, N·s (impulse).
+          description: |-
+            Impulse `∫F dt`, N·s (impulse; > 0, its peak `π·impulse / (2·duration)`
+            at most 1e9 N).
         peak:
           type:
           - number
           - 'null'
           format: double
-          description: Peak force, N (half_sine).
+          description: Peak force, N (half_sine; > 0, at most 1e9).
         start:
           type:
           - number

@@ -457,6 +457,18 @@ async fn simulation_bad_inputs_name_the_field() {
             "/joints/b_oc",
         ),
         (
+            "peak beyond any blow (overflowed the integration)",
+            with(json!({"force": {"type": "half_sine", "peak": 1e300, "duration": 0.07}})),
+            "/force/peak",
+        ),
+        (
+            "trace beyond any blow",
+            with(
+                json!({"force": {"type": "trace", "t": [0, 0.01, 0.02], "fx": [0, 1, 0], "fy": [0, 2e9, 0]}}),
+            ),
+            "/force/fy",
+        ),
+        (
             "head mass beyond any linkage",
             with(json!({"model": {"head_mass": 1e300}})),
             "/model/head_mass",
@@ -533,11 +545,12 @@ async fn simulation_bad_inputs_name_the_field() {
             .await
             .assert_problem_says(&format!("/{key}"), hint);
     }
-    // A load that overflows the state: the integrator's failure is a 422
-    // at /force that says when, in short notation, and that a joint or
-    // model value may be the cause. (A joint or model value of 1e300 did
-    // the same; they are now held to 1e9 and named, above.)
-    for patch in [json!({"force": {"type": "half_sine", "peak": 1e300, "duration": 0.07}})] {
+    // A model whose arithmetic overflows the state: the integrator's
+    // failure is a 422 at /force that says when, in short notation, and
+    // that a joint or model value may be the cause. (A force, joint or
+    // model value of 1e300 did the same; they are now held to 1e9 and
+    // named, above and here.)
+    for patch in [json!({"model": {"head_mass": 1e-300, "head_inertia": 1e-300}})] {
         let r = post(&app, "/v1/simulations", &with(patch)).await;
         r.assert_problem_says("/force", "the integration failed at t = ");
         r.assert_problem_says("/force", "or a /joints or /model value is extreme");

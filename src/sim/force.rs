@@ -7,7 +7,7 @@ use std::cell::Cell;
 use nalgebra::Vector2;
 
 use super::{integrate::Breakpoint, isa::Kernel, trig};
-use crate::model::Direction;
+use crate::model::{Direction, shown};
 
 /// Most samples in a force trace.
 pub const MAX_TRACE_SAMPLES: usize = 1_000_000;
@@ -78,6 +78,21 @@ impl std::ops::Deref for Breakpoints {
     }
 }
 
+/// Largest force a load may exert, N: orders of magnitude beyond any
+/// blow to a head (a car crash's head load is of order 10⁴ N; the paper's
+/// largest, 3000 N), so a larger value is a unit or typing error. Above
+/// it the state can overflow: a 1e300 N half-sine failed the integration
+/// at its first steps.
+pub const MAX_FORCE: f64 = 1e9;
+
+/// The message for a force over [`MAX_FORCE`].
+fn too_strong(f: f64) -> String {
+    format!(
+        "{} N is beyond any blow to a head (at most 1e9 N)",
+        shown(f)
+    )
+}
+
 impl ForceProfile {
     /// A half-sine pulse, validated: finite positive peak and duration,
     /// finite non-negative start.
@@ -89,6 +104,9 @@ impl ForceProfile {
     ) -> Result<Self, ForceError> {
         if !peak.is_finite() || peak <= 0.0 {
             return Err(err("peak", "must be a positive finite force in N"));
+        }
+        if peak > MAX_FORCE {
+            return Err(err("peak", too_strong(peak)));
         }
         if !duration.is_finite() || duration <= 0.0 {
             return Err(err("duration", "must be a positive finite time in s"));
@@ -117,12 +135,18 @@ impl ForceProfile {
         if !duration.is_finite() || duration <= 0.0 {
             return Err(err("duration", "must be a positive finite time in s"));
         }
-        Self::half_sine(
-            impulse * std::f64::consts::PI / (2.0 * duration),
-            duration,
-            start,
-            direction,
-        )
+        let peak = impulse * std::f64::consts::PI / (2.0 * duration);
+        if peak > MAX_FORCE {
+            return Err(err(
+                "impulse",
+                format!(
+                    "over {} s gives a peak of {} N, beyond any blow to a head (at most 1e9 N)",
+                    shown(duration),
+                    shown(peak)
+                ),
+            ));
+        }
+        Self::half_sine(peak, duration, start, direction)
     }
 
     /// A sampled trace, validated: equal lengths, at least 2 samples, all
@@ -152,6 +176,11 @@ impl ForceProfile {
         for (name, v) in [("t", &t), ("fx", &fx), ("fy", &fy)] {
             if let Some(i) = v.iter().position(|x| !x.is_finite()) {
                 return Err(err(name, format!("sample {i} is not finite")));
+            }
+        }
+        for (name, v) in [("fx", &fx), ("fy", &fy)] {
+            if let Some(i) = v.iter().position(|x| x.abs() > MAX_FORCE) {
+                return Err(err(name, format!("sample {i}: {}", too_strong(v[i]))));
             }
         }
         if t[0] < 0.0 {
@@ -307,8 +336,8 @@ impl ForceProfile {
             field,
             format!(
                 "the load starts at {} s, at or after the last time of the {} s window: it would never act on the head (times are seconds)",
-                crate::model::shown(start),
-                crate::model::shown(end)
+                shown(start),
+                shown(end)
             ),
         ))
     }
@@ -582,6 +611,49 @@ mod tests {
                 .unwrap_err()
                 .field,
             "duration"
+        );
+    }
+
+    /// Forces are held to `MAX_FORCE` (1e300 N overflowed the
+    /// integration), the bound itself taken: a half-sine's peak, the peak
+    /// an impulse gives, each trace sample.
+    #[test]
+    fn rejects_forces_beyond_any_blow() {
+        let u = Direction::BACKWARD;
+        assert!(ForceProfile::half_sine(MAX_FORCE, 0.01, 0.0, u).is_ok());
+        let e = ForceProfile::half_sine(1e300, 0.01, 0.0, u).unwrap_err();
+        assert_eq!(e.field, "peak");
+        assert!(
+            e.message.contains("1e300 N is beyond any blow"),
+            "{}",
+            e.message
+        );
+        // 10 N·s over 1 ns: a peak of 1.57e10 N.
+        let e = ForceProfile::impulse(10.0, 1e-9, 0.0, u).unwrap_err();
+        assert_eq!(e.field, "impulse");
+        assert!(
+            e.message.contains("peak of 1.5707963267948965e10 N"),
+            "{}",
+            e.message
+        );
+        let big = vec![0.0, -2e9, 0.0];
+        let zero = || vec![0.0; 3];
+        assert_eq!(
+            ForceProfile::trace(vec![0.0, 1.0, 2.0], big.clone(), zero())
+                .unwrap_err()
+                .field,
+            "fx"
+        );
+        let e = ForceProfile::trace(vec![0.0, 1.0, 2.0], zero(), big).unwrap_err();
+        assert_eq!(
+            (e.field, e.message.starts_with("sample 1:")),
+            ("fy", true),
+            "{}",
+            e.message
+        );
+        assert!(
+            ForceProfile::trace(vec![0.0, 1.0], vec![MAX_FORCE, 0.0], vec![0.0, -MAX_FORCE])
+                .is_ok()
         );
     }
 }

@@ -61,10 +61,11 @@ pub struct ForceSpec {
     /// Force type.
     #[serde(rename = "type")]
     pub kind: ForceType,
-    /// Peak force, N (half_sine).
+    /// Peak force, N (half_sine; > 0, at most 1e9).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub peak: Option<f64>,
-    /// Impulse `∫F dt`, N·s (impulse).
+    /// Impulse `∫F dt`, N·s (impulse; > 0, its peak `π·impulse / (2·duration)`
+    /// at most 1e9 N).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub impulse: Option<f64>,
     /// Pulse duration, s (half_sine, impulse).
@@ -79,10 +80,10 @@ pub struct ForceSpec {
     /// the last sample (as `start`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub t: Option<Vec<f64>>,
-    /// Trace `F_x`, N, world frame.
+    /// Trace `F_x`, N, world frame (each at most 1e9 in magnitude).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub fx: Option<Vec<f64>>,
-    /// Trace `F_y`, N, world frame.
+    /// Trace `F_y`, N, world frame (each at most 1e9 in magnitude).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub fy: Option<Vec<f64>>,
 }
