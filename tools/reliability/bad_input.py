@@ -415,6 +415,10 @@ def build_corpus(job_id):
     add(op, "sample_rate 2**70", "POST", p, JSON, sim(sample_rate=2 ** 70), {422})
     add(op, "duration 1e308", "POST", p, JSON, sim(duration=1e308), {422})
     add(op, "duration -1", "POST", p, JSON, sim(duration=-1), {422})
+    add(op, "peak 1e300 N (overflowed the integration before the 1e9 N bound)", "POST", p, JSON,
+        sim(force={"type": "half_sine", "peak": 1e300, "duration": 0.07}), {422})
+    add(op, "k_c7 1e300 (overflowed the integration before the 1e9 bound)", "POST", p, JSON,
+        sim(joints={"k_c7": 1e300, "k_oc": 1, "b_c7": 1, "b_oc": 1}), {422})
     add(op, "pulse start 5 (ms sent as s: after the window)", "POST", p, JSON,
         sim(force={"type": "half_sine", "peak": 180, "duration": 0.07, "start": 5}), {422})
     add(op, "duration \"0.3\" string", "POST", p, JSON, sim(duration="0.3"), {422})
@@ -540,6 +544,7 @@ def build_corpus(job_id):
     add(op, "JSON trials []", "POST", p, JSON, j({**fj, "trials": []}), {422})
     add(op, "JSON trials null", "POST", p, JSON, j({**fj, "trials": None}), {422})
     add(op, "JSON seed -1", "POST", p, JSON, j({**fj, "seed": -1}), {422})
+    add(op, "JSON seed 2**53 (not exact in JavaScript)", "POST", p, JSON, j({**fj, "seed": 2 ** 53}), {422})
     add(op, "JSON seed 2**70", "POST", p, JSON, with_value('{"trials":[],"seed":@}', big), {422})
     add(op, "JSON angular_velocity all zero", "POST", p, JSON,
         j({**fj, "trials": [{**fj["trials"][0], "measured": {"t": [0, 0.001], "angular_velocity": [0, 0]}}]}), {422})
