@@ -982,7 +982,9 @@ components:
         impulse:
           type: number
           format: double
-          description: Impulse of every impact, N·s (> 0).
+          description: |-
+            Impulse of every impact, N·s (> 0; with each duration, the
+            half-sine's peak `π·impulse / (2·duration)` at most 1e9 N).
         initial:
           oneOf:
           - $ref: '#/components/schemas/ConfigurationSpec'

@@ -466,7 +466,7 @@ async fn simulation_bad_inputs_name_the_field() {
             with(
                 json!({"force": {"type": "trace", "t": [0, 0.01, 0.02], "fx": [0, 1, 0], "fy": [0, 2e9, 0]}}),
             ),
-            "/force/fy",
+            "/force/fy/1",
         ),
         (
             "head mass beyond any linkage",
@@ -587,11 +587,9 @@ async fn simulation_bad_inputs_name_the_field() {
         max_integrator_steps: 20,
         ..Limits::default()
     });
-    post(&app, "/v1/simulations", &lab())
-        .await
-        .assert_problem(422, Some("/duration"));
-    // Its answer names stiff joints as a cause too (a damping of 1e6,
-    // within the parameter bound, needs over 10⁶ steps over 0.3 s).
+    // Its answer names stiff joints as a cause besides the duration and
+    // the tolerances (b_c7 = 1e6 N·m·s/rad, within the parameter bound,
+    // reached the default 10⁶ steps over 0.3 s, measured by hand).
     post(&app, "/v1/simulations", &lab())
         .await
         .assert_problem_says("/duration", "Joints far stiffer or more damped");

@@ -141,6 +141,13 @@ async fn activation_study_sync_and_as_a_job() {
         ),
         (json!({"impulse": 6, "durations": []}), "/durations"),
         (json!({"impulse": 6, "durations": [-0.01]}), "/durations/0"),
+        // 6 N·s over 1 ns is a 9.4e9 N half-sine: beyond any blow (it
+        // failed inside the study, at /durations, before the force bound
+        // was checked here).
+        (
+            json!({"impulse": 6, "durations": [0.01, 1e-9]}),
+            "/durations/1",
+        ),
         (
             json!({"impulse": 6, "durations": [0.01], "subjects": [7]}),
             "/subjects/0",

@@ -47,9 +47,9 @@ impl ModelError {
 /// (kg, m, kg·m², m/s², N·m/rad, N·m·s/rad): orders of magnitude beyond any
 /// head–neck linkage (the human preset's largest value is its 100 kg torso;
 /// paper Table II's stiffest joint is 78 N·m/rad), so a larger value is a
-/// unit or typing error. Above it the arithmetic overflows: a head mass or
-/// a C7 stiffness of 1e300 failed the integration at its first step, where
-/// 1e9 and 1e10 simulate.
+/// unit or typing error. Far above it the arithmetic overflows: a head
+/// mass or a C7 stiffness of 1e300 failed the integration at its first
+/// step, where 1e9 and 1e10 simulate.
 pub const MAX_PARAMETER: f64 = 1e9;
 
 /// The message for a parameter over [`MAX_PARAMETER`], or `None`.

@@ -42,15 +42,15 @@ pub enum ForceProfile {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{field}: {message}")]
 pub struct ForceError {
-    /// Field name relative to the force object (`peak`, `t`, …).
-    pub field: &'static str,
+    /// Field name relative to the force object (`peak`, `t`, `fx/3`, …).
+    pub field: std::borrow::Cow<'static, str>,
     /// What is wrong.
     pub message: String,
 }
 
-fn err(field: &'static str, message: impl Into<String>) -> ForceError {
+fn err(field: impl Into<std::borrow::Cow<'static, str>>, message: impl Into<String>) -> ForceError {
     ForceError {
-        field,
+        field: field.into(),
         message: message.into(),
     }
 }
@@ -78,11 +78,12 @@ impl std::ops::Deref for Breakpoints {
     }
 }
 
-/// Largest force a load may exert, N: orders of magnitude beyond any
-/// blow to a head (a car crash's head load is of order 10⁴ N; the paper's
-/// largest, 3000 N), so a larger value is a unit or typing error. Above
-/// it the state can overflow: a 1e300 N half-sine failed the integration
-/// at its first steps.
+/// Largest force a load may have, N: a half-sine's peak, or each
+/// component of a trace sample. Orders of magnitude beyond any blow to a
+/// head (a car crash's head load is of order 10⁴ N; the paper's largest,
+/// 3000 N), so a larger value is a unit or typing error. Far above it the
+/// state can overflow: a 1e300 N half-sine failed the integration at its
+/// first steps.
 pub const MAX_FORCE: f64 = 1e9;
 
 /// The message for a force over [`MAX_FORCE`].
@@ -180,7 +181,7 @@ impl ForceProfile {
         }
         for (name, v) in [("fx", &fx), ("fy", &fy)] {
             if let Some(i) = v.iter().position(|x| x.abs() > MAX_FORCE) {
-                return Err(err(name, format!("sample {i}: {}", too_strong(v[i]))));
+                return Err(err(format!("{name}/{i}"), too_strong(v[i])));
             }
         }
         if t[0] < 0.0 {
@@ -642,12 +643,12 @@ mod tests {
             ForceProfile::trace(vec![0.0, 1.0, 2.0], big.clone(), zero())
                 .unwrap_err()
                 .field,
-            "fx"
+            "fx/1"
         );
         let e = ForceProfile::trace(vec![0.0, 1.0, 2.0], zero(), big).unwrap_err();
-        assert_eq!(
-            (e.field, e.message.starts_with("sample 1:")),
-            ("fy", true),
+        assert_eq!(e.field, "fy/1");
+        assert!(
+            e.message.starts_with("-2e9 N is beyond any blow"),
             "{}",
             e.message
         );

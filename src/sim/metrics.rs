@@ -518,10 +518,11 @@ const END_BLOCK: usize = 4 * LANES;
 
 #[cfg(test)]
 thread_local! {
-    /// Blocks of ends [`Scan`] tested at their corner, and of them ruled
-    /// out, on this thread: tests only, to show the block bound is
-    /// exercised (a bound that never rules out is slower, not wrong, so
-    /// no result test would catch it).
+    /// Blocks of ends [`Scan`] tested at their corner, and of them
+    /// scanned end by end (not ruled out), on this thread: tests only, to
+    /// show the block bound is exercised (a bound that never rules out,
+    /// or whose verdict is ignored, is slower, not wrong, so no result
+    /// test would catch it).
     static BLOCKS: std::cell::Cell<(u64, u64)> = const { std::cell::Cell::new((0, 0)) };
 }
 
@@ -616,11 +617,10 @@ impl Kernel for Scan<'_, '_> {
                 let b2 = slack(best);
                 let out = b2.is_normal() && cannot_win(s[j + END_BLOCK - 1] - si, t[j] - ti, b2);
                 #[cfg(test)]
-                BLOCKS.with(|c| {
-                    let (tested, skipped) = c.get();
-                    c.set((tested + 1, skipped + u64::from(out)));
-                });
+                BLOCKS.with(|c| c.set((c.get().0 + 1, c.get().1)));
                 if !out {
+                    #[cfg(test)]
+                    BLOCKS.with(|c| c.set((c.get().0, c.get().1 + 1)));
                     for g in (j..j + END_BLOCK).step_by(LANES) {
                         group(g, best);
                     }
@@ -1263,12 +1263,13 @@ mod tests {
     /// The block bound over ends is exercised, not bypassed: on an
     /// impact-like resultant (a 10 ms half-sine and a decaying ringing,
     /// 3001 samples at 10 kHz, none negative) over a quarter of the blocks
-    /// tested at their corner are ruled out (73 of 204 for HIC15, 520 of
-    /// 660 for HIC36 when written), on each instruction set and hull mode,
-    /// with the very window of judging every pair; on a record with a
-    /// negative sample no block is tested (the corner bounds no end
-    /// there). A bound that never rules out, or is never tried, is slower,
-    /// not wrong: only a count like this one catches it.
+    /// tested at their corner are ruled out and not scanned (73 of 204 for
+    /// HIC15, 520 of 660 for HIC36 when written, the same counts in every
+    /// hull mode), on each instruction set and hull mode, with the very
+    /// window of judging every pair; on a record with a negative sample
+    /// no block is tested (the corner bounds no end there). A bound that
+    /// never rules out, whose verdict is ignored, or that is never tried
+    /// is slower, not wrong: only a count like this one catches it.
     #[test]
     fn hic_block_bound_rules_out_blocks_of_an_impact() {
         let t: Vec<f64> = (0..3001).map(|i| i as f64 * 1e-4).collect();
@@ -1292,7 +1293,8 @@ mod tests {
                         Some(want),
                         "{isa:?} {hulls:?} {w}"
                     );
-                    let (tested, skipped) = BLOCKS.with(|c| c.get());
+                    let (tested, scanned) = BLOCKS.with(|c| c.get());
+                    let skipped = tested - scanned;
                     assert!(tested > 0, "{isa:?} {hulls:?} {w}: no block tested");
                     assert!(
                         skipped * 4 > tested,

@@ -10,7 +10,7 @@ pub mod metrics;
 pub(crate) mod trig;
 
 pub use dop853::Dop853;
-pub use force::{Breakpoints, ForceError, ForceProfile};
+pub use force::{Breakpoints, ForceError, ForceProfile, MAX_FORCE};
 pub use impact::{
     ImpactSpec, ImpactTrace, Preload, Setup, SimError, angular_velocity_under, sample_times,
     simulate, simulate_at, simulate_with,

@@ -49,7 +49,8 @@ pub struct ActivationRequest {
     /// each once (a repeat would count twice in the means).
     #[schema(value_type = Option<Vec<Object>>)]
     pub subjects: Option<Vec<serde_json::Value>>,
-    /// Impulse of every impact, N·s (> 0).
+    /// Impulse of every impact, N·s (> 0; with each duration, the
+    /// half-sine's peak `π·impulse / (2·duration)` at most 1e9 N).
     pub impulse: f64,
     /// Impact durations, s (1–100 of them, each in (0, 1]).
     pub durations: Vec<f64>,
@@ -213,6 +214,20 @@ fn prepare(req: &ActivationRequest) -> ApiResult<ActivationStudy> {
                     crate::model::shown(*d)
                 ),
             );
+        } else if req.impulse.is_finite() && req.impulse > 0.0 {
+            // The half-sine of this impulse and duration (MODEL.md §5).
+            let peak = req.impulse * std::f64::consts::PI / (2.0 * d);
+            if peak > crate::sim::MAX_FORCE {
+                issues.push(
+                    format!("/durations/{i}"),
+                    format!(
+                        "{} s with the impulse of {} N·s gives a peak of {} N, beyond any blow to a head (at most 1e9 N)",
+                        crate::model::shown(*d),
+                        crate::model::shown(req.impulse),
+                        crate::model::shown(peak)
+                    ),
+                );
+            }
         }
     }
     let levels = req.levels.clone().unwrap_or_else(|| vec![0.0, 1.0]);
