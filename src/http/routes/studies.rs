@@ -215,16 +215,21 @@ fn prepare(req: &ActivationRequest) -> ApiResult<ActivationStudy> {
                 ),
             );
         } else if req.impulse.is_finite() && req.impulse > 0.0 {
-            // The half-sine of this impulse and duration (MODEL.md §5).
-            let peak = req.impulse * std::f64::consts::PI / (2.0 * d);
-            if peak > crate::sim::MAX_FORCE {
+            // The study's own load of this duration, checked as it will be
+            // built (a peak over the force bound), named at the duration.
+            let load = crate::sim::ForceProfile::impulse(
+                req.impulse,
+                *d,
+                0.0,
+                crate::model::Direction::BACKWARD,
+            );
+            if let Err(e) = load {
                 issues.push(
                     format!("/durations/{i}"),
                     format!(
-                        "{} s with the impulse of {} N·s gives a peak of {} N, beyond any blow to a head (at most 1e9 N)",
-                        crate::model::shown(*d),
+                        "the impulse of {} N·s {}",
                         crate::model::shown(req.impulse),
-                        crate::model::shown(peak)
+                        e.message
                     ),
                 );
             }
