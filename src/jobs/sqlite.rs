@@ -208,19 +208,33 @@ impl JobStore for SqliteStore {
     }
 
     fn cancel(&self, id: &str) -> Result<Job, JobError> {
-        let job = self.get(id)?;
-        if job.status.is_final() {
-            return Err(JobError::Finished(job.status.name()));
-        }
+        // One statement, so a job finishing meanwhile (a worker's `finish`
+        // between a read and the update) is a 409, never a 200 showing it
+        // finished.
         self.with(|c| {
-            c.execute(
-                "UPDATE jobs SET status = 'cancelled', finished_at = ?2 WHERE id = ?1 AND status IN ('queued', 'running')",
-                params![id, now_ms()],
-            )
-            .map_err(db)?;
-            Ok(())
-        })?;
-        self.get(id)
+            let cancelled = c
+                .query_row(
+                    &format!(
+                        "UPDATE jobs SET status = 'cancelled', finished_at = ?2
+                         WHERE id = ?1 AND status IN ('queued', 'running') RETURNING {COLUMNS}"
+                    ),
+                    params![id, now_ms()],
+                    row,
+                )
+                .optional()
+                .map_err(db)?;
+            if let Some(job) = cancelled {
+                return Ok(job);
+            }
+            let status: String = c
+                .query_row("SELECT status FROM jobs WHERE id = ?1", [id], |r| r.get(0))
+                .optional()
+                .map_err(db)?
+                .ok_or_else(|| JobError::NotFound(id.to_string()))?;
+            Err(JobError::Finished(
+                Status::from_name(&status).unwrap_or(Status::Failed).name(),
+            ))
+        })
     }
 
     fn recover(&self) -> Result<(usize, usize), JobError> {
@@ -365,6 +379,44 @@ mod tests {
         assert_eq!((list.len(), total), (1, 1));
         std::thread::sleep(std::time::Duration::from_millis(2));
         assert_eq!(s.purge(Duration::ZERO).unwrap().len(), 3);
+        let _ = std::fs::remove_dir_all(dir);
+    }
+
+    /// Cancelling is one statement (it had been a read, then an update,
+    /// then a read: a worker finishing between them made `cancel` answer
+    /// 200 with the succeeded job). Its answers: the cancelled job, a
+    /// conflict naming the final state, or not found; a run's `finish`
+    /// after the cancel changes nothing. (The race itself is microseconds
+    /// wide and was not reproduced by a test: 6 000 raced rounds against
+    /// the two-step version all came out consistent.)
+    #[test]
+    fn cancel_answers_in_one_step() {
+        let (s, dir) = store();
+        assert!(matches!(s.cancel("nope"), Err(JobError::NotFound(_))));
+        let done = s.create("fit", "{}").unwrap();
+        s.claim("me", LEASE).unwrap().unwrap();
+        s.finish(&done.id, "me", Ok("{}".into())).unwrap();
+        assert!(matches!(
+            s.cancel(&done.id),
+            Err(JobError::Finished("succeeded"))
+        ));
+        let running = s.create("fit", "{}").unwrap();
+        assert_eq!(s.claim("me", LEASE).unwrap().unwrap().id, running.id);
+        let c = s.cancel(&running.id).unwrap();
+        assert_eq!(
+            (c.id.as_str(), c.status),
+            (running.id.as_str(), Status::Cancelled)
+        );
+        assert!(c.finished_at.is_some(), "{c:?}");
+        s.finish(&running.id, "me", Ok("{}".into())).unwrap();
+        let after = s.get(&running.id).unwrap();
+        assert_eq!((after.status, after.result), (Status::Cancelled, None));
+        let queued = s.create("fit", "{}").unwrap();
+        assert_eq!(s.cancel(&queued.id).unwrap().status, Status::Cancelled);
+        assert!(matches!(
+            s.cancel(&queued.id),
+            Err(JobError::Finished("cancelled"))
+        ));
         let _ = std::fs::remove_dir_all(dir);
     }
 }

@@ -90,7 +90,11 @@ impl Preset {
     }
 }
 
-/// Gravitational acceleration used by the presets, m/s² (the paper's 9.81).
+/// Gravitational acceleration used by the presets, m/s²: 9.81, the
+/// customary rounding (neither the paper nor MODEL.md gives a value; the
+/// oracle fixtures use the same). The metrics' g unit is the standard
+/// 9.806 65 m/s² (`sim::metrics`), 0.035 % apart: the two are different
+/// quantities (the field pulling the head, and the unit HIC is defined in).
 pub const STANDARD_GRAVITY: f64 = 9.81;
 
 /// Unchecked anatomy parameters, as a user or preset states them.
