@@ -22,6 +22,18 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Health'
+        '503':
+          description: 'Busy: the request took longer than the configured `--request-timeout-s` (default 60 s); retry after `Retry-After` seconds'
+          headers:
+            Retry-After:
+              schema:
+                type: integer
+                minimum: 1
+              description: Seconds to wait before retrying.
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
   /metrics:
     get:
       tags:
@@ -41,6 +53,18 @@ paths:
             text/plain:
               schema:
                 type: string
+        '503':
+          description: 'Busy: the request took longer than the configured `--request-timeout-s` (default 60 s); retry after `Retry-After` seconds'
+          headers:
+            Retry-After:
+              schema:
+                type: integer
+                minimum: 1
+              description: Seconds to wait before retrying.
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
   /openapi.yaml:
     get:
       tags:
@@ -54,6 +78,18 @@ paths:
             application/yaml:
               schema:
                 type: string
+        '503':
+          description: 'Busy: the request took longer than the configured `--request-timeout-s` (default 60 s); retry after `Retry-After` seconds'
+          headers:
+            Retry-After:
+              schema:
+                type: integer
+                minimum: 1
+              description: Seconds to wait before retrying.
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
   /readyz:
     get:
       tags:
@@ -68,7 +104,13 @@ paths:
               schema:
                 $ref: '#/components/schemas/Health'
         '503':
-          description: The data directory is not usable or the job store (SQLite or PostgreSQL) does not answer
+          description: The data directory is not usable or the job store (SQLite or PostgreSQL) does not answer; also when the request took longer than the configured `--request-timeout-s` (default 60 s)
+          headers:
+            Retry-After:
+              schema:
+                type: integer
+                minimum: 1
+              description: Seconds to wait before retrying.
           content:
             application/problem+json:
               schema:
@@ -134,6 +176,18 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid values; `errors` names each field
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: 'Busy: the request took longer than the configured `--request-timeout-s` (default 60 s); retry after `Retry-After` seconds'
+          headers:
+            Retry-After:
+              schema:
+                type: integer
+                minimum: 1
+              description: Seconds to wait before retrying.
           content:
             application/problem+json:
               schema:
@@ -216,7 +270,13 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '503':
-          description: The job queue is full; retry after `Retry-After` seconds
+          description: The job queue is full; retry after `Retry-After` seconds; also when the request took longer than the configured `--request-timeout-s` (default 60 s)
+          headers:
+            Retry-After:
+              schema:
+                type: integer
+                minimum: 1
+              description: Seconds to wait before retrying.
           content:
             application/problem+json:
               schema:
@@ -283,7 +343,13 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '503':
-          description: The job store (SQLite or PostgreSQL) is unavailable; retry after `Retry-After` seconds
+          description: The job store (SQLite or PostgreSQL) is unavailable; retry after `Retry-After` seconds; also when the request took longer than the configured `--request-timeout-s` (default 60 s)
+          headers:
+            Retry-After:
+              schema:
+                type: integer
+                minimum: 1
+              description: Seconds to wait before retrying.
           content:
             application/problem+json:
               schema:
@@ -345,7 +411,13 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '503':
-          description: The job store (SQLite or PostgreSQL) is unavailable; retry after `Retry-After` seconds
+          description: The job store (SQLite or PostgreSQL) is unavailable; retry after `Retry-After` seconds; also when the request took longer than the configured `--request-timeout-s` (default 60 s)
+          headers:
+            Retry-After:
+              schema:
+                type: integer
+                minimum: 1
+              description: Seconds to wait before retrying.
           content:
             application/problem+json:
               schema:
@@ -412,7 +484,13 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '503':
-          description: The job store (SQLite or PostgreSQL) is unavailable; retry after `Retry-After` seconds
+          description: The job store (SQLite or PostgreSQL) is unavailable; retry after `Retry-After` seconds; also when the request took longer than the configured `--request-timeout-s` (default 60 s)
+          headers:
+            Retry-After:
+              schema:
+                type: integer
+                minimum: 1
+              description: Seconds to wait before retrying.
           content:
             application/problem+json:
               schema:
@@ -471,7 +549,13 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '503':
-          description: The job store (SQLite or PostgreSQL) is unavailable; retry after `Retry-After` seconds
+          description: The job store (SQLite or PostgreSQL) is unavailable; retry after `Retry-After` seconds; also when the request took longer than the configured `--request-timeout-s` (default 60 s)
+          headers:
+            Retry-After:
+              schema:
+                type: integer
+                minimum: 1
+              description: Seconds to wait before retrying.
           content:
             application/problem+json:
               schema:
@@ -548,6 +632,18 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '503':
+          description: 'Busy: the request took longer than the configured `--request-timeout-s` (default 60 s); retry after `Retry-After` seconds'
+          headers:
+            Retry-After:
+              schema:
+                type: integer
+                minimum: 1
+              description: Seconds to wait before retrying.
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
       security:
       - {}
       - bearer: []
@@ -588,6 +684,18 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: '`?format` other than `json`, or an unknown query parameter'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: 'Busy: the request took longer than the configured `--request-timeout-s` (default 60 s); retry after `Retry-After` seconds'
+          headers:
+            Retry-After:
+              schema:
+                type: integer
+                minimum: 1
+              description: Seconds to wait before retrying.
           content:
             application/problem+json:
               schema:
@@ -662,6 +770,18 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid values; `errors` names each field
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: 'Busy: the request took longer than the configured `--request-timeout-s` (default 60 s); retry after `Retry-After` seconds'
+          headers:
+            Retry-After:
+              schema:
+                type: integer
+                minimum: 1
+              description: Seconds to wait before retrying.
           content:
             application/problem+json:
               schema:
@@ -753,6 +873,18 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '503':
+          description: 'Busy: the request took longer than the configured `--request-timeout-s` (default 60 s); retry after `Retry-After` seconds'
+          headers:
+            Retry-After:
+              schema:
+                type: integer
+                minimum: 1
+              description: Seconds to wait before retrying.
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
       security:
       - {}
       - bearer: []
@@ -837,7 +969,13 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '503':
-          description: Job queue full
+          description: Job queue full; also when the request took longer than the configured `--request-timeout-s` (default 60 s)
+          headers:
+            Retry-After:
+              schema:
+                type: integer
+                minimum: 1
+              description: Seconds to wait before retrying.
           content:
             application/problem+json:
               schema:
@@ -948,7 +1086,13 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '503':
-          description: Job queue full (large grids)
+          description: Job queue full (large grids); also when the request took longer than the configured `--request-timeout-s` (default 60 s)
+          headers:
+            Retry-After:
+              schema:
+                type: integer
+                minimum: 1
+              description: Seconds to wait before retrying.
           content:
             application/problem+json:
               schema:
@@ -1013,11 +1157,12 @@ components:
           - array
           - 'null'
           items:
-            type: object
+            $ref: '#/components/schemas/SubjectEntry'
           description: |-
             Subjects: numbers 1–5 of Table II, or `{"relaxed": <joints>,
-            "tensed": <joints>}` pairs of explicit values (default: all five),
-            each once (a repeat would count twice in the means).
+            "tensed": <joints>}` pairs, each side explicit values or
+            `{"subject", "activation"}` (default: all five), each once (a
+            repeat would count twice in the means).
       additionalProperties: false
     ActivationResponse:
       type: object
@@ -1382,7 +1527,8 @@ components:
           type: string
           description: |-
             JSON pointer (RFC 6901) of the field in the request body, e.g.
-            `/cases/3/direction`; for query parameters `?name`.
+            `/cases/3/direction`; `""` (RFC 6901's pointer to the whole
+            document) for the body as a whole; for query parameters `?name`.
         message:
           type: string
           description: What is wrong with it.
@@ -2966,6 +3112,16 @@ components:
       - succeeded
       - failed
       - cancelled
+    SubjectEntry:
+      oneOf:
+      - type: integer
+        format: int64
+        description: A subject of paper Table II, 1 to 5, relaxed and tensed as fitted.
+      - $ref: '#/components/schemas/SubjectPairSpec'
+        description: A pair of joints to interpolate between.
+      description: |-
+        One entry of a study's `subjects`: a subject of paper Table II, or a
+        pair of joints.
     SubjectInfo:
       type: object
       description: A subject of paper Table II.
@@ -2995,6 +3151,20 @@ components:
           type: number
           format: double
           description: VAF of the tensed fit, %.
+    SubjectPairSpec:
+      type: object
+      description: The two ends of a study's activation levels for one subject.
+      required:
+      - relaxed
+      - tensed
+      properties:
+        relaxed:
+          $ref: '#/components/schemas/JointsSpec'
+          description: The joints at activation level 0.
+        tensed:
+          $ref: '#/components/schemas/JointsSpec'
+          description: The joints at activation level 1.
+      additionalProperties: false
     SweepJobResult:
       type: object
       description: 'Result of a sweep job: the grids are files (`GET /v1/jobs/{id}/result/fra.npy`, …).'

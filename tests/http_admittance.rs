@@ -300,7 +300,7 @@ async fn bad_inputs_are_problems_naming_the_field() {
             422,
             Some("/cases"),
         ),
-        ("body not an object", json!("text"), 422, Some("/")),
+        ("body not an object", json!("text"), 422, Some("")),
     ];
     for (name, body, status, field) in cases {
         let r = post(&app, "/v1/admittance", &body).await;
@@ -369,15 +369,31 @@ async fn unparseable_bodies_are_400() {
         eprintln!("{name}: {}", r.text());
         r.assert_problem(400, None);
     }
-    // A number too large for f64 is unrepresentable: rejected, never infinite.
+    // A number too large for f64 is valid JSON but would be infinite: a
+    // 422 at its field (API.md: non-finite numbers), never infinite, and
+    // not a 400 calling the JSON invalid.
+    for (body, field) in [
+        (
+            &b"{\"cases\": [{\"configuration\": {\"c7_deg\": 1e999, \"oc_deg\": 0}, \"point\": {\"landmark\": \"com\"}}]}"[..],
+            "/cases/0/configuration/c7_deg",
+        ),
+        (
+            &b"{\"cases\": [{\"configuration\": {\"c7_deg\": 0, \"oc_deg\": 0}, \"point\": {\"landmark\": \"com\"}, \"direction\": [-1, -1e400]}]}"[..],
+            "/cases/0/direction/1",
+        ),
+    ] {
+        let r = post_raw(&app, "/v1/admittance", body).await;
+        r.assert_problem_says(field, "beyond a double's range");
+    }
+    // Out of range inside a body that is also malformed later: the
+    // syntax error wins (400).
     let r = post_raw(
         &app,
         "/v1/admittance",
-        &b"{\"cases\": [{\"configuration\": {\"c7_deg\": 1e999, \"oc_deg\": 0}, \"point\": {\"landmark\": \"com\"}}]}"[..],
+        &b"{\"cases\": [{\"configuration\": {\"c7_deg\": 1e999, \"oc_deg\": 0"[..],
     )
     .await;
-    assert!(r.status.is_client_error());
-    assert_eq!(r.content_type, "application/problem+json");
+    r.assert_problem(400, None);
     // Deep nesting stops at serde_json's recursion limit, with a 400; a
     // body that is a deep array is refused as an array (its syntax read
     // without recursion), never a stack overflow.
@@ -400,7 +416,7 @@ async fn unparseable_bodies_are_400() {
         .assert_problem(422, Some("/cases/0"));
     post_raw(&app, "/v1/admittance", deep("", ""))
         .await
-        .assert_problem_says("/", "not an array");
+        .assert_problem_says("", "not an array");
 }
 
 #[tokio::test]
@@ -487,7 +503,7 @@ async fn array_bodies_are_refused_by_name() {
     ];
     for (path, body) in bodies {
         let r = post_raw(&app, path, body).await;
-        r.assert_problem_says("/", "not an array");
+        r.assert_problem_says("", "not an array");
     }
     post_raw(&app, "/v1/kinematics/metrics", "[[0, 1], [1, 2]")
         .await

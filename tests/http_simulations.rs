@@ -698,7 +698,7 @@ async fn kinematics_metrics_json_and_csv() {
             json!({"t": [0.0, 0.001, 0.002], "angular_velocity": [1, 2]}),
             "/angular_velocity",
         ),
-        (json!({"t": [0.0, 0.001, 0.002]}), "/"),
+        (json!({"t": [0.0, 0.001, 0.002]}), ""),
         (json!({"t": [0.0]}), "/t"),
         (
             json!({"t": [0.0, 0.001], "linear_acceleration": [[1, 2], "x"]}),

@@ -96,6 +96,37 @@ async fn activation_study_sync_and_as_a_job() {
             .len(),
         3
     );
+    // A pair's sides are `<joints>` objects as anywhere (API.md): subject
+    // 3 relaxed and tensed as a pair of `{subject, activation}` is subject
+    // 3, to the bit.
+    let study = |subjects: serde_json::Value| json!({"impulse": 6, "durations": [0.01, 0.05], "levels": [0, 0.25, 1], "subjects": subjects});
+    let by_number = post(&app, "/v1/studies/activation", &study(json!([3]))).await;
+    let by_pair = post(
+        &app,
+        "/v1/studies/activation",
+        &study(json!([{"relaxed": {"subject": 3}, "tensed": {"subject": 3, "activation": 1}}])),
+    )
+    .await;
+    assert_eq!(by_pair.status, 200, "{}", by_pair.text());
+    for k in [
+        "peak_angular_velocity",
+        "peak_angular_acceleration",
+        "reduction_velocity",
+    ] {
+        assert_eq!(by_pair.json()[k], by_number.json()[k], "{k}");
+    }
+    // Between activations 0.2 and 0.6 of subject 3: not subject 3's ends.
+    let partial = post(
+        &app,
+        "/v1/studies/activation",
+        &study(json!([{"relaxed": {"subject": 3, "activation": 0.2}, "tensed": {"subject": 3, "activation": 0.6}}])),
+    )
+    .await;
+    assert_eq!(partial.status, 200, "{}", partial.text());
+    assert_ne!(
+        partial.json()["peak_angular_velocity"],
+        by_number.json()["peak_angular_velocity"]
+    );
     // A large study becomes a job with the same result shape.
     let durations: Vec<f64> = (1..=30).map(|i| i as f64 * 0.005).collect();
     let r = post(
@@ -167,6 +198,37 @@ async fn activation_study_sync_and_as_a_job() {
         (
             json!({"impulse": 6, "durations": [0.01], "subjects": [{"relaxed": {"k_c7": 1}}]}),
             "/subjects/0/relaxed/k_oc",
+        ),
+        // ... and the missing side is named too.
+        (
+            json!({"impulse": 6, "durations": [0.01], "subjects": [{"relaxed": {"subject": 1}}]}),
+            "/subjects/0/tensed",
+        ),
+        // A problem inside a side is named at its own field (it had been
+        // "needs explicit {k_c7, …}" at the side).
+        (
+            json!({"impulse": 6, "durations": [0.01], "subjects": [{
+                "relaxed": {"k_c7": "stiff", "k_oc": 1, "b_c7": 2, "b_oc": 1},
+                "tensed": {"subject": 2}}]}),
+            "/subjects/0/relaxed/k_c7",
+        ),
+        (
+            json!({"impulse": 6, "durations": [0.01], "subjects": [{
+                "relaxed": {"subject": 2, "activation": 1.5}, "tensed": {"subject": 2}}]}),
+            "/subjects/0/relaxed/activation",
+        ),
+        (
+            json!({"impulse": 6, "durations": [0.01], "subjects": [{
+                "relaxed": {"subject": 2}, "tensed": {"subject": 2, "stiffness": 3}}]}),
+            "/subjects/0/tensed/stiffness",
+        ),
+        // A key beside `relaxed` and `tensed` is refused, as in any body
+        // (it had been ignored).
+        (
+            json!({"impulse": 6, "durations": [0.01], "subjects": [{
+                "relaxed": {"subject": 2}, "tensed": {"subject": 2, "activation": 1},
+                "medium": {"subject": 2, "activation": 0.5}}]}),
+            "/subjects/0/medium",
         ),
     ] {
         post(&app, "/v1/studies/activation", &body)

@@ -16,11 +16,16 @@ use crate::model::ModelError;
 /// Media type of every error body.
 pub const PROBLEM_JSON: &str = "application/problem+json";
 
+/// The JSON pointer of the whole request body (RFC 6901 §5: `""`; `"/"`
+/// would name a member whose key is empty).
+pub const WHOLE_BODY: &str = "";
+
 /// One invalid field of a request.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, ToSchema)]
 pub struct FieldError {
     /// JSON pointer (RFC 6901) of the field in the request body, e.g.
-    /// `/cases/3/direction`; for query parameters `?name`.
+    /// `/cases/3/direction`; `""` (RFC 6901's pointer to the whole
+    /// document) for the body as a whole; for query parameters `?name`.
     pub field: String,
     /// What is wrong with it.
     pub message: String,
@@ -152,6 +157,7 @@ impl ApiError {
         let total = errors.len() + unlisted;
         errors.truncate(MAX_LISTED_ERRORS);
         let detail = match errors.as_slice() {
+            [one] if total == 1 && one.field == WHOLE_BODY => format!("the body: {}", one.message),
             [one] if total == 1 => format!("{}: {}", one.field, one.message),
             many if many.len() == total => format!("{total} fields are invalid"),
             listed => format!(

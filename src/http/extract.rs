@@ -8,7 +8,11 @@ use axum::{
 };
 use serde::de::DeserializeOwned;
 
-use super::{AppState, error::ApiError, strict::Strict};
+use super::{
+    AppState,
+    error::{ApiError, WHOLE_BODY},
+    strict::Strict,
+};
 
 /// JSON body: `Content-Type: application/json` (or any `+json` type),
 /// bounded by the configured body limit, parsed with the path of the first
@@ -89,18 +93,20 @@ pub fn is_array(bytes: &[u8]) -> bool {
 
 /// Parse JSON into `T`, mapping errors to problems with a JSON pointer.
 ///
-/// Every body is a JSON object: an array is refused at `/` (serde would
-/// read a request's fields from it by position, a found hole: a
+/// Every body is a JSON object: an array is refused at the whole body
+/// (pointer `""`; serde would read a request's fields from it by
+/// position, a found hole: a
 /// kinematics body `[[0, 0.001], [1, 2]]` was read as its `t` and
 /// `angular_velocity`), and so is an array anywhere a nested object is
-/// expected, at its field ([`Strict`]).
+/// expected, at its field ([`Strict`]). The whole body's pointer is
+/// [`WHOLE_BODY`], RFC 6901's `""`.
 pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
     if is_array(bytes) {
         if let Err(syntax) = serde_json::from_slice::<serde::de::IgnoredAny>(bytes) {
             return Err(json_error(String::new(), &syntax));
         }
         return Err(ApiError::invalid_field(
-            "/",
+            WHOLE_BODY,
             "the body must be a JSON object of named fields, not an array",
         ));
     }
@@ -121,6 +127,18 @@ pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
             && !pointer.is_empty()
         {
             return ApiError::invalid_field(pointer, "too many elements for a fixed-length array");
+        }
+        // A number beyond a double's range (`1e999`) is valid JSON, and
+        // JSON's only way to send a non-finite number: serde_json calls it
+        // a syntax error, but it is the field's value that is refused.
+        if inner.classify() == serde_json::error::Category::Syntax
+            && inner.to_string().starts_with("number out of range")
+        {
+            return ApiError::invalid_field(
+                pointer,
+                "the number is beyond a double's range (±1.8e308): it would be infinite, \
+                 and non-finite numbers are refused",
+            );
         }
         json_error(pointer, &inner)
     })?;
@@ -144,18 +162,38 @@ fn json_error(pointer: String, e: &serde_json::Error) -> ApiError {
             ApiError::malformed(format!("the body is not valid JSON: {e}"))
         }
         Category::Data => {
-            let msg = strip_position(&e.to_string());
-            // serde reports a missing or repeated field at its parent:
-            // name it.
-            let field = named_field(&msg, &["missing field `", "duplicate field `"])
-                .map(|name| format!("{pointer}/{}", escape(name)))
-                .unwrap_or(pointer);
-            let field = if field.is_empty() {
-                "/".to_string()
-            } else {
-                field
-            };
+            let (field, msg) = data_error(pointer, e);
             ApiError::invalid_field(field, msg)
+        }
+    }
+}
+
+/// The field and client-facing message of a serde data error found at
+/// `pointer`: serde reports a missing or repeated field at its parent, so
+/// the field is named.
+fn data_error(pointer: String, e: &serde_json::Error) -> (String, String) {
+    let msg = strip_position(&e.to_string());
+    let field = named_field(&msg, &["missing field `", "duplicate field `"])
+        .map(|name| format!("{pointer}/{}", escape(name)))
+        .unwrap_or(pointer);
+    (field, msg)
+}
+
+/// Read a part `v` of an already parsed body, found at `base`, into `T`,
+/// as [`parse_json`] reads a body ([`Strict`]: an array is not fields by
+/// position); a problem goes to `issues` at its own field under `base`.
+pub fn from_part<T: DeserializeOwned>(
+    v: &serde_json::Value,
+    base: &str,
+    issues: &mut super::types::Issues,
+) -> Option<T> {
+    match serde_path_to_error::deserialize(Strict(v.clone())) {
+        Ok(t) => Some(t),
+        Err(e) => {
+            let pointer = format!("{base}{}", pointer_of(e.path()));
+            let (field, msg) = data_error(pointer, e.inner());
+            issues.push(field, msg);
+            None
         }
     }
 }

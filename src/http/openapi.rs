@@ -40,7 +40,7 @@ OC → CoM, `x` anterior. Errors are RFC 9457 `application/problem+json`; valida
         routes::jobs::result_file,
     ),
     components(schemas(error::Problem, error::FieldError, types::PointSpec, types::ModelSpec, super::encoding::Format, routes::sweeps::Field, routes::fits::FitResultOut, routes::fits::ParameterOut, routes::fits::IntervalBasis, routes::fits::OtherMinimumOut, routes::sweeps::SweepJobResult, routes::studies::ActivationResponse, types::ModelChoices)),
-    modifiers(&BearerOnV1),
+    modifiers(&BearerOnV1, &RetryAfterOn503),
     tags(
         (name = "system", description = "Health, readiness, metrics, this document"),
         (name = "model", description = "Presets and admittances of the linkage model"),
@@ -107,6 +107,64 @@ impl utoipa::Modify for BearerOnV1 {
                     .responses
                     .entry("401".to_string())
                     .or_insert_with(|| unauthorized.clone().into());
+            }
+        }
+    }
+}
+
+/// Every operation may answer 503 (the request timeout applies to every
+/// route, and a job route's store or queue may be unavailable or full);
+/// each 503 carries `Retry-After` (API.md: "503 with `Retry-After`").
+struct RetryAfterOn503;
+
+impl utoipa::Modify for RetryAfterOn503 {
+    fn modify(&self, api: &mut utoipa::openapi::OpenApi) {
+        use utoipa::openapi::{
+            Content, Ref, RefOr, ResponseBuilder, Type,
+            header::HeaderBuilder,
+            schema::{ObjectBuilder, SchemaType},
+        };
+        const TIMEOUT: &str = "the request took longer than the configured \
+            `--request-timeout-s` (default 60 s)";
+        let retry_after = HeaderBuilder::new()
+            .schema(Some(
+                ObjectBuilder::new()
+                    .schema_type(SchemaType::new(Type::Integer))
+                    .minimum(Some(1.0)),
+            ))
+            .description(Some("Seconds to wait before retrying."))
+            .build();
+        for item in api.paths.paths.values_mut() {
+            for op in [
+                &mut item.get,
+                &mut item.post,
+                &mut item.delete,
+                &mut item.put,
+                &mut item.patch,
+            ]
+            .into_iter()
+            .flatten()
+            {
+                let entry = op.responses.responses.entry("503".to_string());
+                let response = entry.or_insert_with(|| {
+                    ResponseBuilder::new()
+                        .description(format!(
+                            "Busy: {TIMEOUT}; retry after `Retry-After` seconds"
+                        ))
+                        .content(
+                            "application/problem+json",
+                            Content::new(Some(Ref::from_schema_name("Problem"))),
+                        )
+                        .build()
+                        .into()
+                });
+                if let RefOr::T(r) = response {
+                    if !r.description.contains("request-timeout-s") {
+                        r.description.push_str(&format!("; also when {TIMEOUT}"));
+                    }
+                    r.headers
+                        .insert("Retry-After".to_string(), retry_after.clone().into());
+                }
             }
         }
     }

@@ -153,7 +153,7 @@ def problem_issues(r: Reply):
                     out.append(f"bad `errors` item {e!r}"[:120])
                     break
                 f = e["field"]
-                if not (f.startswith("/") or f.startswith("?")):
+                if not (f == "" or f.startswith("/") or f.startswith("?")):
                     out.append(f"`errors` field {f!r} is not a JSON pointer or ?param")
                     break
     return out
@@ -289,13 +289,13 @@ def build_corpus(job_id):
     add(op, "random bytes", "POST", p, JSON, garbage, {400})
     add(op, "NUL bytes", "POST", p, JSON, nuls, {400})
     add(op, "invalid UTF-8 in a string", "POST", p, JSON, bad_utf8, {400})
-    # A body that is an array is refused as one (422 at `/`), its syntax
+    # A body that is an array is refused as one (422 at `""`), its syntax
     # read without recursion; 400 had been serde's recursion limit.
     add(op, "10000 nested arrays", "POST", p, JSON, nested_arrays, {400, 422})
     add(op, "10000 nested objects in model", "POST", p, JSON,
         b'{"model":' + nested_objects + b',"cases":[]}', {400, 422})
-    add(op, "c7_deg 1e400", "POST", p, JSON, with_value(ADM_T, "1e400"))
-    add(op, "c7_deg -1e400", "POST", p, JSON, with_value(ADM_T, "-1e400"))
+    add(op, "c7_deg 1e400", "POST", p, JSON, with_value(ADM_T, "1e400"), {422})
+    add(op, "c7_deg -1e400", "POST", p, JSON, with_value(ADM_T, "-1e400"), {422})
     add(op, "c7_deg 1e308 (out of [-180,180])", "POST", p, JSON, with_value(ADM_T, "1e308"), {422})
     add(op, "lower_link_length 1e308", "POST", p, JSON,
         j({**ADM_OK, "model": {"lower_link_length": 1e308}}), {422})
@@ -401,7 +401,7 @@ def build_corpus(job_id):
         prof(samples=None, profile=[[0.001 * i, 0.0] for i in range(10001)]), {422})
     add(op, "samples 2**70", "POST", p, JSON, with_value('{"configuration":{"c7_deg":0,"oc_deg":0},"samples":@}', big), {422})
     add(op, "samples 0", "POST", p, JSON, prof(samples=0), {422})
-    add(op, "oc_deg -1e400", "POST", p, JSON, b'{"configuration":{"c7_deg":0,"oc_deg":-1e400}}')
+    add(op, "oc_deg -1e400", "POST", p, JSON, b'{"configuration":{"c7_deg":0,"oc_deg":-1e400}}', {422})
     add(op, "configuration is a string", "POST", p, JSON, prof(configuration="upright"), {422})
     add(op, "empty body", "POST", p, JSON, b"", {400})
     add(op, "10M zeros (20 MB, over limit)", "POST", p, JSON, [b'{"profile":', zeros_10m, b"}"], {413})
@@ -455,7 +455,7 @@ def build_corpus(job_id):
     add(op, "durations 101 entries", "POST", p, JSON, act(durations=[0.01] * 101), {422})
     add(op, "duration 2 s (> 1)", "POST", p, JSON, act(durations=[2.0]), {422})
     add(op, "impulse 0", "POST", p, JSON, act(impulse=0), {422})
-    add(op, "impulse 1e400", "POST", p, JSON, b'{"impulse":1e400,"durations":[0.01]}')
+    add(op, "impulse 1e400", "POST", p, JSON, b'{"impulse":1e400,"durations":[0.01]}', {422})
     add(op, "impulse \"NaN\" string", "POST", p, JSON, act(impulse="NaN"), {422})
     add(op, "levels [2]", "POST", p, JSON, act(levels=[2]), {422})
     add(op, "levels 22 entries", "POST", p, JSON, act(levels=[0.0] * 22), {422})

@@ -967,7 +967,7 @@ fn metrics_of(req: &KinematicsRequest, max_samples: usize) -> ApiResult<MetricsO
     }
     if req.angular_velocity.is_none() && req.angular_acceleration.is_none() && lin.is_none() {
         issues.push(
-            "/",
+            crate::http::error::WHOLE_BODY,
             "give at least one of angular_velocity, angular_acceleration, linear_acceleration",
         );
     }

@@ -45,9 +45,10 @@ pub struct ActivationRequest {
     /// The model (default `{"preset": "human"}`).
     pub model: Option<ModelSpec>,
     /// Subjects: numbers 1–5 of Table II, or `{"relaxed": <joints>,
-    /// "tensed": <joints>}` pairs of explicit values (default: all five),
-    /// each once (a repeat would count twice in the means).
-    #[schema(value_type = Option<Vec<Object>>)]
+    /// "tensed": <joints>}` pairs, each side explicit values or
+    /// `{"subject", "activation"}` (default: all five), each once (a
+    /// repeat would count twice in the means).
+    #[schema(value_type = Option<Vec<SubjectEntry>>)]
     pub subjects: Option<Vec<serde_json::Value>>,
     /// Impulse of every impact, N·s (> 0; with each duration, the
     /// half-sine's peak `π·impulse / (2·duration)` at most 1e9 N).
@@ -62,6 +63,32 @@ pub struct ActivationRequest {
     pub initial: Option<ConfigurationSpec>,
     /// Force direction (default `[-1, 0]`).
     pub direction: Option<[f64; 2]>,
+}
+
+/// One entry of a study's `subjects`: a subject of paper Table II, or a
+/// pair of joints.
+// For the API document only: the request reads each entry by hand, so a
+// problem inside a pair is named at its own field, not as "no variant
+// matched".
+#[derive(Serialize, ToSchema)]
+#[serde(untagged)]
+#[allow(dead_code)]
+enum SubjectEntry {
+    /// A subject of paper Table II, 1 to 5, relaxed and tensed as fitted.
+    Number(i64),
+    /// A pair of joints to interpolate between.
+    Pair(SubjectPairSpec),
+}
+
+/// The two ends of a study's activation levels for one subject.
+#[derive(Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+#[allow(dead_code)]
+struct SubjectPairSpec {
+    /// The joints at activation level 0.
+    relaxed: JointsSpec,
+    /// The joints at activation level 1.
+    tensed: JointsSpec,
 }
 
 /// Response of `POST /v1/studies/activation` (and the job's result).
@@ -162,32 +189,36 @@ fn prepare(req: &ActivationRequest) -> ApiResult<ActivationStudy> {
                     }
                     continue;
                 }
-                let pair = |key: &str, issues: &mut Issues| {
-                    let spec: Option<JointsSpec> = v.get(key).and_then(|x| {
-                        // Read as a body is (`Strict`): an array is
-                        // not fields by position.
-                        JointsSpec::deserialize(crate::http::strict::Strict(x.clone())).ok()
-                    });
-                    match spec {
-                        Some(j) if j.subject.is_none() => {
-                            j.resolve(&format!("{base}/{key}"), issues)
-                        }
-                        _ => {
-                            issues.push(
-                                format!("{base}/{key}"),
-                                "needs explicit {k_c7, k_oc, b_c7, b_oc}",
-                            );
-                            None
-                        }
-                    }
-                };
-                if !v.is_object() {
+                let Some(fields) = v.as_object() else {
                     issues.push(
                         base,
                         "must be a subject number 1–5 or {\"relaxed\", \"tensed\"}",
                     );
                     continue;
+                };
+                for key in fields
+                    .keys()
+                    .filter(|k| !["relaxed", "tensed"].contains(&k.as_str()))
+                {
+                    issues.push(
+                        format!("{base}/{}", crate::http::extract::escape(key)),
+                        "unknown field: a subject pair has only `relaxed` and `tensed`",
+                    );
                 }
+                // Each side is a `<joints>` object as anywhere else:
+                // explicit values or `{"subject", "activation"}`.
+                let pair = |key: &str, issues: &mut Issues| {
+                    let at = format!("{base}/{key}");
+                    let Some(x) = fields.get(key) else {
+                        issues.push(
+                            at,
+                            "missing: give the joints, {k_c7, k_oc, b_c7, b_oc} or {subject, activation}",
+                        );
+                        return None;
+                    };
+                    crate::http::extract::from_part::<JointsSpec>(x, &at, issues)
+                        .and_then(|j| j.resolve(&at, issues))
+                };
                 if let (Some(relaxed), Some(tensed)) =
                     (pair("relaxed", &mut issues), pair("tensed", &mut issues))
                 {
