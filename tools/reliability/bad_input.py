@@ -463,6 +463,13 @@ def build_corpus(job_id):
     add(op, "subjects [\"x\"]", "POST", p, JSON, act(subjects=["x"]), {422})
     add(op, "subjects is an object", "POST", p, JSON, act(subjects={"1": 1}), {422})
     add(op, "subjects [1, 1] (a repeat)", "POST", p, JSON, act(subjects=[1, 1]), {422})
+    add(op, "subject pair with a third key", "POST", p, JSON,
+        act(subjects=[{"relaxed": {"subject": 1}, "tensed": {"subject": 1, "activation": 1},
+                       "medium": {"subject": 1}}]), {422})
+    add(op, "subject pair side of the wrong type", "POST", p, JSON,
+        act(subjects=[{"relaxed": {"subject": "one"}, "tensed": {"subject": 1}}]), {422})
+    add(op, "subject pair without tensed", "POST", p, JSON,
+        act(subjects=[{"relaxed": {"subject": 1}}]), {422})
     add(op, "durations: 8M zeros", "POST", p, JSON, [b'{"impulse":6,"durations":', zeros_8m, b"}"], {422})
     add(op, "unknown field", "POST", p, JSON, act(duration=0.01), {422})
     add(op, "Content-Type text/plain", "POST", p, {"Content-Type": "text/plain"}, j(ACT_OK), {415})
