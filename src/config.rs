@@ -93,10 +93,14 @@ fn retention_hours(s: &str) -> Result<f64, String> {
     }
 }
 
-fn positive_seconds(s: &str) -> Result<f64, String> {
+fn lease_seconds(s: &str) -> Result<f64, String> {
+    // At least 1 s: renewed every 250 ms (a third of a shorter lease, but
+    // never under 50 ms), a lease of 0.1 s could lapse between a claim and
+    // its first renewal, and other replicas would take the job over again
+    // and again (found by review).
     match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && (0.1..=1e6).contains(&v) => Ok(v),
-        _ => Err("must be a number of seconds from 0.1 to 1000000".into()),
+        Ok(v) if v.is_finite() && (1.0..=1e6).contains(&v) => Ok(v),
+        _ => Err("must be a number of seconds from 1 to 1000000".into()),
     }
 }
 
@@ -182,10 +186,10 @@ pub struct Limits {
           value_parser = retention_hours)]
     pub job_retention_hours: f64,
     /// Seconds a running job stays this replica's without a heartbeat
-    /// (renewed every 250 ms); with a shared PostgreSQL store, a job whose
-    /// replica died is taken over by another after this long.
+    /// (1 to 10⁶; renewed every 250 ms); with a shared PostgreSQL store, a
+    /// job whose replica died is taken over by another after this long.
     #[arg(long, env = "HEADNECK_JOB_LEASE_SECONDS", default_value_t = 30.0,
-          value_parser = positive_seconds)]
+          value_parser = lease_seconds)]
     pub job_lease_seconds: f64,
     /// Most heavy computations running at once (default: the number of
     /// cores); further requests wait for a slot.

@@ -132,7 +132,8 @@ pub trait JobStore: Send + Sync {
     fn create(&self, kind: &str, request: &str) -> Result<Job, JobError>;
     /// One job.
     fn get(&self, id: &str) -> Result<Job, JobError>;
-    /// Jobs, newest first, optionally of one status, with paging.
+    /// Jobs, newest first, optionally of one status, with paging; their
+    /// `request` left empty (a listing never shows it).
     fn list(
         &self,
         status: Option<Status>,

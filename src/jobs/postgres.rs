@@ -34,6 +34,9 @@ type Manager = PostgresConnectionManager<NoTls>;
 const NOW: &str = "(EXTRACT(EPOCH FROM clock_timestamp()) * 1000)::BIGINT";
 
 const COLUMNS: &str = "id, kind, status, progress, request, result, error, created_at, started_at, finished_at, attempts";
+/// [`COLUMNS`] with the request left out (`''`): a listing never shows it,
+/// and a page of 1000 fits' requests could be gigabytes.
+const LIST_COLUMNS: &str = "id, kind, status, progress, '' AS request, result, error, created_at, started_at, finished_at, attempts";
 
 /// Key of the advisory lock that serialises migrations across replicas.
 const MIGRATION_LOCK: i64 = 0x6865_6164_6e65_636b; // "headneck"
@@ -283,7 +286,7 @@ impl JobStore for PgStore {
         let jobs = c
             .query(
                 &format!(
-                    "SELECT {COLUMNS} FROM headneck_jobs WHERE ($1::TEXT IS NULL OR status = $1)
+                    "SELECT {LIST_COLUMNS} FROM headneck_jobs WHERE ($1::TEXT IS NULL OR status = $1)
                      ORDER BY seq DESC LIMIT $2 OFFSET $3"
                 ),
                 &[&status, &limit, &offset],

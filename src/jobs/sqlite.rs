@@ -23,6 +23,9 @@ fn db(e: rusqlite::Error) -> JobError {
 }
 
 const COLUMNS: &str = "id, kind, status, progress, request, result, error, created_at, started_at, finished_at, attempts";
+/// [`COLUMNS`] with the request left out (`''`): a listing never shows it,
+/// and a page of 1000 fits' requests could be gigabytes.
+const LIST_COLUMNS: &str = "id, kind, status, progress, '' AS request, result, error, created_at, started_at, finished_at, attempts";
 
 fn row(r: &rusqlite::Row) -> rusqlite::Result<Job> {
     let status: String = r.get(2)?;
@@ -129,7 +132,7 @@ impl JobStore for SqliteStore {
                 .query_row("SELECT COUNT(*) FROM jobs WHERE status LIKE ?1", [filter], |r| r.get::<_, i64>(0))
                 .map_err(db)? as usize;
             let mut st = c
-                .prepare(&format!("SELECT {COLUMNS} FROM jobs WHERE status LIKE ?1 ORDER BY seq DESC LIMIT ?2 OFFSET ?3"))
+                .prepare(&format!("SELECT {LIST_COLUMNS} FROM jobs WHERE status LIKE ?1 ORDER BY seq DESC LIMIT ?2 OFFSET ?3"))
                 .map_err(db)?;
             let jobs = st
                 .query_map(params![filter, limit as i64, offset as i64], row)
@@ -254,10 +257,28 @@ impl JobStore for SqliteStore {
         })
     }
 
-    fn heartbeat(&self, _claims: &[Claim], _lease: Duration) -> Result<Vec<String>, JobError> {
-        // One process: no leases to renew, and a cancel can only come
-        // through this process's `Pool::cancel`, which stops the run itself.
-        Ok(Vec::new())
+    fn heartbeat(&self, claims: &[Claim], _lease: Duration) -> Result<Vec<String>, JobError> {
+        // One process: no leases to renew. A cancel comes through this
+        // process's `Pool::cancel`, which stops a run it knows of; but one
+        // landing between a claim and its run's registration finds none
+        // (found by review: the job then computed to its end). So report
+        // every claimed job no longer running here.
+        self.with(|c| {
+            let mut st = c
+                .prepare_cached("SELECT status FROM jobs WHERE id = ?1")
+                .map_err(db)?;
+            let mut gone = Vec::new();
+            for cl in claims {
+                let status: Option<String> = st
+                    .query_row([&cl.id], |r| r.get(0))
+                    .optional()
+                    .map_err(db)?;
+                if status.as_deref() != Some("running") {
+                    gone.push(cl.token.clone());
+                }
+            }
+            Ok(gone)
+        })
     }
 
     fn release(&self, claims: &[Claim]) -> Result<(), JobError> {
@@ -417,6 +438,35 @@ mod tests {
             s.cancel(&queued.id),
             Err(JobError::Finished("cancelled"))
         ));
+        let _ = std::fs::remove_dir_all(dir);
+    }
+
+    /// The heartbeat reports a claimed job no longer running (a cancel
+    /// between the claim and its run's registration with the pool, which
+    /// then had no run to stop: the job computed to its end).
+    #[test]
+    fn heartbeat_reports_claims_cancelled_meanwhile() {
+        let (s, dir) = store();
+        let a = s.create("fit", "{}").unwrap();
+        let b = s.create("fit", "{}").unwrap();
+        let claim = |token: &str| {
+            let j = s.claim(token, LEASE).unwrap().unwrap();
+            Claim {
+                id: j.id,
+                token: token.into(),
+            }
+        };
+        let (ca, cb) = (claim("me:1"), claim("me:2"));
+        assert_eq!(
+            (ca.id.as_str(), cb.id.as_str()),
+            (a.id.as_str(), b.id.as_str())
+        );
+        let both = [ca, cb];
+        assert!(s.heartbeat(&both, LEASE).unwrap().is_empty());
+        s.cancel(&b.id).unwrap();
+        assert_eq!(s.heartbeat(&both, LEASE).unwrap(), ["me:2"]);
+        s.finish(&a.id, "me:1", Ok("{}".into())).unwrap();
+        assert_eq!(s.heartbeat(&both, LEASE).unwrap(), ["me:1", "me:2"]);
         let _ = std::fs::remove_dir_all(dir);
     }
 }
