@@ -1039,7 +1039,7 @@ paths:
                   format: int32
                   minimum: 0
         '202':
-          description: 'Over `--max-grid-cells` (and within `--max-job-grid-cells`): queued as a `sweep` job; its result lists the grids as `.npy` files'
+          description: 'Over `--max-grid-cells` (and within `--max-job-grid-cells`): queued as a `sweep` job, answered as JSON; its result lists the grids as `.npy` files. Asked with another `?format` such a grid is a 422 on `?format`, and with an `Accept` refusing JSON a 406, never JSON in the place of what was asked'
           headers:
             Location:
               schema:
@@ -1062,7 +1062,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '406':
-          description: No offered encoding is acceptable
+          description: 'No offered encoding is acceptable (for a grid run as a job: the Accept refuses JSON)'
           content:
             application/problem+json:
               schema:
@@ -2846,7 +2846,8 @@ components:
             Number of grid points, ends included, ≥ 1. One is the single angle
             `from = to` (a `to` elsewhere, which one point cannot include, is a
             422); more than 1 needs `to` ≠ `from`, the points at least 1e-9°
-            apart.
+            apart. At most 1 000 000 on one axis, and the grid within the cell
+            limits.
         to:
           type: number
           format: double

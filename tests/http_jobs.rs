@@ -551,6 +551,35 @@ async fn large_sweeps_run_as_jobs() {
     });
     let body = json!({"c7_deg": {"from": -10, "to": 10, "steps": 60}, "oc_deg": {"from": -10, "to": 10, "steps": 50},
         "contact": {"plane": {"normal": [-1, 0]}}});
+    // A grid run as a job is answered as JSON, and never in the place of
+    // another encoding asked for: a 422 on an explicit `?format`, a 406
+    // where Accept refuses JSON (both had queued a job and answered 202
+    // JSON); an Accept taking JSON at any weight gets the job.
+    for format in ["npy", "csv", "png", "svg"] {
+        post(&small, &format!("/v1/sweeps?format={format}"), &body)
+            .await
+            .assert_problem_says("?format", "runs as a background job");
+    }
+    let with_accept = |accept: &[&str]| {
+        let mut req =
+            axum::http::Request::post("/v1/sweeps").header("content-type", "application/json");
+        for a in accept {
+            req = req.header("accept", *a);
+        }
+        req.body(axum::body::Body::from(serde_json::to_vec(&body).unwrap()))
+            .unwrap()
+    };
+    send(&small, with_accept(&["image/png"]))
+        .await
+        .assert_problem(406, None);
+    // Two Accept lines are one list (RFC 9110): JSON is acceptable.
+    let r = send(
+        &small,
+        with_accept(&["image/png", "application/json;q=0.1"]),
+    )
+    .await;
+    assert_eq!(r.status, 202, "{}", r.text());
+    assert_eq!(r.json()["status"], "queued");
     let r = post(&small, "/v1/sweeps", &body).await;
     assert_eq!(r.status, 202, "{}", r.text());
     let id = r.json()["id"].as_str().unwrap().to_string();

@@ -840,3 +840,36 @@ async fn peaks_give_the_joint_excursions() {
     assert!(worst[0] > 1.0 && worst[0] < 30.0, "lab C7 {worst:?}");
     assert!(worst[2] > 180.0, "severe C7 {worst:?}");
 }
+
+/// A simulation's own CSV posted back to `POST /v1/kinematics/metrics` as
+/// is: its other columns (`c7_deg`, …, `force_y`) are read and ignored
+/// (they had been "unknown CSV column `c7_deg`"), and the metrics equal
+/// the simulation's (its CSV numbers round-trip exactly); a misspelt
+/// column is still refused.
+#[tokio::test]
+async fn a_simulations_csv_posts_back_to_kinematics_metrics() {
+    let app = app();
+    let sim = post(&app, "/v1/simulations", &lab()).await.json();
+    let csv = post_raw(
+        &app,
+        "/v1/simulations?format=csv",
+        serde_json::to_vec(&lab()).unwrap(),
+    )
+    .await;
+    assert_eq!(csv.status, 200, "{}", csv.text());
+    assert!(csv.text().starts_with("t,c7_deg,"), "{}", &csv.text()[..80]);
+    let r = send(&app, metrics_csv(csv.body.clone())).await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    let m = r.json();
+    for k in ["hic15", "hic36", "bric", "damage", "concussion_probability"] {
+        let (got, want) = (f(&m[k]), f(&sim["metrics"][k]));
+        assert!(
+            (got - want).abs() <= 1e-12 * want.abs(),
+            "{k}: {got} from the CSV, {want} in the simulation"
+        );
+    }
+    let misspelt = csv.text().replacen("c7_deg", "c7_dge", 1);
+    send(&app, metrics_csv(misspelt))
+        .await
+        .assert_problem_says("/c7_dge", "unknown CSV column `c7_dge`");
+}

@@ -168,6 +168,35 @@ async fn encodings() {
     send(&app, req).await.assert_problem(406, None);
 }
 
+/// One axis holds at most 10⁶ steps (every angle is listed in the result,
+/// a job's too: a 1 × 20 000 000 job grid had been accepted, 400 MB of
+/// JSON read whole on every `GET /v1/jobs/{id}`), while any grid up to
+/// 10⁶ cells stays answerable (API.md).
+#[tokio::test]
+async fn an_axis_holds_at_most_a_million_steps() {
+    let app = app_with(Limits::default());
+    let point = json!({"point": {"landmark": "com"}});
+    for (c7, oc, field) in [
+        (1, 1_000_001, "/oc_deg/steps"),
+        (20_000_000, 1, "/c7_deg/steps"),
+    ] {
+        let axis = |n: i64| {
+            if n == 1 {
+                json!({"from": 0, "to": 0, "steps": 1})
+            } else {
+                json!({"from": -90, "to": 90, "steps": n})
+            }
+        };
+        post(
+            &app,
+            "/v1/sweeps",
+            &json!({"c7_deg": axis(c7), "oc_deg": axis(oc), "contact": point}),
+        )
+        .await
+        .assert_problem_says(field, "steps an axis may have");
+    }
+}
+
 #[tokio::test]
 async fn sweep_bad_inputs_name_the_field() {
     let app = app_with(Limits {

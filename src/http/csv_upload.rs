@@ -183,6 +183,25 @@ pub fn number(cell: &str, line: u64) -> Result<f64, String> {
     }
     let point = cell.replacen(',', ".", 1);
     if cell.contains(',') && point.parse::<f64>().is_ok_and(f64::is_finite) {
+        // `1,250` may be 1.25 with a decimal comma or 1250 with a
+        // thousands separator: say both (the hint alone had invited a
+        // 1000-fold error).
+        let plain = cell.replacen(',', "", 1);
+        let digits = |x: &str| !x.is_empty() && x.bytes().all(|b| b.is_ascii_digit());
+        let thousands = cell.split_once(',').is_some_and(|(before, after)| {
+            let before = before.trim_start_matches(['-', '+']);
+            digits(before)
+                && before.len() <= 3
+                && !before.starts_with('0')
+                && after.len() == 3
+                && digits(after)
+        });
+        if thousands {
+            return Err(format!(
+                "CSV line {line}: `{cell}` has a comma: write `{point}` if it is a decimal comma, \
+                 `{plain}` if it separates thousands (numbers take a decimal point and no separators)"
+            ));
+        }
         return Err(format!(
             "CSV line {line}: `{cell}` has a decimal comma; write a decimal point (`{point}`)"
         ));
@@ -309,6 +328,14 @@ mod tests {
         let e = number("0,001", 3).unwrap_err();
         assert!(
             e.contains("CSV line 3:") && e.contains("decimal comma") && e.contains("`0.001`"),
+            "{e}"
+        );
+        // Three digits after the comma, a nonzero integer part: it may be
+        // a thousands separator, and the answer says both readings.
+        let e = number("-1,250", 4).unwrap_err();
+        assert!(
+            e.contains("write `-1.250` if it is a decimal comma")
+                && e.contains("`-1250` if it separates thousands"),
             "{e}"
         );
         for bad in ["", "abc", "NaN", "inf", "1e999", "1,2,3"] {

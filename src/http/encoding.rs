@@ -170,10 +170,16 @@ pub fn negotiate(
         };
     }
     let default = allowed.first().copied().unwrap_or(Format::Json);
-    let Some(accept) = headers.get(header::ACCEPT).and_then(|v| v.to_str().ok()) else {
+    // Repeated Accept lines are one list (RFC 9110 §5.3).
+    let lines: Vec<&str> = headers
+        .get_all(header::ACCEPT)
+        .iter()
+        .filter_map(|v| v.to_str().ok())
+        .collect();
+    if lines.is_empty() {
         return Ok(default);
-    };
-    let accept = accept.to_ascii_lowercase();
+    }
+    let accept = lines.join(",").to_ascii_lowercase();
     let ranges: Vec<Range> = accept.split(',').filter_map(Range::parse).collect();
     if ranges.is_empty() {
         return Ok(default);

@@ -1000,11 +1000,20 @@ fn parse_csv(bytes: &[u8]) -> ApiResult<(KinematicsRequest, Vec<u64>)> {
     if let Some(twice) = crate::http::csv_upload::repeated_column(&headers) {
         return Err(crate::http::csv_upload::repeated_column_error("", twice));
     }
+    // The other columns of this service's own simulation CSV, so its
+    // output can be posted back as is; read and ignored. Any other name is
+    // refused, so a misspelt column is not silently left out.
+    const SIMULATION_ONLY: [&str; 5] = ["c7_deg", "oc_deg", "torso_x", "force_x", "force_y"];
     for h in headers.iter() {
-        if !known.contains(&h) {
+        if !known.contains(&h) && !SIMULATION_ONLY.contains(&h) {
             return Err(ApiError::invalid_field(
                 format!("/{}", crate::http::extract::escape(h)),
-                format!("unknown CSV column `{h}`; known: {}", known.join(", ")),
+                format!(
+                    "unknown CSV column `{h}`; known: {} (and, ignored, the other columns of a \
+                     simulation's CSV: {})",
+                    known.join(", "),
+                    SIMULATION_ONLY.join(", ")
+                ),
             ));
         }
     }

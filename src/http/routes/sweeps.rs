@@ -40,7 +40,8 @@ pub struct RangeSpec {
     /// Number of grid points, ends included, ≥ 1. One is the single angle
     /// `from = to` (a `to` elsewhere, which one point cannot include, is a
     /// 422); more than 1 needs `to` ≠ `from`, the points at least 1e-9°
-    /// apart.
+    /// apart. At most 1 000 000 on one axis, and the grid within the cell
+    /// limits.
     pub steps: i64,
 }
 
@@ -251,6 +252,12 @@ struct Prepared {
 /// monotonic, as its plots and every reader of a grid assume.
 const MIN_SPACING_DEG: f64 = 1e-9;
 
+/// Most steps of one axis: the result lists every axis angle (a job's
+/// result too, read whole on every `GET /v1/jobs/{id}`), so a 1 × 20 000 000
+/// job grid would carry 400 MB of JSON; 10⁶ keeps every grid the API
+/// promises to answer synchronously (API.md: up to 10⁶ cells).
+pub const MAX_AXIS_STEPS: usize = 1_000_000;
+
 fn range(
     r: &RangeSpec,
     base: &str,
@@ -264,6 +271,17 @@ fn range(
         issues.push(
             format!("{base}/steps"),
             format!("must be at least 1 (got {})", r.steps),
+        );
+        return None;
+    }
+    if r.steps as u64 > MAX_AXIS_STEPS as u64 && max_steps > MAX_AXIS_STEPS {
+        issues.push(
+            format!("{base}/steps"),
+            format!(
+                "{} exceeds the {MAX_AXIS_STEPS} steps an axis may have (every axis angle is listed in \
+                 the result, a job's too)",
+                r.steps
+            ),
         );
         return None;
     }
@@ -454,10 +472,10 @@ fn cell(g: &SweepGrids, spec: &SweepSpec, row: usize, col: usize) -> CellValue {
             (String = "image/svg+xml"),
             (Vec<u8> = "image/png"),
          )),
-        (status = 202, description = "Over `--max-grid-cells` (and within `--max-job-grid-cells`): queued as a `sweep` job; its result lists the grids as `.npy` files", body = super::jobs::JobOut,
+        (status = 202, description = "Over `--max-grid-cells` (and within `--max-job-grid-cells`): queued as a `sweep` job, answered as JSON; its result lists the grids as `.npy` files. Asked with another `?format` such a grid is a 422 on `?format`, and with an `Accept` refusing JSON a 406, never JSON in the place of what was asked", body = super::jobs::JobOut,
          headers(("Location" = String, description = "The job's URL"))),
         (status = 400, description = "Body is not valid JSON", body = crate::http::error::Problem, content_type = "application/problem+json"),
-        (status = 406, description = "No offered encoding is acceptable", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 406, description = "No offered encoding is acceptable (for a grid run as a job: the Accept refuses JSON)", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over the size limit", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 415, description = "Content-Type is not JSON, or the body is content-encoded (send it uncompressed; that answer carries `Accept-Encoding: identity`)", body = crate::http::error::Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid values (including grids over the job limit); `errors` names each field", body = crate::http::error::Problem, content_type = "application/problem+json"),
@@ -465,10 +483,18 @@ fn cell(g: &SweepGrids, spec: &SweepSpec, row: usize, col: usize) -> CellValue {
     ))]
 pub async fn sweeps(
     State(state): State<AppState>,
+    accept: axum::http::HeaderMap,
     Negotiated(query, format): Negotiated<SweepQuery>,
     ApiJson(req): ApiJson<SweepRequest>,
 ) -> ApiResult<Response> {
     let field = query.field.unwrap_or(Field::Fra);
+    let query_format = query.format;
+    // Only the Accept header is needed (to judge a job's JSON answer).
+    let accept: axum::http::HeaderMap = accept
+        .get_all(axum::http::header::ACCEPT)
+        .iter()
+        .map(|v| (axum::http::header::ACCEPT, v.clone()))
+        .collect();
     let limits = state.limits;
     let pool = state.pool.clone();
     state
@@ -480,7 +506,27 @@ pub async fn sweeps(
             )?;
             let cells = p.spec.c7.steps * p.spec.oc.steps;
             if cells > limits.max_grid_cells {
-                // Too large to answer synchronously: a background job.
+                // Too large to answer synchronously: a background job,
+                // answered as JSON (its grids are the job's `.npy` files).
+                // A caller who asked for another encoding gets no JSON in
+                // its place: a 422 on an explicit `?format`, a 406 when
+                // its Accept refuses JSON.
+                if format != Format::Json {
+                    if let Some(asked) = query_format {
+                        return Err(ApiError::invalid_field(
+                            "?format",
+                            format!(
+                                "a grid of {cells} cells (over --max-grid-cells, {}) runs as a background \
+                                 job, answered as JSON, its grids then .npy files of the job: ask without \
+                                 `?format={}`, or for at most {} cells",
+                                limits.max_grid_cells,
+                                asked.name(),
+                                limits.max_grid_cells
+                            ),
+                        ));
+                    }
+                    crate::http::encoding::negotiate(None, &accept, &[Format::Json])?;
+                }
                 let text = serde_json::to_string(&req).map_err(ApiError::internal)?;
                 return super::jobs::accepted(&pool, "sweep", &text);
             }
