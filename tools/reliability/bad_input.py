@@ -340,6 +340,13 @@ def build_corpus(job_id):
         return variant(SWEEP_OK, **over)
 
     add(op, "random bytes", "POST", p, JSON, garbage, {400})
+    # Over the synchronous limit (default 2e6 cells) a grid runs as a job,
+    # answered as JSON: another ?format is refused, not answered with JSON.
+    wide = {"from": -40, "to": 40, "steps": 1500}
+    add(op, "job-sized grid as ?format=png", "POST", p + "?format=png", JSON,
+        sweep(c7_deg=wide, oc_deg=wide), {422})
+    add(op, "axis of 1000001 steps", "POST", p, JSON,
+        sweep(c7_deg={"from": 0, "to": 0, "steps": 1}, oc_deg={"from": -90, "to": 90, "steps": 1000001}), {422})
     add(op, "10000 nested arrays in contact", "POST", p, JSON,
         b'{"c7_deg":{"from":0,"to":1,"steps":1},"oc_deg":{"from":0,"to":1,"steps":1},"contact":'
         + nested_arrays + b"}", {400, 422})
