@@ -13,7 +13,7 @@ mod optimize;
 
 pub use optimize::{
     DifferentialEvolution, EVALUATIONS_PER_LOCAL_START, FitOptions, FitResult, FitStop,
-    IntervalBasis, OtherMinimum, Parameter, fit,
+    IntervalBasis, OtherMinimum, Parameter, fit, fit_stoppable,
 };
 
 use crate::{
@@ -205,6 +205,48 @@ mod tests {
             }
             assert_eq!(k, r.len());
         }
+    }
+
+    /// A stopped fit evaluates no further candidates, in the initial
+    /// population too (it had no check there), and ends `Cancelled`, not
+    /// "no candidate could be simulated" (the skipped candidates' costs
+    /// are infinite); an unstopped one is the plain fit to the bit.
+    #[test]
+    fn a_stopped_fit_evaluates_no_more_candidates() {
+        use std::sync::atomic::{AtomicUsize, Ordering};
+        let p = lab_fit_problem(&Subject::get(2).unwrap().tensed);
+        let options = FitOptions {
+            population: 16,
+            generations: 2,
+            ..FitOptions::default()
+        };
+        let de = DifferentialEvolution::new_stoppable(&p, options, &|| true);
+        let plain = DifferentialEvolution::new(&p, options);
+        assert!(plain.best(&p).1.is_finite());
+        assert_eq!(de.best(&p).1, f64::INFINITY, "no candidate evaluated");
+        // Stopped after 5 candidates: the rest are never evaluated.
+        let asked = AtomicUsize::new(0);
+        let after_five = || asked.fetch_add(1, Ordering::Relaxed) >= 5;
+        let mut de = DifferentialEvolution::new_stoppable(&p, options, &after_five);
+        let before = de.best(&p);
+        assert!(before.1.is_finite(), "the first five were evaluated");
+        de.next_generation_stoppable(&p, &|| true);
+        assert_eq!(de.best(&p), before, "a stopped generation changes nothing");
+        let mut reports = 0;
+        let e = fit_stoppable(
+            &p,
+            options,
+            &mut |_| {
+                reports += 1;
+                true
+            },
+            &|| true,
+        )
+        .unwrap_err();
+        assert_eq!((e, reports), (FitStop::Cancelled, 0));
+        let a = fit(&p, options, &mut |_| true).unwrap();
+        let b = fit_stoppable(&p, options, &mut |_| true, &|| false).unwrap();
+        assert_eq!(a.joints, b.joints);
     }
 
     /// A fit whose every simulation fails says so, rather than "cancelled"

@@ -187,9 +187,31 @@ pub struct DifferentialEvolution {
     options: FitOptions,
 }
 
+/// The cost of the unit-cube candidate `x`, or infinity without
+/// evaluating it once `stop()` holds.
+fn cost_unless(problem: &FitProblem, x: &[f64; 4], stop: &(dyn Fn() -> bool + Sync)) -> f64 {
+    if stop() {
+        f64::INFINITY
+    } else {
+        problem.cost(&to_params(problem, x))
+    }
+}
+
 impl DifferentialEvolution {
     /// Seeded initial population, evaluated in parallel.
     pub fn new(problem: &FitProblem, options: FitOptions) -> DifferentialEvolution {
+        Self::new_stoppable(problem, options, &|| false)
+    }
+
+    /// [`Self::new`], each evaluation skipped (its cost infinite) once
+    /// `stop()` holds: the population is then meaningless, for a fit that
+    /// is being abandoned (a cancelled job: it need not finish a
+    /// population whose evaluation may take minutes).
+    pub fn new_stoppable(
+        problem: &FitProblem,
+        options: FitOptions,
+        stop: &(dyn Fn() -> bool + Sync),
+    ) -> DifferentialEvolution {
         let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
         let n = options.population.max(8);
         let pop: Vec<[f64; 4]> = (0..n)
@@ -197,7 +219,7 @@ impl DifferentialEvolution {
             .collect();
         let cost = pop
             .par_iter()
-            .map(|x| problem.cost(&to_params(problem, x)))
+            .map(|x| cost_unless(problem, x, stop))
             .collect();
         DifferentialEvolution {
             pop,
@@ -215,6 +237,17 @@ impl DifferentialEvolution {
     /// One generation: trial vectors drawn sequentially, evaluated in
     /// parallel, kept where they improve.
     pub fn next_generation(&mut self, problem: &FitProblem) {
+        self.next_generation_stoppable(problem, &|| false)
+    }
+
+    /// [`Self::next_generation`], each evaluation skipped once `stop()`
+    /// holds (the population is then meaningless: see
+    /// [`Self::new_stoppable`]).
+    pub fn next_generation_stoppable(
+        &mut self,
+        problem: &FitProblem,
+        stop: &(dyn Fn() -> bool + Sync),
+    ) {
         let n = self.pop.len();
         let (f, cr) = (0.7, 0.9);
         let trials: Vec<[f64; 4]> = (0..n)
@@ -241,7 +274,7 @@ impl DifferentialEvolution {
             .collect();
         let costs: Vec<f64> = trials
             .par_iter()
-            .map(|x| problem.cost(&to_params(problem, x)))
+            .map(|x| cost_unless(problem, x, stop))
             .collect();
         for i in 0..n {
             if costs[i] <= self.cost[i] {
@@ -999,7 +1032,24 @@ pub fn fit(
     options: FitOptions,
     progress: &mut dyn FnMut(f64) -> bool,
 ) -> Result<FitResult, FitStop> {
-    let mut de = DifferentialEvolution::new(problem, options);
+    fit_stoppable(problem, options, progress, &|| false)
+}
+
+/// [`fit`], also stopped ([`FitStop::Cancelled`]) once `stop()` holds,
+/// which the global stage's parallel evaluations check before each
+/// candidate: a cancelled job stops within one candidate's simulations,
+/// not at the end of a generation (minutes with a large population of
+/// long trials; the initial population had no check at all).
+pub fn fit_stoppable(
+    problem: &FitProblem,
+    options: FitOptions,
+    progress: &mut dyn FnMut(f64) -> bool,
+    stop: &(dyn Fn() -> bool + Sync),
+) -> Result<FitResult, FitStop> {
+    let mut de = DifferentialEvolution::new_stoppable(problem, options, stop);
+    if stop() {
+        return Err(FitStop::Cancelled);
+    }
     // No candidate of the initial population simulates (a trial's span
     // beyond what the step limit reaches, say): generations of the same
     // failures would follow, each candidate running to the step limit.
@@ -1022,8 +1072,8 @@ pub fn fit(
         .map(|&i| to_params(problem, &de.pop[i]))
         .collect();
     while de.generation() < options.generations && !de.converged() {
-        de.next_generation(problem);
-        if !progress(0.9 * de.progress()) {
+        de.next_generation_stoppable(problem, stop);
+        if stop() || !progress(0.9 * de.progress()) {
             return Err(FitStop::Cancelled);
         }
     }

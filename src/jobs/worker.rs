@@ -17,8 +17,15 @@ use super::{Claim, Job, JobError, JobStore};
 pub trait Executor: Send + Sync + 'static {
     /// Compute `job`. Call `progress(fraction)` now and then; when it
     /// returns `false` the job was cancelled: stop and return `Err`.
+    /// `stopped()` says the same from any thread (a parallel loop's
+    /// items), without reporting progress.
     /// `Ok` holds the result as JSON, `Err` a message for the client.
-    fn run(&self, job: &Job, progress: &mut dyn FnMut(f64) -> bool) -> Result<String, String>;
+    fn run(
+        &self,
+        job: &Job,
+        progress: &mut dyn FnMut(f64) -> bool,
+        stopped: &(dyn Fn() -> bool + Sync),
+    ) -> Result<String, String>;
 }
 
 /// Pool settings.
@@ -372,8 +379,10 @@ impl Pool {
             }
             !stop.load(Ordering::Relaxed) && !self.stopping.load(Ordering::Relaxed)
         };
+        let stopped = || stop.load(Ordering::Relaxed) || self.stopping.load(Ordering::Relaxed);
         let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            self.compute.install(|| executor.run(&job, &mut progress))
+            self.compute
+                .install(|| executor.run(&job, &mut progress, &stopped))
         }))
         .unwrap_or_else(|_| {
             tracing::error!(job = %job.id, kind = %job.kind, "a job's computation panicked");
@@ -454,7 +463,12 @@ mod tests {
     struct ThreadNames;
 
     impl Executor for ThreadNames {
-        fn run(&self, _: &Job, _: &mut dyn FnMut(f64) -> bool) -> Result<String, String> {
+        fn run(
+            &self,
+            _: &Job,
+            _: &mut dyn FnMut(f64) -> bool,
+            _: &(dyn Fn() -> bool + Sync),
+        ) -> Result<String, String> {
             let names: std::collections::BTreeSet<String> = (0..64)
                 .into_par_iter()
                 .map(|_| std::thread::current().name().unwrap_or("").to_string())
@@ -577,7 +591,12 @@ mod lease_tests {
     struct Forever;
 
     impl Executor for Forever {
-        fn run(&self, _: &Job, progress: &mut dyn FnMut(f64) -> bool) -> Result<String, String> {
+        fn run(
+            &self,
+            _: &Job,
+            progress: &mut dyn FnMut(f64) -> bool,
+            _: &(dyn Fn() -> bool + Sync),
+        ) -> Result<String, String> {
             while progress(0.5) {
                 std::thread::sleep(Duration::from_millis(5));
             }

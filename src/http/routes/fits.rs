@@ -16,7 +16,7 @@ use utoipa::ToSchema;
 
 use super::{jobs::JobOut, simulations::ForceSpec};
 use crate::{
-    fit::{DEFAULT_BOUNDS, FitOptions, FitProblem, Trial, fit},
+    fit::{DEFAULT_BOUNDS, FitOptions, FitProblem, Trial, fit_stoppable},
     http::{
         ApiError, ApiResult, AppState,
         extract::{is_json, parse_json},
@@ -492,13 +492,14 @@ pub fn run_job(
     job: &Job,
     max_samples: usize,
     progress: &mut dyn FnMut(f64) -> bool,
+    stopped: &(dyn Fn() -> bool + Sync),
 ) -> Result<String, String> {
     {
         let req: FitRequest = serde_json::from_str(&job.request)
             .map_err(|e| format!("stored request unreadable: {e}"))?;
         let (problem, options) = prepare(&req, max_samples).map_err(|e| e.problem().detail)?;
         let started = std::time::Instant::now();
-        let r = fit(&problem, options, progress).map_err(|e| e.to_string())?;
+        let r = fit_stoppable(&problem, options, progress, stopped).map_err(|e| e.to_string())?;
         let names = ["k_c7", "k_oc", "b_c7", "b_oc"];
         let out = FitResultOut {
             joints: r.joints.into(),

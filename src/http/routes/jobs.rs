@@ -24,9 +24,14 @@ pub struct JobExecutor {
 }
 
 impl Executor for JobExecutor {
-    fn run(&self, job: &Job, progress: &mut dyn FnMut(f64) -> bool) -> Result<String, String> {
+    fn run(
+        &self,
+        job: &Job,
+        progress: &mut dyn FnMut(f64) -> bool,
+        stopped: &(dyn Fn() -> bool + Sync),
+    ) -> Result<String, String> {
         match job.kind.as_str() {
-            "fit" => super::fits::run_job(job, self.limits.max_samples, progress),
+            "fit" => super::fits::run_job(job, self.limits.max_samples, progress, stopped),
             "sweep" => super::sweeps::run_job(job, &self.limits, &*self.store, progress),
             "activation_study" => super::studies::run_job(job, progress),
             other => Err(format!("unknown job kind {other}")),
