@@ -420,6 +420,17 @@ async fn multipart_trials_as_csv() {
             .await
             .assert_problem_says(field, says);
     }
+    // An unparseable settings part is a 400 naming the part (it said "the
+    // body is not valid JSON", of a multipart body).
+    let r = send(&app, upload(body.replace(settings, r#"{"seed": 5,"#))).await;
+    let p = r.assert_problem(400, None);
+    assert!(
+        p["detail"]
+            .as_str()
+            .unwrap()
+            .starts_with("the `settings` part is not valid JSON"),
+        "{p}"
+    );
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -108,6 +108,18 @@ impl ApiError {
         e
     }
 
+    /// The same error for a JSON part `name` of a multipart body rather
+    /// than the body: an unparseable part's 400 says which part (it said
+    /// "the body is not valid JSON", of a body that is multipart).
+    pub fn in_part(mut self, name: &str) -> Self {
+        if self.kind == "malformed-body"
+            && let Some(rest) = self.detail.strip_prefix("the body ")
+        {
+            self.detail = format!("the `{name}` part {rest}");
+        }
+        self
+    }
+
     /// 415: the body is content-encoded; the response's `Accept-Encoding:
     /// identity` says what is accepted.
     pub fn content_encoded(detail: impl Into<String>) -> Self {

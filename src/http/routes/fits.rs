@@ -806,7 +806,7 @@ fn with_trials(settings: &[u8], trials: &[FitTrialSpec]) -> ApiResult<FitRequest
     let v: serde_json::Value = if crate::http::extract::is_array(settings) {
         serde_json::Value::Null
     } else {
-        parse_json(settings)?
+        parse_json(settings).map_err(|e| e.in_part("settings"))?
     };
     let Some(obj) = v.as_object() else {
         return Err(ApiError::invalid_field(
