@@ -580,9 +580,15 @@ async fn large_sweeps_run_as_jobs() {
         req.body(axum::body::Body::from(serde_json::to_vec(&body).unwrap()))
             .unwrap()
     };
-    send(&small, with_accept(&["image/png"]))
-        .await
-        .assert_problem(406, None);
+    let refused = send(&small, with_accept(&["image/png"])).await;
+    let p = refused.assert_problem(406, None);
+    assert!(
+        p["detail"]
+            .as_str()
+            .unwrap()
+            .contains("runs as a background job"),
+        "{p}"
+    );
     // Two Accept lines are one list (RFC 9110): JSON is acceptable.
     let r = send(
         &small,

@@ -235,6 +235,19 @@ async fn activation_study_sync_and_as_a_job() {
             .await
             .assert_problem(422, Some(field));
     }
+    // Every problem is named: a pair's extra key does not hide its side's
+    // range error (each side judged on its own problems, not the
+    // request's).
+    let r = post(
+        &app,
+        "/v1/studies/activation",
+        &json!({"impulse": 6, "durations": [0.01], "subjects": [{
+            "relaxed": {"k_c7": -1, "k_oc": 1, "b_c7": 2, "b_oc": 1},
+            "tensed": {"subject": 2}, "medium": {}}]}),
+    )
+    .await;
+    r.assert_problem(422, Some("/subjects/0/medium"));
+    r.assert_problem(422, Some("/subjects/0/relaxed/k_c7"));
     // A subject listed twice would count twice in the means: refused at
     // the repeat, naming the first (as numbers, or as explicit joints).
     let pair = json!({"relaxed": {"k_c7": 1, "k_oc": 1, "b_c7": 2, "b_oc": 1}, "tensed": {"k_c7": 20, "k_oc": 40, "b_c7": 3, "b_oc": 4}});

@@ -1035,9 +1035,9 @@ pub fn fit(
     fit_stoppable(problem, options, progress, &|| false)
 }
 
-/// [`fit`], also stopped ([`FitStop::Cancelled`]) once `stop()` holds,
-/// which the global stage's parallel evaluations check before each
-/// candidate: a cancelled job stops within one candidate's simulations,
+/// [`fit`], also stopped ([`FitStop::Cancelled`]) once `stop()` holds:
+/// every stage checks it where it checks `progress`, and the global
+/// stage's parallel evaluations before each candidate too: a cancelled job stops within one candidate's simulations,
 /// not at the end of a generation (minutes with a large population of
 /// long trials; the initial population had no check at all).
 pub fn fit_stoppable(
@@ -1046,6 +1046,9 @@ pub fn fit_stoppable(
     progress: &mut dyn FnMut(f64) -> bool,
     stop: &(dyn Fn() -> bool + Sync),
 ) -> Result<FitResult, FitStop> {
+    // Every later stage stops through `progress`: it says `false` too once
+    // `stop()` holds.
+    let progress = &mut |f: f64| !stop() && progress(f);
     let mut de = DifferentialEvolution::new_stoppable(problem, options, stop);
     if stop() {
         return Err(FitStop::Cancelled);

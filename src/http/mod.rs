@@ -83,7 +83,7 @@ impl AppState {
                 retention: Duration::from_secs_f64(
                     (limits.job_retention_hours * 3600.0).clamp(0.0, 1e10),
                 ),
-                lease: Duration::from_secs_f64(limits.job_lease_seconds.clamp(0.1, 1e6)),
+                lease: Duration::from_secs_f64(limits.job_lease_seconds.clamp(1.0, 1e6)),
             },
         )
         .map_err(|e| e.to_string())?;

@@ -88,16 +88,7 @@ impl utoipa::Modify for BearerOnV1 {
             if !path.starts_with("/v1/") {
                 continue;
             }
-            for op in [
-                &mut item.get,
-                &mut item.post,
-                &mut item.delete,
-                &mut item.put,
-                &mut item.patch,
-            ]
-            .into_iter()
-            .flatten()
-            {
+            for op in operations(item) {
                 // Open (no token configured) or the bearer token.
                 op.security = Some(vec![
                     SecurityRequirement::default(),
@@ -135,16 +126,7 @@ impl utoipa::Modify for RetryAfterOn503 {
             .description(Some("Seconds to wait before retrying."))
             .build();
         for item in api.paths.paths.values_mut() {
-            for op in [
-                &mut item.get,
-                &mut item.post,
-                &mut item.delete,
-                &mut item.put,
-                &mut item.patch,
-            ]
-            .into_iter()
-            .flatten()
-            {
+            for op in operations(item) {
                 let entry = op.responses.responses.entry("503".to_string());
                 let response = entry.or_insert_with(|| {
                     ResponseBuilder::new()
@@ -168,6 +150,21 @@ impl utoipa::Modify for RetryAfterOn503 {
             }
         }
     }
+}
+
+/// The operations of a path (those this API uses).
+fn operations(
+    item: &mut utoipa::openapi::PathItem,
+) -> impl Iterator<Item = &mut utoipa::openapi::path::Operation> {
+    [
+        &mut item.get,
+        &mut item.post,
+        &mut item.delete,
+        &mut item.put,
+        &mut item.patch,
+    ]
+    .into_iter()
+    .flatten()
 }
 
 /// The document as YAML.

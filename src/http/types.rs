@@ -469,6 +469,9 @@ pub struct JointsSpec {
 impl JointsSpec {
     /// Convert; problems go to `issues` under `base`.
     pub fn resolve(&self, base: &str, issues: &mut Issues) -> Option<JointParams> {
+        // Its own problems only: one found elsewhere in the request before
+        // must not hide this object's range errors.
+        let before = issues.len();
         let explicit = [self.k_c7, self.k_oc, self.b_c7, self.b_oc];
         let any_explicit = explicit.iter().any(Option::is_some);
         match (any_explicit, self.subject) {
@@ -491,7 +494,7 @@ impl JointsSpec {
                         None => issues.push(format!("{base}/{name}"), "missing"),
                     }
                 }
-                if !issues.is_empty() {
+                if issues.len() > before {
                     return None;
                 }
                 let jp = JointParams {

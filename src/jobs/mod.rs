@@ -105,6 +105,13 @@ pub enum JobError {
     Store(String),
 }
 
+/// A job's columns, in the order both stores read them by index.
+const COLUMNS: &str = "id, kind, status, progress, request, result, error, created_at, started_at, finished_at, attempts";
+
+/// [`COLUMNS`] with the request left out (`''`): a listing never shows it,
+/// and a page of 1000 fits' requests could be gigabytes.
+const LIST_COLUMNS: &str = "id, kind, status, progress, '' AS request, result, error, created_at, started_at, finished_at, attempts";
+
 /// Most attempts before a job left running by crashes is failed.
 pub const MAX_ATTEMPTS: u32 = 3;
 

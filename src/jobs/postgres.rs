@@ -26,17 +26,12 @@ use std::{sync::Arc, time::Duration};
 use postgres::{NoTls, Row, fallible_iterator::FallibleIterator};
 use r2d2_postgres::PostgresConnectionManager;
 
-use super::{Claim, Job, JobError, JobStore, MAX_ATTEMPTS, Status};
+use super::{COLUMNS, Claim, Job, JobError, JobStore, LIST_COLUMNS, MAX_ATTEMPTS, Status};
 
 type Manager = PostgresConnectionManager<NoTls>;
 
 /// The database server's clock, Unix ms.
 const NOW: &str = "(EXTRACT(EPOCH FROM clock_timestamp()) * 1000)::BIGINT";
-
-const COLUMNS: &str = "id, kind, status, progress, request, result, error, created_at, started_at, finished_at, attempts";
-/// [`COLUMNS`] with the request left out (`''`): a listing never shows it,
-/// and a page of 1000 fits' requests could be gigabytes.
-const LIST_COLUMNS: &str = "id, kind, status, progress, '' AS request, result, error, created_at, started_at, finished_at, attempts";
 
 /// Key of the advisory lock that serialises migrations across replicas.
 const MIGRATION_LOCK: i64 = 0x6865_6164_6e65_636b; // "headneck"

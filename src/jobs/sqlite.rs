@@ -8,7 +8,7 @@ use std::{
 
 use rusqlite::{Connection, OptionalExtension, params};
 
-use super::{Claim, Job, JobError, JobStore, MAX_ATTEMPTS, Status, now_ms};
+use super::{COLUMNS, Claim, Job, JobError, JobStore, LIST_COLUMNS, MAX_ATTEMPTS, Status, now_ms};
 
 /// Jobs in one SQLite file, WAL mode, for one process. One connection
 /// behind a mutex: every operation is a short statement. Result files live
@@ -21,11 +21,6 @@ pub struct SqliteStore {
 fn db(e: rusqlite::Error) -> JobError {
     JobError::Store(e.to_string())
 }
-
-const COLUMNS: &str = "id, kind, status, progress, request, result, error, created_at, started_at, finished_at, attempts";
-/// [`COLUMNS`] with the request left out (`''`): a listing never shows it,
-/// and a page of 1000 fits' requests could be gigabytes.
-const LIST_COLUMNS: &str = "id, kind, status, progress, '' AS request, result, error, created_at, started_at, finished_at, attempts";
 
 fn row(r: &rusqlite::Row) -> rusqlite::Result<Job> {
     let status: String = r.get(2)?;

@@ -639,4 +639,63 @@ mod lease_tests {
         assert_eq!(*store.calls.lock().unwrap(), ["release"]);
         let _ = std::fs::remove_dir_all(&dir);
     }
+
+    /// Runs until `stopped()` says so, never asking `progress` (as a
+    /// parallel loop's items do); counts the runs that saw the stop.
+    struct UntilStopped(std::sync::atomic::AtomicUsize);
+
+    impl Executor for UntilStopped {
+        fn run(
+            &self,
+            _: &Job,
+            _: &mut dyn FnMut(f64) -> bool,
+            stopped: &(dyn Fn() -> bool + Sync),
+        ) -> Result<String, String> {
+            while !stopped() {
+                std::thread::sleep(Duration::from_millis(5));
+            }
+            self.0.fetch_add(1, Ordering::Relaxed);
+            Err("cancelled".into())
+        }
+    }
+
+    /// A job cancelled in the store with no run of this pool told (as a
+    /// cancel landing between a claim and its run's registration is) is
+    /// stopped by the SQLite heartbeat, and the executor's `stopped` is the
+    /// run's: it had computed to its end.
+    #[test]
+    fn a_cancel_the_pool_did_not_see_stops_the_run() {
+        let dir = std::env::temp_dir().join(format!("headneck-stop-test-{}", uuid::Uuid::new_v4()));
+        let store = Arc::new(SqliteStore::open(&dir).unwrap());
+        let executor = Arc::new(UntilStopped(Default::default()));
+        let pool = Pool::start(
+            store.clone(),
+            executor.clone(),
+            PoolConfig {
+                workers: 1,
+                max_queued: 10,
+                retention: Duration::from_secs(3600),
+                lease: Duration::from_secs(30),
+            },
+        )
+        .unwrap();
+        let job = pool.submit("test", "{}").unwrap();
+        let t0 = Instant::now();
+        while store.get(&job.id).unwrap().status != Status::Running {
+            assert!(t0.elapsed() < Duration::from_secs(20), "never ran");
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        // Past the pool: only the store knows.
+        store.cancel(&job.id).unwrap();
+        while executor.0.load(Ordering::Relaxed) == 0 {
+            assert!(
+                t0.elapsed() < Duration::from_secs(20),
+                "the cancelled run never stopped"
+            );
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        pool.shutdown();
+        assert_eq!(store.get(&job.id).unwrap().status, Status::Cancelled);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

@@ -810,7 +810,7 @@ fn with_trials(settings: &[u8], trials: &[FitTrialSpec]) -> ApiResult<FitRequest
     };
     let Some(obj) = v.as_object() else {
         return Err(ApiError::invalid_field(
-            crate::http::error::WHOLE_BODY,
+            "/settings",
             "the settings part must be a JSON object",
         ));
     };

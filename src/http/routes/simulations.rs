@@ -694,11 +694,26 @@ pub async fn simulations(
         .await
 }
 
+/// The columns of a simulation's CSV, in order.
+const SIMULATION_CSV_COLUMNS: [&str; 10] = [
+    "t",
+    "c7_deg",
+    "oc_deg",
+    "torso_x",
+    "angular_velocity",
+    "angular_acceleration",
+    "linear_acceleration_x",
+    "linear_acceleration_y",
+    "force_x",
+    "force_y",
+];
+
 fn encode(tr: ImpactTrace, settings: SimulationSettings, format: Format) -> ApiResult<Response> {
     match format {
         Format::Csv => {
             let mut out = String::with_capacity(tr.t.len() * 160);
-            out.push_str("t,c7_deg,oc_deg,torso_x,angular_velocity,angular_acceleration,linear_acceleration_x,linear_acceleration_y,force_x,force_y\n");
+            out.push_str(&SIMULATION_CSV_COLUMNS.join(","));
+            out.push('\n');
             for i in 0..tr.t.len() {
                 let v = [
                     tr.t[i],
@@ -1003,16 +1018,23 @@ fn parse_csv(bytes: &[u8]) -> ApiResult<(KinematicsRequest, Vec<u64>)> {
     // The other columns of this service's own simulation CSV, so its
     // output can be posted back as is; read and ignored. Any other name is
     // refused, so a misspelt column is not silently left out.
-    const SIMULATION_ONLY: [&str; 5] = ["c7_deg", "oc_deg", "torso_x", "force_x", "force_y"];
+    let ignored = || {
+        SIMULATION_CSV_COLUMNS
+            .iter()
+            .filter(|c| !known.contains(c))
+            .copied()
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     for h in headers.iter() {
-        if !known.contains(&h) && !SIMULATION_ONLY.contains(&h) {
+        if !known.contains(&h) && !SIMULATION_CSV_COLUMNS.contains(&h) {
             return Err(ApiError::invalid_field(
                 format!("/{}", crate::http::extract::escape(h)),
                 format!(
                     "unknown CSV column `{h}`; known: {} (and, ignored, the other columns of a \
                      simulation's CSV: {})",
                     known.join(", "),
-                    SIMULATION_ONLY.join(", ")
+                    ignored()
                 ),
             ));
         }

@@ -525,7 +525,14 @@ pub async fn sweeps(
                             ),
                         ));
                     }
-                    crate::http::encoding::negotiate(None, &accept, &[Format::Json])?;
+                    if crate::http::encoding::negotiate(None, &accept, &[Format::Json]).is_err() {
+                        return Err(ApiError::not_acceptable(format!(
+                            "a grid of {cells} cells (over --max-grid-cells, {}) runs as a background job, \
+                             answered as JSON, which the Accept refuses: accept application/json, or ask \
+                             for at most {} cells",
+                            limits.max_grid_cells, limits.max_grid_cells
+                        )));
+                    }
                 }
                 let text = serde_json::to_string(&req).map_err(ApiError::internal)?;
                 return super::jobs::accepted(&pool, "sweep", &text);
