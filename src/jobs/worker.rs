@@ -454,6 +454,17 @@ fn hostname() -> String {
         .unwrap_or_else(|| "host".into())
 }
 
+/// A pool of one worker with `lease`, for tests.
+#[cfg(test)]
+fn one_worker(lease: Duration) -> PoolConfig {
+    PoolConfig {
+        workers: 1,
+        max_queued: 10,
+        retention: Duration::from_secs(3600),
+        lease,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -487,12 +498,7 @@ mod tests {
         let pool = Pool::start(
             store,
             Arc::new(ThreadNames),
-            PoolConfig {
-                workers: 1,
-                max_queued: 10,
-                retention: Duration::from_secs(3600),
-                lease: Duration::from_secs(30),
-            },
+            one_worker(Duration::from_secs(30)),
         )
         .unwrap();
         let id = pool.submit("test", "{}").unwrap().id;
@@ -618,12 +624,7 @@ mod lease_tests {
         let pool = Pool::start(
             store.clone(),
             Arc::new(Forever),
-            PoolConfig {
-                workers: 1,
-                max_queued: 10,
-                retention: Duration::from_secs(3600),
-                lease: Duration::from_millis(300),
-            },
+            one_worker(Duration::from_millis(300)),
         )
         .unwrap();
         pool.submit("test", "{}").unwrap();
@@ -671,12 +672,7 @@ mod lease_tests {
         let pool = Pool::start(
             store.clone(),
             executor.clone(),
-            PoolConfig {
-                workers: 1,
-                max_queued: 10,
-                retention: Duration::from_secs(3600),
-                lease: Duration::from_secs(30),
-            },
+            one_worker(Duration::from_secs(30)),
         )
         .unwrap();
         let job = pool.submit("test", "{}").unwrap();

@@ -483,18 +483,12 @@ fn cell(g: &SweepGrids, spec: &SweepSpec, row: usize, col: usize) -> CellValue {
     ))]
 pub async fn sweeps(
     State(state): State<AppState>,
-    accept: axum::http::HeaderMap,
+    headers: axum::http::HeaderMap,
     Negotiated(query, format): Negotiated<SweepQuery>,
     ApiJson(req): ApiJson<SweepRequest>,
 ) -> ApiResult<Response> {
     let field = query.field.unwrap_or(Field::Fra);
     let query_format = query.format;
-    // Only the Accept header is needed (to judge a job's JSON answer).
-    let accept: axum::http::HeaderMap = accept
-        .get_all(axum::http::header::ACCEPT)
-        .iter()
-        .map(|v| (axum::http::header::ACCEPT, v.clone()))
-        .collect();
     let limits = state.limits;
     let pool = state.pool.clone();
     state
@@ -525,7 +519,7 @@ pub async fn sweeps(
                             ),
                         ));
                     }
-                    if crate::http::encoding::negotiate(None, &accept, &[Format::Json]).is_err() {
+                    if crate::http::encoding::negotiate(None, &headers, &[Format::Json]).is_err() {
                         return Err(ApiError::not_acceptable(format!(
                             "a grid of {cells} cells (over --max-grid-cells, {}) runs as a background job, \
                              answered as JSON, which the Accept refuses: accept application/json, or ask \
