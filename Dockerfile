@@ -17,7 +17,8 @@ FROM ${RUNTIME_IMAGE}
 RUN useradd --system --uid 10001 --user-group --no-create-home headneck \
     && mkdir -p /data && chown headneck:headneck /data
 COPY --from=build /src/target/release/headneck /usr/local/bin/headneck
-USER headneck
+# Numeric, so that Kubernetes' runAsNonRoot can verify it.
+USER 10001:10001
 ENV HEADNECK_ADDR=0.0.0.0:8080 \
     HEADNECK_DATA_DIR=/data \
     HEADNECK_LOG_FORMAT=json

@@ -94,7 +94,10 @@ paths:
     get:
       tags:
       - system
-      summary: 'Readiness: the data directory is writable and the job store answers.'
+      summary: 'Readiness: the job store answers (and the SQLite store''s directory is writable).'
+      description: |-
+        A PostgreSQL store keeps nothing in the data directory, so a read-only
+        file system does not make the service unready.
       operationId: readyz
       responses:
         '200':

@@ -3,7 +3,7 @@
 
 use std::{net::SocketAddr, path::PathBuf};
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 /// headneck: head–neck linkage biomechanics over HTTP.
 #[derive(Debug, Parser)]
@@ -15,6 +15,27 @@ pub struct Cli {
     /// Service settings (used by `serve`, the default).
     #[command(flatten)]
     pub serve: ServeConfig,
+}
+
+impl Cli {
+    /// Parse `args` (the program name first). The service's settings are
+    /// accepted after a subcommand as before it (`headneck serve --workers
+    /// 4`, `headneck healthcheck --addr …`): they are made global.
+    pub fn parse_from_args<I, T>(args: I) -> Result<Cli, clap::Error>
+    where
+        I: IntoIterator<Item = T>,
+        T: Into<std::ffi::OsString> + Clone,
+    {
+        let cmd = Cli::command().mut_args(|a| {
+            if a.is_positional() || matches!(a.get_id().as_str(), "help" | "version") {
+                a
+            } else {
+                a.global(true)
+            }
+        });
+        let matches = cmd.try_get_matches_from(args)?;
+        Cli::from_arg_matches(&matches)
+    }
 }
 
 /// Subcommands.
@@ -50,8 +71,15 @@ pub struct ServeConfig {
     /// PostgreSQL job store shared by replicas
     /// (`postgres://user:password@host:port/database`; no TLS); unset: the
     /// embedded SQLite store in the data directory.
-    #[arg(long, env = "HEADNECK_DATABASE_URL", hide_env_values = true)]
+    #[arg(long, env = "HEADNECK_DATABASE_URL", hide_env_values = true,
+          value_parser = DatabaseUrlParser)]
     pub database_url: Option<DatabaseUrl>,
+    /// Seconds in-flight requests may take to finish after SIGTERM/SIGINT
+    /// (running jobs are handed back at once); then they are closed. Under
+    /// `docker stop`'s default grace of 10 s.
+    #[arg(long, env = "HEADNECK_SHUTDOWN_TIMEOUT_S", default_value_t = 8,
+          value_parser = drain_seconds)]
+    pub shutdown_timeout_s: u64,
     /// Log format: `text` or `json`.
     #[arg(long, env = "HEADNECK_LOG_FORMAT", default_value = "text", value_parser = ["text", "json"])]
     pub log_format: String,
@@ -63,33 +91,80 @@ pub struct ServeConfig {
     pub limits: Limits,
 }
 
-/// A PostgreSQL URL; its password never appears in `Debug` output.
+/// A PostgreSQL URL; it never appears in `Debug` output or in an error
+/// (it may hold a password, in its user part or its query).
 #[derive(Clone)]
 pub struct DatabaseUrl(pub String);
 
-impl std::str::FromStr for DatabaseUrl {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        if s.starts_with("postgres://") || s.starts_with("postgresql://") {
-            Ok(DatabaseUrl(s.to_string()))
-        } else {
-            Err("expected postgres://user:password@host:port/database".into())
-        }
+impl std::fmt::Debug for DatabaseUrl {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("DatabaseUrl(<redacted>)")
     }
 }
 
-impl std::fmt::Debug for DatabaseUrl {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        // Keep the host and database, drop credentials.
-        let rest = self.0.split_once('@').map_or(self.0.as_str(), |(_, r)| r);
-        write!(f, "DatabaseUrl(postgres://<redacted>@{rest})")
+/// Reads `--database-url` without echoing it when it is refused (clap's
+/// own message quotes the value, and a container's log would keep the
+/// password).
+#[derive(Clone)]
+struct DatabaseUrlParser;
+
+impl clap::builder::TypedValueParser for DatabaseUrlParser {
+    type Value = DatabaseUrl;
+
+    fn parse_ref(
+        &self,
+        cmd: &clap::Command,
+        _: Option<&clap::Arg>,
+        value: &std::ffi::OsStr,
+    ) -> Result<DatabaseUrl, clap::Error> {
+        value
+            .to_str()
+            .filter(|s| s.starts_with("postgres://") || s.starts_with("postgresql://"))
+            .map(|s| DatabaseUrl(s.to_string()))
+            .ok_or_else(|| {
+                clap::Error::raw(
+                    clap::error::ErrorKind::ValueValidation,
+                    "--database-url (HEADNECK_DATABASE_URL) must start postgres:// or \
+                     postgresql://, as in postgres://user:password@host:port/database \
+                     (the value given is not shown: it may hold a password)\n",
+                )
+                .with_cmd(cmd)
+            })
+    }
+}
+
+/// A whole number from `lo` to `hi`, for a flag.
+fn whole(lo: usize, hi: usize) -> impl Fn(&str) -> Result<usize, String> + Clone {
+    move |s: &str| match s.trim().parse::<usize>() {
+        Ok(v) if (lo..=hi).contains(&v) => Ok(v),
+        _ => Err(format!("must be a whole number from {lo} to {hi}")),
+    }
+}
+
+/// Most of anything a flag counts (requests stay within memory anyway).
+const MANY: usize = 1 << 40;
+
+fn timeout_seconds(s: &str) -> Result<u64, String> {
+    whole(1, 86_400)(s).map(|v| v as u64)
+}
+
+fn drain_seconds(s: &str) -> Result<u64, String> {
+    whole(0, 86_400)(s).map(|v| v as u64)
+}
+
+fn sim_seconds(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 && v <= 86_400.0 => Ok(v),
+        _ => Err("must be a number of seconds above 0, at most 86400".into()),
     }
 }
 
 fn retention_hours(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && (0.0..=1e6).contains(&v) => Ok(v),
-        _ => Err("must be a number of hours from 0 to 1000000".into()),
+        // 0 would delete every job as it finished, before its client
+        // could read the result.
+        Ok(v) if v.is_finite() && v > 0.0 && v <= 1e6 => Ok(v),
+        _ => Err("must be a number of hours above 0, at most 1000000".into()),
     }
 }
 
@@ -142,14 +217,17 @@ impl std::fmt::Debug for AccessConfig {
 pub struct Limits {
     /// Largest accepted request body, bytes (16 MiB: a 100 000-case
     /// admittance batch fits).
-    #[arg(long, env = "HEADNECK_MAX_BODY_BYTES", default_value_t = 16 * 1024 * 1024)]
+    #[arg(long, env = "HEADNECK_MAX_BODY_BYTES", default_value_t = 16 * 1024 * 1024,
+          value_parser = whole(1024, 1 << 32))]
     pub max_body_bytes: usize,
     /// Most cases in one `POST /v1/admittance`.
-    #[arg(long, env = "HEADNECK_MAX_BATCH", default_value_t = 100_000)]
+    #[arg(long, env = "HEADNECK_MAX_BATCH", default_value_t = 100_000,
+          value_parser = whole(1, MANY))]
     pub max_batch: usize,
     /// Most cells in a synchronous sweep (`c7 steps × oc steps`); larger
     /// grids run as a background job (202), up to `--max-job-grid-cells`.
-    #[arg(long, env = "HEADNECK_MAX_GRID_CELLS", default_value_t = 2_000_000)]
+    #[arg(long, env = "HEADNECK_MAX_GRID_CELLS", default_value_t = 2_000_000,
+          value_parser = whole(1, MANY))]
     pub max_grid_cells: usize,
     /// Most cells of a sweep run as a background job (larger than
     /// `--max-grid-cells`); larger grids get 422. Memory: ~28 bytes a cell (44 in plane mode
@@ -157,29 +235,35 @@ pub struct Limits {
     #[arg(
         long,
         env = "HEADNECK_MAX_JOB_GRID_CELLS",
-        default_value_t = 20_000_000
+        default_value_t = 20_000_000,
+        value_parser = whole(1, MANY)
     )]
     pub max_job_grid_cells: usize,
     /// Most output samples of a simulation (`duration × sample_rate + 1`),
     /// most input samples of a metrics request, and of a fit trial (there
     /// at most 1 000 000, a trace force's limit).
-    #[arg(long, env = "HEADNECK_MAX_SAMPLES", default_value_t = 1_000_000)]
+    #[arg(long, env = "HEADNECK_MAX_SAMPLES", default_value_t = 1_000_000,
+          value_parser = whole(2, MANY))]
     pub max_samples: usize,
     /// Most integrator steps of one simulation.
     #[arg(
         long,
         env = "HEADNECK_MAX_INTEGRATOR_STEPS",
-        default_value_t = 1_000_000
+        default_value_t = 1_000_000,
+        value_parser = whole(1, MANY)
     )]
     pub max_integrator_steps: usize,
     /// Wall-time budget of one simulation, s.
-    #[arg(long, env = "HEADNECK_MAX_SIM_SECONDS", default_value_t = 20.0)]
+    #[arg(long, env = "HEADNECK_MAX_SIM_SECONDS", default_value_t = 20.0,
+          value_parser = sim_seconds)]
     pub max_sim_seconds: f64,
     /// Background-job worker threads (default: the number of cores).
-    #[arg(long, env = "HEADNECK_WORKERS", default_value_t = default_parallelism())]
+    #[arg(long, env = "HEADNECK_WORKERS", default_value_t = default_parallelism(),
+          value_parser = whole(1, 1024))]
     pub workers: usize,
     /// Most queued jobs; further submissions get 503 + `Retry-After`.
-    #[arg(long, env = "HEADNECK_MAX_QUEUED", default_value_t = 64)]
+    #[arg(long, env = "HEADNECK_MAX_QUEUED", default_value_t = 64,
+          value_parser = whole(1, 1_000_000))]
     pub max_queued: usize,
     /// Hours finished jobs are kept (default 168: a week).
     #[arg(long, env = "HEADNECK_JOB_RETENTION_HOURS", default_value_t = 168.0,
@@ -193,10 +277,12 @@ pub struct Limits {
     pub job_lease_seconds: f64,
     /// Most heavy computations running at once (default: the number of
     /// cores); further requests wait for a slot.
-    #[arg(long, env = "HEADNECK_MAX_CONCURRENT", default_value_t = default_parallelism())]
+    #[arg(long, env = "HEADNECK_MAX_CONCURRENT", default_value_t = default_parallelism(),
+          value_parser = whole(1, 1_000_000))]
     pub max_concurrent: usize,
     /// Seconds a request may take before it is answered 503.
-    #[arg(long, env = "HEADNECK_REQUEST_TIMEOUT_S", default_value_t = 60)]
+    #[arg(long, env = "HEADNECK_REQUEST_TIMEOUT_S", default_value_t = 60,
+          value_parser = timeout_seconds)]
     pub request_timeout_s: u64,
 }
 
@@ -222,4 +308,80 @@ impl Default for Limits {
 
 fn default_parallelism() -> usize {
     std::thread::available_parallelism().map_or(2, |n| n.get())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(args: &[&str]) -> Result<Cli, clap::Error> {
+        Cli::parse_from_args(std::iter::once("headneck").chain(args.iter().copied()))
+    }
+
+    #[test]
+    fn settings_follow_a_subcommand_as_well() {
+        let cli = parse(&["serve", "--workers", "3"]).unwrap();
+        assert!(matches!(cli.command, Some(Command::Serve)));
+        assert_eq!(cli.serve.limits.workers, 3);
+        let cli = parse(&["--workers", "3", "serve"]).unwrap();
+        assert_eq!(cli.serve.limits.workers, 3);
+        let cli = parse(&["healthcheck", "--addr", "127.0.0.1:9000"]).unwrap();
+        assert_eq!(cli.serve.addr.port(), 9000);
+        assert_eq!(parse(&[]).unwrap().serve.addr.port(), 8080);
+    }
+
+    #[test]
+    fn limits_that_would_break_the_service_are_refused() {
+        for (flag, value) in [
+            ("--max-sim-seconds", "inf"),
+            ("--max-sim-seconds", "NaN"),
+            ("--max-sim-seconds", "0"),
+            ("--max-sim-seconds", "-1"),
+            ("--max-sim-seconds", "1e20"),
+            ("--max-queued", "0"),
+            ("--workers", "0"),
+            ("--max-concurrent", "0"),
+            ("--max-concurrent", "4611686018427387904"),
+            ("--request-timeout-s", "0"),
+            ("--max-body-bytes", "0"),
+            ("--job-retention-hours", "0"),
+            ("--max-samples", "1"),
+        ] {
+            let e = parse(&[&format!("{flag}={value}")])
+                .err()
+                .unwrap_or_else(|| panic!("{flag} {value} accepted"));
+            let text = e.to_string();
+            assert!(
+                text.contains(flag) && text.contains("must be"),
+                "{flag} {value}: {text}"
+            );
+        }
+        let cli = parse(&["--max-sim-seconds", "0.5", "--job-retention-hours", "0.01"]).unwrap();
+        assert_eq!(cli.serve.limits.max_sim_seconds, 0.5);
+    }
+
+    /// A refused database URL is not echoed (it may hold a password); an
+    /// accepted one's `Debug` shows none of it.
+    #[test]
+    fn database_urls_are_never_shown() {
+        for bad in [
+            "\"postgres://app:s3cret@db/app\"",
+            "host=db password=s3cret",
+            "postgresql+psycopg://app:s3cret@db/app",
+        ] {
+            let text = parse(&["--database-url", bad]).err().unwrap().to_string();
+            assert!(!text.contains("s3cret"), "{text}");
+            assert!(text.contains("postgres://"), "{text}");
+        }
+        let cli = parse(&[
+            "--database-url",
+            "postgres://db/app?user=app&password=s3cret",
+        ])
+        .unwrap();
+        let shown = format!("{cli:?}");
+        assert!(
+            !shown.contains("s3cret") && shown.contains("DatabaseUrl(<redacted>)"),
+            "{shown}"
+        );
+    }
 }

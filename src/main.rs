@@ -1,6 +1,5 @@
 //! The `headneck` binary: parse configuration, build the app, serve.
 
-use clap::Parser;
 use headneck::{
     config::{Cli, Command},
     http,
@@ -18,7 +17,7 @@ static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 #[tokio::main]
 async fn main() -> std::process::ExitCode {
-    let cli = Cli::parse();
+    let cli = Cli::parse_from_args(std::env::args_os()).unwrap_or_else(|e| e.exit());
     match cli.command.unwrap_or(Command::Serve) {
         Command::Openapi => {
             print!("{}", http::openapi::yaml());
@@ -51,6 +50,10 @@ async fn main() -> std::process::ExitCode {
         Command::Serve => match http::serve::run(cli.serve).await {
             Ok(()) => std::process::ExitCode::SUCCESS,
             Err(e) => {
+                // In the log's own format (a JSON log pipeline keeps the
+                // line saying why the service stopped), and plainly on
+                // stderr.
+                tracing::error!(error = %e, "headneck cannot serve");
                 eprintln!("headneck: {e}");
                 std::process::ExitCode::FAILURE
             }

@@ -36,3 +36,31 @@ fn jobs_survive_kill_9() {
     assert!(status.success());
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// A second process on a data directory in use is refused at start, with
+/// a reason, and leaves the first one's running job alone (it would have
+/// re-queued it as a crash's and computed it too).
+#[test]
+fn a_second_process_on_the_same_data_directory_is_refused() {
+    let dir = std::env::temp_dir().join(format!("headneck-shared-{}", common::uuid_like()));
+    let s = Server::start_with(&dir, &["--workers", "1"]);
+    let b = s.submit("/v1/fits", &lab_fit_body(400, 2));
+    s.wait_job(&b, "running", LONG);
+    let second = std::process::Command::new(env!("CARGO_BIN_EXE_headneck"))
+        .args(["--addr", "127.0.0.1:0", "--data-dir"])
+        .arg(&dir)
+        .output()
+        .expect("binary runs");
+    assert!(!second.status.success(), "the second process started");
+    let stderr = String::from_utf8_lossy(&second.stderr);
+    assert!(
+        stderr.contains("in use by another headneck process"),
+        "stderr: {stderr}"
+    );
+    let job = s.job(&b);
+    assert_eq!(job["status"], "running");
+    assert_eq!(job["attempts"], 1, "the job was taken from its process");
+    let status = s.terminate();
+    assert!(status.success());
+    let _ = std::fs::remove_dir_all(dir);
+}

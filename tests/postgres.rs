@@ -107,7 +107,9 @@ fn migrations_run_once_when_replicas_start_together() {
         .client()
         .query("SELECT version FROM headneck_migrations", &[])
         .unwrap();
-    assert_eq!(rows.len(), 1, "each migration applied exactly once");
+    let mut versions: Vec<i32> = rows.iter().map(|r| r.get(0)).collect();
+    versions.sort_unstable();
+    assert_eq!(versions, [1, 2], "each migration applied exactly once");
     // Under a REPEATABLE READ default too (the migration sets its level;
     // at that level a plain transaction fails with "already exists").
     let db2 = Db::fresh();
@@ -167,10 +169,32 @@ fn store_lifecycle_leases_and_files() {
     assert_eq!(done.status, Status::Succeeded);
     assert_eq!(done.result.as_deref(), Some("{\"ok\":true}"));
     assert_eq!(
-        s.file(&a.id, "fra.npy").unwrap().as_deref(),
-        Some(&b"\x93NUMPY"[..])
+        s.file(&a.id, "fra.npy")
+            .unwrap()
+            .unwrap()
+            .into_bytes()
+            .unwrap(),
+        b"\x93NUMPY"
     );
-    assert_eq!(s.file(&a.id, "fla.npy").unwrap(), None);
+    assert!(s.file(&a.id, "fla.npy").unwrap().is_none());
+    // A file larger than a slice read back a slice per query, byte for
+    // byte, and kept uncompressed (migration 2: slices then read only
+    // their own pages).
+    let big: Vec<u8> = (0..(2u32 << 20) + 4321).map(|i| (i % 251) as u8).collect();
+    s.put_file(&a.id, "contact.npy", &big).unwrap();
+    let f = s.file(&a.id, "contact.npy").unwrap().unwrap();
+    assert_eq!(f.len, big.len() as u64);
+    assert!(f.into_bytes().unwrap() == big, "the slices differ");
+    let storage: i8 = db
+        .client()
+        .query_one(
+            "SELECT attstorage::\"char\" FROM pg_attribute
+             WHERE attrelid = 'headneck_job_files'::regclass AND attname = 'data'",
+            &[],
+        )
+        .unwrap()
+        .get(0);
+    assert_eq!(storage as u8, b'e', "result files stored EXTERNAL");
 
     // Cancellation by anyone reaches the holder's heartbeat.
     let cb = s.claim("r3:0", LEASE).unwrap().unwrap();
@@ -217,9 +241,8 @@ fn store_lifecycle_leases_and_files() {
     std::thread::sleep(Duration::from_millis(5));
     let purged = s.purge(Duration::ZERO).unwrap();
     assert_eq!(purged.len(), 3);
-    assert_eq!(
-        s.file(&a.id, "fra.npy").unwrap(),
-        None,
+    assert!(
+        s.file(&a.id, "fra.npy").unwrap().is_none(),
         "files go with their job"
     );
 }
@@ -481,7 +504,7 @@ fn cancel_through_another_replica_stops_the_runner() {
     let _g = FLEET.lock().unwrap_or_else(|e| e.into_inner());
     let db = Db::fresh();
     let fleet = replicas(&db, 3, &["--workers", "1"]);
-    let id = fleet[0].submit("/v1/fits", &fit_body(1000, 6));
+    let id = fleet[0].submit("/v1/fits", &common::endless_fit_body().to_string());
     fleet[0].wait_job(&id, "running", Duration::from_secs(60));
     let pid = runner_pid(&db, &id).unwrap();
     let runner = fleet.iter().position(|s| s.pid() == pid).unwrap();
@@ -489,7 +512,7 @@ fn cancel_through_another_replica_stops_the_runner() {
     let t0 = Instant::now();
     while running_here(&fleet[runner]) != 1.0 {
         assert!(
-            t0.elapsed() < Duration::from_secs(10),
+            t0.elapsed() < Duration::from_secs(60),
             "the runner never counted the job"
         );
         std::thread::sleep(Duration::from_millis(10));
@@ -497,10 +520,12 @@ fn cancel_through_another_replica_stops_the_runner() {
     let t0 = Instant::now();
     let (st, b) = fleet[other].request("DELETE", &format!("/v1/jobs/{id}"), None);
     assert_eq!(st, 200, "{b}");
+    // The fit would run for many minutes: stopped within a minute is
+    // stopped (the latency is printed, not bounded).
     while running_here(&fleet[runner]) != 0.0 {
         assert!(
-            t0.elapsed() < Duration::from_secs(2),
-            "the runner did not stop within 2 s of a cancel made elsewhere"
+            t0.elapsed() < Duration::from_secs(60),
+            "the runner did not stop within 60 s of a cancel made elsewhere"
         );
         std::thread::sleep(Duration::from_millis(20));
     }

@@ -11,6 +11,12 @@ const LATENCY_BUCKETS: &[f64] = &[
     30.0,
 ];
 
+/// How often histogram samples are drained into their buckets.
+const UPKEEP_EVERY: std::time::Duration = std::time::Duration::from_secs(5);
+
+/// Upkeeps run so far (tests).
+static UPKEEPS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
 /// The process-wide recorder's handle (installed on first use; tests build
 /// many routers in one process).
 pub fn handle() -> PrometheusHandle {
@@ -25,6 +31,20 @@ pub fn handle() -> PrometheusHandle {
             // Another recorder may already be installed (e.g. by an
             // embedding application); then this handle just renders empty.
             let _ = metrics::set_global_recorder(recorder);
+            // Histogram samples pile up until drained: a recorder built
+            // this way has no upkeep of its own, and a service nobody
+            // scrapes grew by every request's latency (8 bytes each, some
+            // 90 KB/s at 11k requests/s) without end.
+            let upkeep = handle.clone();
+            let _ = std::thread::Builder::new()
+                .name("headneck-metrics-upkeep".into())
+                .spawn(move || {
+                    loop {
+                        std::thread::sleep(UPKEEP_EVERY);
+                        upkeep.run_upkeep();
+                        UPKEEPS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    }
+                });
             handle
         })
         .clone()
@@ -38,7 +58,7 @@ pub async fn track(req: Request, next: Next) -> Response {
         .get::<MatchedPath>()
         .map(|m| m.as_str().to_string())
         .unwrap_or_else(|| "unmatched".to_string());
-    let method = req.method().to_string();
+    let method = method_label(req.method());
     let start = Instant::now();
     metrics::gauge!("headneck_http_requests_in_flight").increment(1.0);
     let res = next.run(req).await;
@@ -49,4 +69,62 @@ pub async fn track(req: Request, next: Next) -> Response {
     metrics::histogram!("headneck_http_request_duration_seconds", &labels)
         .record(start.elapsed().as_secs_f64());
     res
+}
+
+/// A request method as a label: the standard ones by name, any other as
+/// `other` (a scanner's invented methods would each start new series).
+fn method_label(m: &axum::http::Method) -> String {
+    use axum::http::Method;
+    let known = [
+        Method::GET,
+        Method::POST,
+        Method::PUT,
+        Method::DELETE,
+        Method::HEAD,
+        Method::OPTIONS,
+        Method::PATCH,
+        Method::TRACE,
+        Method::CONNECT,
+    ];
+    if known.contains(m) {
+        m.as_str().to_string()
+    } else {
+        "other".to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn invented_methods_share_one_label() {
+        let m = |s: &str| axum::http::Method::from_bytes(s.as_bytes()).unwrap();
+        assert_eq!(method_label(&m("GET")), "GET");
+        assert_eq!(method_label(&m("DELETE")), "DELETE");
+        assert_eq!(method_label(&m("FOO")), "other");
+        assert_eq!(method_label(&m("BAR")), "other");
+    }
+
+    /// The recorder's samples are drained without a scrape.
+    #[test]
+    fn upkeep_runs_unscraped() {
+        let h = handle();
+        metrics::histogram!("headneck_upkeep_test_seconds").record(0.5);
+        let t0 = std::time::Instant::now();
+        while UPKEEPS.load(std::sync::atomic::Ordering::Relaxed) == 0 {
+            assert!(
+                t0.elapsed() < UPKEEP_EVERY * 10,
+                "no upkeep in {:?}",
+                UPKEEP_EVERY * 10
+            );
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+        // Drained samples still count.
+        assert!(
+            h.render().contains("headneck_upkeep_test_seconds_count 1"),
+            "{}",
+            h.render()
+        );
+    }
 }

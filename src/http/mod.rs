@@ -11,6 +11,7 @@ mod metrics;
 pub mod openapi;
 mod routes;
 pub mod serve;
+mod stream;
 pub(crate) mod strict;
 pub mod types;
 

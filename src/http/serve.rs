@@ -18,15 +18,24 @@ pub fn init_logging(json: bool) {
     };
 }
 
-/// Serve until SIGINT or SIGTERM, then finish in-flight requests and return.
+/// Serve until SIGINT or SIGTERM. At the signal the job pool stops at
+/// once (running jobs go back to the queue, the attempt not counted) while
+/// in-flight requests finish, for at most `--shutdown-timeout-s`; a second
+/// signal, or the timeout, closes them. Signals are caught from the first
+/// moment: one that comes while the store opens ends the process there.
 pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
     init_logging(cfg.log_format == "json");
-    std::fs::create_dir_all(&cfg.data_dir).map_err(|e| {
-        format!(
-            "cannot create data directory {}: {e}",
-            cfg.data_dir.display()
-        )
-    })?;
+    let mut signals = Signals::install()?;
+    // The SQLite store's directory; a PostgreSQL store keeps nothing
+    // on disk.
+    if cfg.database_url.is_none() {
+        std::fs::create_dir_all(&cfg.data_dir).map_err(|e| {
+            format!(
+                "cannot create data directory {}: {e}",
+                cfg.data_dir.display()
+            )
+        })?;
+    }
     let listener = TcpListener::bind(cfg.addr)
         .await
         .map_err(|e| format!("cannot listen on {}: {e}", cfg.addr))?;
@@ -46,9 +55,18 @@ pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
         cfg.data_dir.clone(),
         cfg.database_url.as_ref().map(|u| u.0.clone()),
     );
-    let state = tokio::task::spawn_blocking(move || AppState::open(limits, dir, url.as_deref()))
-        .await??
-        .with_access(access, &cfg.access.cors_origins)?;
+    let opening = tokio::task::spawn_blocking(move || AppState::open(limits, dir, url.as_deref()));
+    let state = tokio::select! {
+        state = opening => state??,
+        () = signals.next() => {
+            // Nothing is running yet; the store's opening thread would
+            // hold the runtime's end until it returned (a PostgreSQL
+            // connect: seconds).
+            tracing::info!("shutdown signal received while starting; stopped");
+            std::process::exit(0);
+        }
+    }
+    .with_access(access, &cfg.access.cors_origins)?;
     tracing::info!(
         data_dir = %cfg.data_dir.display(),
         job_store = if shared { "postgresql" } else { "sqlite" },
@@ -56,36 +74,83 @@ pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
     );
     let pool = state.pool.clone();
     let app = router(state);
-    axum::serve(listener, app)
-        .with_graceful_shutdown(shutdown_signal())
-        .await?;
-    // Stop taking jobs; a job interrupted by the stop goes back to the queue
-    // (attempt not counted) for the next start or another replica.
-    tokio::task::spawn_blocking(move || pool.shutdown()).await?;
+    let (signalled, watch) = tokio::sync::watch::channel(false);
+    let server = axum::serve(listener, app)
+        .with_graceful_shutdown(async move {
+            let mut watch = watch;
+            let _ = watch.wait_for(|s| *s).await;
+        })
+        .into_future();
+    tokio::pin!(server);
+    tokio::select! {
+        ended = &mut server => {
+            // The listener failed: stop the jobs as at a signal.
+            let stopping = pool.clone();
+            tokio::task::spawn_blocking(move || stopping.shutdown()).await?;
+            return Ok(ended?);
+        }
+        () = signals.next() => {}
+    }
+    let drain = std::time::Duration::from_secs(cfg.shutdown_timeout_s);
+    tracing::info!(
+        "shutdown signal received; handing running jobs back and finishing in-flight requests (at most {} s)",
+        drain.as_secs()
+    );
+    let _ = signalled.send(true);
+    let stopping = pool.clone();
+    let jobs = tokio::task::spawn_blocking(move || stopping.shutdown());
+    tokio::select! {
+        ended = &mut server => ended?,
+        () = tokio::time::sleep(drain) => {
+            tracing::warn!("requests still in flight after {} s; closing them", drain.as_secs());
+        }
+        () = signals.next() => {
+            tracing::warn!("second shutdown signal; closing in-flight requests now");
+        }
+    }
+    jobs.await?;
     tracing::info!("headneck stopped");
     Ok(())
 }
 
-async fn shutdown_signal() {
-    let ctrl_c = async {
-        let _ = tokio::signal::ctrl_c().await;
-    };
+/// SIGINT and SIGTERM, caught from when this is made (a signal before the
+/// first wait is kept, not lost).
+struct Signals {
     #[cfg(unix)]
-    let term = async {
-        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
-            Ok(mut s) => {
-                s.recv().await;
-            }
-            Err(_) => std::future::pending::<()>().await,
+    term: tokio::signal::unix::Signal,
+    #[cfg(unix)]
+    int: tokio::signal::unix::Signal,
+}
+
+impl Signals {
+    fn install() -> Result<Signals, String> {
+        #[cfg(unix)]
+        {
+            use tokio::signal::unix::{SignalKind, signal};
+            let catch = |k: SignalKind| {
+                signal(k).map_err(|e| format!("cannot catch shutdown signals: {e}"))
+            };
+            Ok(Signals {
+                term: catch(SignalKind::terminate())?,
+                int: catch(SignalKind::interrupt())?,
+            })
         }
-    };
-    #[cfg(not(unix))]
-    let term = std::future::pending::<()>();
-    tokio::select! {
-        _ = ctrl_c => {},
-        _ = term => {},
+        #[cfg(not(unix))]
+        Ok(Signals {})
     }
-    tracing::info!("shutdown signal received; finishing in-flight requests");
+
+    /// The next signal.
+    async fn next(&mut self) {
+        #[cfg(unix)]
+        tokio::select! {
+            _ = self.term.recv() => {}
+            _ = self.int.recv() => {}
+        }
+        #[cfg(not(unix))]
+        {
+            let _ = tokio::signal::ctrl_c().await;
+        }
+    }
 }
 
 /// `GET /healthz` on `addr` (a wildcard address probes loopback); `Ok` on

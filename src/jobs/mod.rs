@@ -184,8 +184,9 @@ pub trait JobStore: Send + Sync {
     fn purge(&self, retention: Duration) -> Result<Vec<String>, JobError>;
     /// Keep a result file of job `id` (replacing one of the same name).
     fn put_file(&self, id: &str, name: &str, bytes: &[u8]) -> Result<(), JobError>;
-    /// A result file of job `id`, if it has one of that name.
-    fn file(&self, id: &str, name: &str) -> Result<Option<Vec<u8>>, JobError>;
+    /// A result file of job `id`, if it has one of that name, to be read in
+    /// pieces.
+    fn file(&self, id: &str, name: &str) -> Result<Option<StoredFile>, JobError>;
     /// Whether the store answers.
     fn ping(&self) -> bool;
     /// Whether other processes share this store (and so may take over a
@@ -196,6 +197,40 @@ pub trait JobStore: Send + Sync {
     /// Call `wake` whenever another process queues a job (default: never;
     /// idle workers poll the store).
     fn watch(&self, _wake: std::sync::Arc<dyn Fn() + Send + Sync>) {}
+}
+
+/// A stored result file, read in pieces rather than whole: a 20M-cell
+/// plane sweep's `contact.npy` is 320 MB, and each download would hold it.
+pub struct StoredFile {
+    /// Its size, bytes.
+    pub len: u64,
+    /// Its bytes from the first; reads may block (call off the async
+    /// runtime). A read fails if the file goes (its job purged) before
+    /// `len` bytes were read from a store that cannot keep it open.
+    pub reader: Box<dyn std::io::Read + Send>,
+}
+
+impl StoredFile {
+    /// All of it (tests and small files).
+    pub fn into_bytes(self) -> std::io::Result<Vec<u8>> {
+        let mut out = Vec::with_capacity(self.len.min(1 << 20) as usize);
+        std::io::Read::read_to_end(&mut std::io::Read::take(self.reader, self.len), &mut out)?;
+        if (out.len() as u64) < self.len {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::UnexpectedEof,
+                format!("the file ended after {} of {} bytes", out.len(), self.len),
+            ));
+        }
+        Ok(out)
+    }
+}
+
+impl std::fmt::Debug for StoredFile {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("StoredFile")
+            .field("len", &self.len)
+            .finish_non_exhaustive()
+    }
 }
 
 /// Now, Unix ms.

@@ -26,7 +26,9 @@ use std::{sync::Arc, time::Duration};
 use postgres::{NoTls, Row, fallible_iterator::FallibleIterator};
 use r2d2_postgres::PostgresConnectionManager;
 
-use super::{COLUMNS, Claim, Job, JobError, JobStore, LIST_COLUMNS, MAX_ATTEMPTS, Status};
+use super::{
+    COLUMNS, Claim, Job, JobError, JobStore, LIST_COLUMNS, MAX_ATTEMPTS, Status, StoredFile,
+};
 
 type Manager = PostgresConnectionManager<NoTls>;
 
@@ -37,9 +39,10 @@ const NOW: &str = "(EXTRACT(EPOCH FROM clock_timestamp()) * 1000)::BIGINT";
 const MIGRATION_LOCK: i64 = 0x6865_6164_6e65_636b; // "headneck"
 
 /// Schema versions, applied in order, each once.
-const MIGRATIONS: &[(i32, &str)] = &[(
-    1,
-    "CREATE TABLE headneck_jobs (
+const MIGRATIONS: &[(i32, &str)] = &[
+    (
+        1,
+        "CREATE TABLE headneck_jobs (
         seq BIGSERIAL UNIQUE,
         id TEXT PRIMARY KEY,
         kind TEXT NOT NULL,
@@ -62,7 +65,19 @@ const MIGRATIONS: &[(i32, &str)] = &[(
         data BYTEA NOT NULL,
         PRIMARY KEY (job_id, name)
     );",
-)];
+    ),
+    // Result files are read a slice at a time: kept uncompressed
+    // out of line, a slice reads only its own pages (compressed, each
+    // slice would decompress everything before it).
+    (
+        2,
+        "ALTER TABLE headneck_job_files ALTER COLUMN data SET STORAGE EXTERNAL;",
+    ),
+];
+
+/// Bytes read from the database per query when a result file is
+/// streamed (and at most what a read asks for).
+const FILE_SLICE: u64 = 1 << 20;
 
 /// Jobs in a PostgreSQL database, through a small connection pool. Call
 /// it from blocking threads only: the `postgres` client blocks on its own
@@ -89,6 +104,59 @@ impl<T: Send + 'static> Drop for OffThread<T> {
         if let Some(v) = self.0.take() {
             let _ = std::thread::spawn(move || drop(v)).join();
         }
+    }
+}
+
+/// A result file read from the database a slice per query (one pooled
+/// connection per slice, so a slow download holds none between reads).
+struct FileSlices {
+    pool: OffThread<r2d2::Pool<Manager>>,
+    id: String,
+    name: String,
+    /// Bytes read so far.
+    at: u64,
+    len: u64,
+}
+
+impl std::io::Read for FileSlices {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let want = (buf.len() as u64).min(self.len - self.at).min(FILE_SLICE);
+        if want == 0 {
+            return Ok(0);
+        }
+        // `substring` counts from 1; bytea values are under 1 GB, so
+        // both fit an i32.
+        let from = (self.at + 1) as i32;
+        let count = want as i32;
+        let row = self
+            .pool
+            .get()
+            .map_err(std::io::Error::other)?
+            .query_opt(
+                "SELECT substring(data FROM $3 FOR $4) FROM headneck_job_files
+                 WHERE job_id = $1 AND name = $2",
+                &[&self.id, &self.name, &from, &count],
+            )
+            .map_err(std::io::Error::other)?
+            .ok_or_else(|| {
+                std::io::Error::new(
+                    std::io::ErrorKind::NotFound,
+                    format!(
+                        "{} of job {} was deleted while being read",
+                        self.name, self.id
+                    ),
+                )
+            })?;
+        let slice: &[u8] = row.try_get(0).map_err(std::io::Error::other)?;
+        if slice.is_empty() || slice.len() as u64 > want {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::UnexpectedEof,
+                format!("{} of job {} changed while being read", self.name, self.id),
+            ));
+        }
+        buf[..slice.len()].copy_from_slice(slice);
+        self.at += slice.len() as u64;
+        Ok(slice.len())
     }
 }
 
@@ -472,15 +540,26 @@ impl JobStore for PgStore {
         Ok(())
     }
 
-    fn file(&self, id: &str, name: &str) -> Result<Option<Vec<u8>>, JobError> {
-        self.conn()?
+    fn file(&self, id: &str, name: &str) -> Result<Option<StoredFile>, JobError> {
+        let len: Option<i32> = self
+            .conn()?
             .query_opt(
-                "SELECT data FROM headneck_job_files WHERE job_id = $1 AND name = $2",
+                "SELECT octet_length(data) FROM headneck_job_files WHERE job_id = $1 AND name = $2",
                 &[&id, &name],
             )
             .map_err(db)?
             .map(|r| r.try_get(0).map_err(db))
-            .transpose()
+            .transpose()?;
+        Ok(len.map(|len| StoredFile {
+            len: len.max(0) as u64,
+            reader: Box::new(FileSlices {
+                pool: OffThread(Some((*self.pool).clone())),
+                id: id.to_string(),
+                name: name.to_string(),
+                at: 0,
+                len: len.max(0) as u64,
+            }),
+        }))
     }
 
     fn ping(&self) -> bool {

@@ -8,14 +8,50 @@ use std::{
 
 use rusqlite::{Connection, OptionalExtension, params};
 
-use super::{COLUMNS, Claim, Job, JobError, JobStore, LIST_COLUMNS, MAX_ATTEMPTS, Status, now_ms};
+use super::{
+    COLUMNS, Claim, Job, JobError, JobStore, LIST_COLUMNS, MAX_ATTEMPTS, Status, StoredFile, now_ms,
+};
 
 /// Jobs in one SQLite file, WAL mode, for one process. One connection
 /// behind a mutex: every operation is a short statement. Result files live
 /// beside it in `results/<job id>/`.
+///
+/// The store is one process's: it holds an exclusive lock on
+/// `jobs.lock` in the directory for as long as it is open, so a second
+/// process opening the same directory is refused (it would take the first
+/// one's running jobs for a crash's and re-queue them, and both would
+/// compute them).
 pub struct SqliteStore {
     conn: Mutex<Connection>,
     files: PathBuf,
+    /// Held for the lock; released when the store is dropped (or the
+    /// process ends, however it ends).
+    _lock: std::fs::File,
+}
+
+/// Lock `dir/jobs.lock` for this process, or say who to blame.
+fn lock(dir: &Path) -> Result<std::fs::File, JobError> {
+    let path = dir.join("jobs.lock");
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .map_err(|e| JobError::Store(format!("cannot open {}: {e}", path.display())))?;
+    match file.try_lock() {
+        Ok(()) => Ok(file),
+        Err(std::fs::TryLockError::WouldBlock) => Err(JobError::Store(format!(
+            "the data directory {} is in use by another headneck process (it holds {}); \
+             give each process its own --data-dir, or share jobs between processes \
+             through PostgreSQL (--database-url)",
+            dir.display(),
+            path.display()
+        ))),
+        Err(std::fs::TryLockError::Error(e)) => Err(JobError::Store(format!(
+            "cannot lock {}: {e}",
+            path.display()
+        ))),
+    }
 }
 
 fn db(e: rusqlite::Error) -> JobError {
@@ -43,6 +79,7 @@ impl SqliteStore {
     /// Open (creating) `dir/jobs.sqlite3`.
     pub fn open(dir: &Path) -> Result<SqliteStore, JobError> {
         std::fs::create_dir_all(dir).map_err(|e| JobError::Store(e.to_string()))?;
+        let lock = lock(dir)?;
         let conn = Connection::open(dir.join("jobs.sqlite3")).map_err(db)?;
         conn.busy_timeout(std::time::Duration::from_secs(5))
             .map_err(db)?;
@@ -71,6 +108,7 @@ impl SqliteStore {
         Ok(SqliteStore {
             conn: Mutex::new(conn),
             files: dir.join("results"),
+            _lock: lock,
         })
     }
 
@@ -298,14 +336,21 @@ impl JobStore for SqliteStore {
             .map_err(|e| JobError::Store(format!("cannot write result file {name}: {e}")))
     }
 
-    fn file(&self, id: &str, name: &str) -> Result<Option<Vec<u8>>, JobError> {
-        match std::fs::read(self.files.join(id).join(name)) {
-            Ok(b) => Ok(Some(b)),
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
-            Err(e) => Err(JobError::Store(format!(
-                "cannot read result file {name}: {e}"
-            ))),
-        }
+    fn file(&self, id: &str, name: &str) -> Result<Option<StoredFile>, JobError> {
+        // Open, the file stays readable to its end even if its job is
+        // purged meanwhile (the directory entry goes, not the data).
+        let fail =
+            |e: std::io::Error| JobError::Store(format!("cannot read result file {name}: {e}"));
+        let file = match std::fs::File::open(self.files.join(id).join(name)) {
+            Ok(f) => f,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            Err(e) => return Err(fail(e)),
+        };
+        let len = file.metadata().map_err(fail)?.len();
+        Ok(Some(StoredFile {
+            len,
+            reader: Box::new(file),
+        }))
     }
 
     fn purge(&self, retention: Duration) -> Result<Vec<String>, JobError> {
@@ -343,6 +388,26 @@ mod tests {
     fn store() -> (SqliteStore, std::path::PathBuf) {
         let dir = std::env::temp_dir().join(format!("headneck-store-{}", uuid::Uuid::new_v4()));
         (SqliteStore::open(&dir).unwrap(), dir)
+    }
+
+    /// A second store on the same directory is refused while the first is
+    /// open (it would re-queue the first one's running jobs as a crash's),
+    /// and opens once the first is gone.
+    #[test]
+    fn one_store_per_directory() {
+        let (s, dir) = store();
+        let job = s.create("fit", "{}").unwrap();
+        s.claim("me", LEASE).unwrap().unwrap();
+        let Err(JobError::Store(why)) = SqliteStore::open(&dir) else {
+            panic!("a second store opened the same directory");
+        };
+        assert!(why.contains("in use by another headneck process"), "{why}");
+        assert!(why.contains("--database-url"), "{why}");
+        assert_eq!(s.get(&job.id).unwrap().status, Status::Running);
+        drop(s);
+        let again = SqliteStore::open(&dir).unwrap();
+        assert_eq!(again.get(&job.id).unwrap().status, Status::Running);
+        let _ = std::fs::remove_dir_all(dir);
     }
 
     #[test]

@@ -421,16 +421,27 @@ impl Pool {
         }
     }
 
-    /// Record an outcome, retrying through a store outage for up to a lease
-    /// (the heartbeat keeps renewing it meanwhile; the write is fenced by
-    /// the claim, so a late one cannot overwrite another run).
+    /// Record an outcome, retrying through a store outage. A shared store:
+    /// for up to a lease (the heartbeat keeps renewing it meanwhile; past
+    /// it another replica may take the job over, and the write is fenced by
+    /// the claim, so a late one cannot overwrite another run). One
+    /// process's store: until it takes the outcome or this process stops
+    /// (no one else will ever record the job; had we given up it would
+    /// show `running` until the next start re-queued it).
     fn record(&self, claim: &Claim, outcome: Result<String, String>) {
         let t0 = Instant::now();
         let mut wait = Duration::from_millis(100);
+        let retry = |wait: Duration| {
+            if self.store.shared() {
+                t0.elapsed() + wait < self.config.lease
+            } else {
+                !self.stopping.load(Ordering::Relaxed)
+            }
+        };
         loop {
             match self.store.finish(&claim.id, &claim.token, outcome.clone()) {
                 Ok(()) => return,
-                Err(e) if t0.elapsed() + wait < self.config.lease => {
+                Err(e) if retry(wait) => {
                     tracing::warn!(error = %e, job = %claim.id, "cannot record a job's outcome yet; retrying");
                     std::thread::sleep(wait);
                     wait = (wait * 2).min(Duration::from_secs(2));
@@ -528,14 +539,29 @@ mod lease_tests {
     use super::*;
     use crate::jobs::{SqliteStore, Status};
 
-    /// A shared store whose heartbeats fail (the database is unreachable);
-    /// everything else goes to SQLite. Records finish and release calls.
-    struct Partitioned {
+    /// SQLite with faults; records finish and release calls.
+    struct Faulty {
         inner: SqliteStore,
         calls: Mutex<Vec<&'static str>>,
+        /// A shared store cut off: heartbeats fail (the database is
+        /// unreachable), releases are recorded but not made.
+        partitioned: bool,
+        /// `finish` fails until then (a full disk, say).
+        finish_fails_until: Option<Instant>,
     }
 
-    impl JobStore for Partitioned {
+    impl Faulty {
+        fn new(dir: &std::path::Path, partitioned: bool, finish_fails_for: Duration) -> Faulty {
+            Faulty {
+                inner: SqliteStore::open(dir).unwrap(),
+                calls: Mutex::new(Vec::new()),
+                partitioned,
+                finish_fails_until: Some(Instant::now() + finish_fails_for),
+            }
+        }
+    }
+
+    impl JobStore for Faulty {
         fn create(&self, kind: &str, request: &str) -> Result<Job, JobError> {
             self.inner.create(kind, request)
         }
@@ -556,14 +582,20 @@ mod lease_tests {
         fn claim(&self, owner: &str, lease: Duration) -> Result<Option<Job>, JobError> {
             self.inner.claim(owner, lease)
         }
-        fn heartbeat(&self, _: &[Claim], _: Duration) -> Result<Vec<String>, JobError> {
-            Err(JobError::Store("connection refused".into()))
+        fn heartbeat(&self, claims: &[Claim], lease: Duration) -> Result<Vec<String>, JobError> {
+            if self.partitioned {
+                return Err(JobError::Store("connection refused".into()));
+            }
+            self.inner.heartbeat(claims, lease)
         }
         fn progress(&self, id: &str, p: f64) -> Result<(), JobError> {
             self.inner.progress(id, p)
         }
         fn finish(&self, id: &str, o: &str, r: Result<String, String>) -> Result<(), JobError> {
             self.calls.lock().unwrap().push("finish");
+            if self.finish_fails_until.is_some_and(|t| Instant::now() < t) {
+                return Err(JobError::Store("database or disk is full".into()));
+            }
             self.inner.finish(id, o, r)
         }
         fn cancel(&self, id: &str) -> Result<Job, JobError> {
@@ -572,9 +604,12 @@ mod lease_tests {
         fn recover(&self) -> Result<(usize, usize), JobError> {
             self.inner.recover()
         }
-        fn release(&self, _: &[Claim]) -> Result<(), JobError> {
+        fn release(&self, claims: &[Claim]) -> Result<(), JobError> {
             self.calls.lock().unwrap().push("release");
-            Ok(())
+            if self.partitioned {
+                return Ok(());
+            }
+            self.inner.release(claims)
         }
         fn purge(&self, retention: Duration) -> Result<Vec<String>, JobError> {
             self.inner.purge(retention)
@@ -582,14 +617,14 @@ mod lease_tests {
         fn put_file(&self, id: &str, name: &str, bytes: &[u8]) -> Result<(), JobError> {
             self.inner.put_file(id, name, bytes)
         }
-        fn file(&self, id: &str, name: &str) -> Result<Option<Vec<u8>>, JobError> {
+        fn file(&self, id: &str, name: &str) -> Result<Option<super::super::StoredFile>, JobError> {
             self.inner.file(id, name)
         }
         fn ping(&self) -> bool {
             false
         }
         fn shared(&self) -> bool {
-            true
+            self.partitioned
         }
     }
 
@@ -617,10 +652,7 @@ mod lease_tests {
     fn lapsed_leases_stop_the_computation_and_record_nothing() {
         let dir =
             std::env::temp_dir().join(format!("headneck-lease-test-{}", uuid::Uuid::new_v4()));
-        let store = Arc::new(Partitioned {
-            inner: SqliteStore::open(&dir).unwrap(),
-            calls: Mutex::new(Vec::new()),
-        });
+        let store = Arc::new(Faulty::new(&dir, true, Duration::ZERO));
         let pool = Pool::start(
             store.clone(),
             Arc::new(Forever),
@@ -692,6 +724,62 @@ mod lease_tests {
         }
         pool.shutdown();
         assert_eq!(store.get(&job.id).unwrap().status, Status::Cancelled);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// Succeeds at once.
+    struct Quick;
+
+    impl Executor for Quick {
+        fn run(
+            &self,
+            _: &Job,
+            _: &mut dyn FnMut(f64) -> bool,
+            _: &(dyn Fn() -> bool + Sync),
+        ) -> Result<String, String> {
+            Ok("{\"ok\":true}".into())
+        }
+    }
+
+    /// One process's store refusing an outcome for longer than a lease (a
+    /// full disk) still gets it once it takes writes again: the worker had
+    /// given up after a lease and left the job `running` until a restart.
+    #[test]
+    fn an_outcome_outlasts_a_store_outage_longer_than_a_lease() {
+        let dir = std::env::temp_dir().join(format!("headneck-full-test-{}", uuid::Uuid::new_v4()));
+        let store = Arc::new(Faulty::new(&dir, false, Duration::from_millis(1500)));
+        let pool = Pool::start(
+            store.clone(),
+            Arc::new(Quick),
+            one_worker(Duration::from_millis(300)),
+        )
+        .unwrap();
+        let job = pool.submit("test", "{}").unwrap();
+        let t0 = Instant::now();
+        while store.get(&job.id).unwrap().status != Status::Succeeded {
+            assert!(
+                t0.elapsed() < Duration::from_secs(20),
+                "the outcome was never recorded: {:?}",
+                store.get(&job.id).unwrap().status
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        pool.shutdown();
+        assert_eq!(
+            store.get(&job.id).unwrap().result.as_deref(),
+            Some("{\"ok\":true}")
+        );
+        assert!(
+            store
+                .calls
+                .lock()
+                .unwrap()
+                .iter()
+                .filter(|c| **c == "finish")
+                .count()
+                > 2,
+            "retried through the outage"
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -281,7 +281,7 @@ pub async fn result_file(
         )));
     }
     let pool = state.pool.clone();
-    let bytes = tokio::task::spawn_blocking(move || -> ApiResult<Vec<u8>> {
+    let stored = tokio::task::spawn_blocking(move || -> ApiResult<crate::jobs::StoredFile> {
         let job = pool.store().get(&id).map_err(job_error)?;
         if job.status != Status::Succeeded {
             return Err(ApiError::conflict(format!(
@@ -296,5 +296,5 @@ pub async fn result_file(
     })
     .await
     .map_err(ApiError::internal)??;
-    Ok(encoding::body(encoding::Format::Npy, bytes))
+    Ok(crate::http::stream::file(encoding::Format::Npy, stored))
 }

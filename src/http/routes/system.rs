@@ -35,7 +35,10 @@ pub async fn healthz() -> Json<Health> {
     Json(Health { status: "ok" })
 }
 
-/// Readiness: the data directory is writable and the job store answers.
+/// Readiness: the job store answers (and the SQLite store's directory is writable).
+///
+/// A PostgreSQL store keeps nothing in the data directory, so a read-only
+/// file system does not make the service unready.
 #[utoipa::path(get, path = "/readyz", tag = "system",
     responses(
         (status = 200, description = "Ready to serve", body = Health),
@@ -46,10 +49,12 @@ pub async fn readyz(State(state): State<AppState>) -> Result<Json<Health>, ApiEr
     let dir = state.data_dir.clone();
     let pool = state.pool.clone();
     let probe = tokio::task::spawn_blocking(move || {
-        std::fs::create_dir_all(&dir)?;
-        let p = dir.join(".readyz");
-        std::fs::write(&p, b"ok")?;
-        std::fs::remove_file(&p)?;
+        if !pool.store().shared() {
+            std::fs::create_dir_all(&dir)?;
+            let p = dir.join(".readyz");
+            std::fs::write(&p, b"ok")?;
+            std::fs::remove_file(&p)?;
+        }
         if pool.store().ping() {
             Ok(())
         } else {
