@@ -736,12 +736,10 @@ async fn intervals_hold_other_minima_that_fit_about_as_well() {
         assert_eq!(out["cost"], m.cost, "{res}");
         assert_eq!(out["joints"], joints(&m.joints), "{res}");
     }
-    for (out, prm) in res["parameters"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .zip(&r.parameters)
-    {
+    let parameters = res["parameters"].as_array().unwrap();
+    assert_eq!(parameters.len(), r.parameters.len(), "{res}");
+    assert!(!parameters.is_empty(), "{res}");
+    for (out, prm) in parameters.iter().zip(&r.parameters) {
         assert_eq!(out["value"], prm.value, "{res}");
         assert_eq!(out["interval"][0], prm.interval[0], "{res}");
         assert_eq!(out["interval"][1], prm.interval[1], "{res}");

@@ -6,7 +6,14 @@ use headneck::http::openapi;
 fn committed_openapi_yaml_matches_the_code() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/openapi.yaml");
     let generated = openapi::yaml();
+    // Rewriting the file makes this test pass whatever it held: never
+    // where `CI` is set (as CI services do), so that a stray
+    // UPDATE_OPENAPI cannot hide a drift there.
     if std::env::var_os("UPDATE_OPENAPI").is_some() {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "UPDATE_OPENAPI is set under CI: the drift check would compare the file with itself"
+        );
         std::fs::write(path, &generated).unwrap();
     }
     let committed = std::fs::read_to_string(path).expect("openapi.yaml is committed");

@@ -197,14 +197,19 @@ fn compare_all(scenarios: &[Value], limit: f64, run: impl Fn(&ImpactSpec) -> Imp
             .iter()
             .map(vecf)
             .collect();
-        let ours: Vec<f64> = tr.force.iter().map(|a| a[0]).collect();
-        compare(
-            limit,
-            name,
-            "force x",
-            &ours,
-            &fs.iter().map(|a| a[0]).collect::<Vec<_>>(),
-        );
+        // Both components (the chin impulse has a y one). The force is
+        // the input, so it is held to the limit but not reported as the
+        // worst difference of the response.
+        for (k, what) in [(0, "force x"), (1, "force y")] {
+            let ours: Vec<f64> = tr.force.iter().map(|a| a[k]).collect();
+            compare(
+                limit,
+                name,
+                what,
+                &ours,
+                &fs.iter().map(|a| a[k]).collect::<Vec<_>>(),
+            );
+        }
         eprintln!(
             "{name}: {} steps, {} evaluations",
             tr.stats.steps, tr.stats.evaluations

@@ -16,8 +16,13 @@ fn sweeps_are_bitwise_identical_for_any_thread_count() {
             .install(|| sweep(&spec, &|| false).unwrap())
     };
     let one = run(1);
+    assert!(!one.fra.is_empty());
     for t in [2, 4] {
         let other = run(t);
+        assert_eq!(
+            (other.fra.len(), other.fla.len(), other.ratio.len()),
+            (one.fra.len(), one.fla.len(), one.ratio.len())
+        );
         assert!(
             one.fra
                 .iter()

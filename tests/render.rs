@@ -275,7 +275,7 @@ fn heatmap_odd_inputs() {
 }
 
 #[test]
-fn heatmap_1000x1000_is_fast_and_small() {
+fn heatmap_1000x1000_renders_small() {
     let n = 1000;
     let x: Vec<f64> = (0..n).map(|j| j as f64 * 0.18 - 90.0).collect();
     let v: Vec<f64> = (0..n * n)
@@ -310,8 +310,7 @@ fn heatmap_1000x1000_is_fast_and_small() {
         png.len(),
         svg.len()
     );
-    assert!(t_png.as_secs_f64() < 1.0, "PNG took {t_png:?}");
-    assert!(t_svg.as_secs_f64() < 1.0, "SVG took {t_svg:?}");
+    // Times are printed, not asserted (criterion measures speed).
     assert!(svg.len() < 3_000_000, "SVG is {} bytes", svg.len());
     assert_eq!(decode(&png).0, 900);
 }
@@ -766,20 +765,22 @@ fn gradient_runs_blue_to_red() {
     assert!(b0 > r0 && r1 > b1);
 }
 
+/// The .npy writer writes what NumPy's own `numpy.save` writes, byte for
+/// byte (`tools/oracle/gen_npy.py` made the fixtures with NumPy 2.4.6):
+/// header, padding, shape notation (0-d, 1-d, empty, 2-d, 3-d) and
+/// little-endian values with NaN, infinity and -0.0.
 #[test]
-fn npy_loads_in_numpy_when_available() {
-    let has_numpy = std::process::Command::new("python3")
-        .args(["-c", "import numpy"])
-        .output()
-        .map(|o| o.status.success())
-        .unwrap_or(false);
-    if !has_numpy {
-        println!("note: python3 with numpy not available; skipping the numpy round trip");
-        return;
-    }
-    let dir = std::env::temp_dir().join(format!("headneck-npy-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    let cases: [(&str, Vec<usize>, Vec<f64>); 3] = [
+fn npy_matches_numpys_own_writer() {
+    let fixture = |name: &str| {
+        std::fs::read(format!(
+            "{}/tests/fixtures/npy/{name}",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .unwrap_or_else(|e| panic!("{name}: {e}"))
+    };
+    let grid: Vec<f64> = (0..3000).map(|k| k as f64 / 7.0).collect();
+    let contact: Vec<f64> = (0..12).map(|k| (k as f64 - 5.5) * 1e-3).collect();
+    let cases: [(&str, Vec<usize>, Vec<f64>); 7] = [
         (
             "a2.npy",
             vec![2, 3],
@@ -787,48 +788,21 @@ fn npy_loads_in_numpy_when_available() {
         ),
         ("a1.npy", vec![4], vec![0.0, 1.0, 2.0, 3.0]),
         ("a3.npy", vec![2, 1, 2], vec![9.0, 8.0, 7.0, 6.0]),
+        ("a0.npy", vec![], vec![-0.0]),
+        ("empty.npy", vec![0], vec![]),
+        ("grid.npy", vec![1000, 3], grid),
+        ("contact.npy", vec![2, 3, 2], contact),
     ];
     for (name, shape, data) in &cases {
-        let path = dir.join(name);
-        std::fs::write(&path, npy_f64(shape, data).expect("npy")).expect("write");
-        let script = format!(
-            "import numpy as np, json\na = np.load({:?})\nprint(json.dumps({{'shape': list(a.shape), 'dtype': str(a.dtype), 'values': [repr(float(v)) for v in a.ravel()]}}))",
-            path.to_string_lossy()
-        );
-        let out = std::process::Command::new("python3")
-            .args(["-c", &script])
-            .output()
-            .expect("python3");
-        assert!(
-            out.status.success(),
-            "numpy failed: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let text = String::from_utf8_lossy(&out.stdout);
-        let dims: Vec<String> = shape.iter().map(usize::to_string).collect();
-        assert!(
-            text.contains(&format!("\"shape\": [{}]", dims.join(", "))),
-            "{text}"
-        );
-        assert!(text.contains("\"dtype\": \"float64\""), "{text}");
-        let expected: Vec<String> = data
-            .iter()
-            .map(|v| {
-                if v.is_nan() {
-                    "\"nan\"".to_string()
-                } else if v.is_infinite() {
-                    "\"inf\"".to_string()
-                } else {
-                    format!("\"{v:?}\"")
-                }
-            })
-            .collect();
-        assert!(
-            text.contains(&format!("\"values\": [{}]", expected.join(", "))),
-            "{text} vs {expected:?}"
-        );
+        let ours = npy_f64(shape, data).expect("npy");
+        let numpy = fixture(name);
+        let header = |b: &[u8]| {
+            let n = 10 + u16::from_le_bytes([b[8], b[9]]) as usize;
+            String::from_utf8_lossy(&b[..n.min(b.len())]).into_owned()
+        };
+        assert_eq!(header(&ours), header(&numpy), "{name}: header");
+        assert!(ours == numpy, "{name}: the values' bytes differ");
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// Writes sample pictures to /tmp/render-preview/ (run with `--ignored`).

@@ -146,3 +146,77 @@ fn figure_findings_hold() {
     assert!((1.0..=3.0).contains(&n.fig7.woodpecker_max));
     assert!((5.0..=25.0).contains(&n.fig7.human_max));
 }
+
+/// The README's reproduction figures are the committed `docs/numbers.json`
+/// (which the test above ties to the code) at the README's precision: a
+/// refresh that moves a number fails here until the README says it too.
+#[test]
+fn readme_quotes_the_committed_numbers() {
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let n: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(docs().join("numbers.json")).unwrap())
+            .unwrap();
+    let f = |path: &str| {
+        n.pointer(path)
+            .and_then(serde_json::Value::as_f64)
+            .unwrap_or_else(|| panic!("numbers.json lacks {path}"))
+    };
+    let signed = |v: f64| {
+        let s = format!("{:.1}", v.abs());
+        if v < 0.0 && s != "0.0" {
+            format!("−{s}")
+        } else {
+            s
+        }
+    };
+    let mut quotes = vec![
+        format!(
+            "(measured: {:.0}×)",
+            f("/fig3/max_change_within_5deg") / 100.0
+        ),
+        format!("the FRA spans {:.0}×", f("/fig3/span")),
+        format!(
+            "({:.2} vs {:.2} rad/s² per N)",
+            f("/fig4a/chin").abs(),
+            f("/fig4a/forehead").abs()
+        ),
+        format!("({:.0} %)", f("/fig6/nominal_percentile")),
+        format!("{:.2} rad/m (paper 1.84)", f("/fig7/woodpecker_max")),
+        format!("{:.1} rad/m (paper 12.27)", f("/fig7/human_max")),
+        format!(
+            "**r = {:.3}, slope {:.2}**",
+            f("/fig4b/r"),
+            f("/fig4b/slope")
+        ),
+    ];
+    // The activation table's columns: these durations of numbers.json's.
+    let durations: Vec<f64> = n["durations_ms"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let columns: Vec<usize> = [5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 40.0, 80.0, 160.0]
+        .iter()
+        .map(|d| durations.iter().position(|x| x == d).unwrap())
+        .collect();
+    for (fig, impulse) in [("fig5a", "6 N·s"), ("fig5b", "50 N·s")] {
+        for (series, what) in [("reduction_velocity", "ω"), ("reduction_acceleration", "α")] {
+            let cells: Vec<String> = columns
+                .iter()
+                .map(|&k| signed(f(&format!("/{fig}/{series}/{k}"))))
+                .collect();
+            quotes.push(format!(
+                "| {impulse}, {what} reduction % | {} |",
+                cells.join(" | ")
+            ));
+        }
+    }
+    for q in &quotes {
+        assert!(
+            readme.contains(q.as_str()),
+            "README.md does not say {q:?} (docs/numbers.json's figure at the README's precision)"
+        );
+    }
+}

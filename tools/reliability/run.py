@@ -191,7 +191,9 @@ def part_schemathesis(args, report):
     total = int(m.group(1)) if m else None
     m = re.search(r"=+ (?:(\d+) failures?)?.*in [\d.]+s", out)
     failures = 0 if p.returncode == 0 else (int(m.group(1)) if m and m.group(1) else None)
-    ok = p.returncode == 0 and alive
+    # Every operation reached: a budget that ran out first (a slow
+    # machine) would pass on the operations it got to.
+    ok = p.returncode == 0 and alive and tested is not None and tested == total
     if not ok:
         print(out[-6000:])
     report.append(
@@ -352,6 +354,9 @@ def part_faults(args, report):
     s = Server(args.binary, d, ["--workers", "1"])
     try:
         fits = [synthetic_fit(s, 150 + 10 * k, k + 1) for k in range(3)]
+        # The first runs for seconds (the default fit takes ~0.65 s), so the
+        # kill lands while it runs; the check below shows it did.
+        fits[0]["options"] = {"population": 64, "generations": 100}
         ids = []
         for f in fits:
             st, b = s.request("POST", "/v1/fits", f)
@@ -387,12 +392,16 @@ def part_faults(args, report):
         s.start()
         status = wait_jobs(s, ids, 300)
         done = sum(v == "succeeded" for v in status.values())
-        good = done == len(ids)
+        st, b = s.request("GET", f"/v1/jobs/{ids[0]}")
+        attempts = json.loads(b).get("attempts") if st == 200 else None
+        # Two attempts: the kill did interrupt it, and the restart re-ran it.
+        good = done == len(ids) and attempts == 2
         ok &= good
         lines.append(
             f"kill -9 while fit 1 of {len(ids)} ran (the others queued) and 4 clients sent "
             f"admittance requests ({burst['ok']} answered 200 before the kill); restart on the "
-            f"same data directory: {done} of {len(ids)} fits succeeded"
+            f"same data directory: {done} of {len(ids)} fits succeeded, fit 1 on its attempt "
+            f"{attempts} (interrupted by the kill, re-run after the restart)"
             + ("." if good else f" — FAILED: {status}")
         )
     finally:
@@ -400,7 +409,11 @@ def part_faults(args, report):
         shutil.rmtree(d, ignore_errors=True)
     # 2. SIGTERM during an in-flight request.
     d = tempfile.mkdtemp(prefix="headneck-term-")
-    s = Server(args.binary, d, ["--max-integrator-steps", "10000000", "--max-sim-seconds", "60"])
+    s = Server(
+        args.binary,
+        d,
+        ["--max-integrator-steps", "100000000", "--max-sim-seconds", "120", "--shutdown-timeout-s", "120"],
+    )
     try:
         result = {}
 
@@ -410,11 +423,12 @@ def part_faults(args, report):
                     "POST",
                     "/v1/simulations",
                     {
-                        # An undamped neck rings for the whole 10⁴ s:
-                        # ~3·10⁶ steps, seconds of work.
+                        # An undamped neck rings for the whole 3·10⁴ s:
+                        # ~10⁷ steps, some 2.5 s of work (0.8 s at 10⁴ s),
+                        # so it is in flight at the signal, 0.5 s in.
                         "joints": {"k_c7": 20, "k_oc": 30, "b_c7": 0, "b_oc": 0},
                         "force": {"type": "half_sine", "peak": 150, "duration": 0.05},
-                        "duration": 10000,
+                        "duration": 30000,
                         "sample_rate": 1,
                     },
                     timeout=120,
@@ -433,7 +447,7 @@ def part_faults(args, report):
         good = in_flight and result.get("status") == 200 and code == 0
         ok &= good
         lines.append(
-            f"SIGTERM 0.5 s into a simulation request (10⁴ s of an undamped neck, "
+            f"SIGTERM 0.5 s into a simulation request (3·10⁴ s of an undamped neck, "
             f"{'still' if in_flight else 'NOT'} in flight at the signal): the request completed "
             f"with {result.get('status', result.get('error'))} after {took:.1f} s, then the "
             f"process exited with status {code}" + ("." if good else " — FAILED")
