@@ -280,6 +280,12 @@ pub struct Limits {
     #[arg(long, env = "HEADNECK_MAX_CONCURRENT", default_value_t = default_parallelism(),
           value_parser = whole(1, 1_000_000))]
     pub max_concurrent: usize,
+    /// Most `/v1/*` requests in flight; further ones get 503 +
+    /// `Retry-After` before their body is read (each may hold a body of up
+    /// to `--max-body-bytes`: the default 256 × 16 MiB bounds that at 4 GiB).
+    #[arg(long, env = "HEADNECK_MAX_IN_FLIGHT", default_value_t = 256,
+          value_parser = whole(1, 1_000_000))]
+    pub max_in_flight: usize,
     /// Seconds a request may take before it is answered 503.
     #[arg(long, env = "HEADNECK_REQUEST_TIMEOUT_S", default_value_t = 60,
           value_parser = timeout_seconds)]
@@ -301,6 +307,7 @@ impl Default for Limits {
             job_retention_hours: 168.0,
             job_lease_seconds: 30.0,
             max_concurrent: default_parallelism(),
+            max_in_flight: 256,
             request_timeout_s: 60,
         }
     }

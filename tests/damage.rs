@@ -38,7 +38,11 @@ fn damage_of_the_uva_example_y_axis() {
     assert_eq!(t.len(), 1051);
     let d = damage(&t, &ay).unwrap();
     eprintln!("DAMAGE of the UVA example, Y axis: {d:.9} (reference 0.2166)");
-    assert!((d - 0.2166).abs() <= 0.001, "DAMAGE {d}");
+    // The issue asks 0.2166 ± 0.001. The reference is printed to four
+    // digits (±5e-5), and the exact oscillator (SciPy, the test below)
+    // gives 0.2165791, 2.1e-5 from it: 1e-4 leaves room for that rounding
+    // and the reference's Newmark-β scheme, and no more.
+    assert!((d - 0.2166).abs() <= 1e-4, "DAMAGE {d}");
 }
 
 /// DAMAGE against SciPy (`tools/oracle/gen_damage.py` →

@@ -215,9 +215,15 @@ impl Coverage {
     /// 35 of 40 hold (a calibrated interval fails that with probability
     /// 1.4 %) and at least 7 of 10 for each parameter (0.1 %); the mean
     /// reported standard deviation is 0.5–3× the estimates' RMS deviation
-    /// from the truth (that RMS, of 10 draws, is itself uncertain by about
-    /// ±25 %; intervals counting the residuals' autocorrelation twice were
-    /// 7× too wide, too-narrow Gauss–Newton ones missed a curved valley).
+    /// from the truth. For calibrated intervals that ratio would lie in
+    /// 0.70–1.75 (the RMS of 10 draws: √(χ²₁₀/10) between its 2.5 and
+    /// 97.5 % points, 0.57 and 1.43); the band is wider on purpose, and so
+    /// is a looser check than calibration: profile intervals widened to
+    /// hold other minima about as good (README) are conservative, and the
+    /// tensed subjects' ratios read 1.4–2.0. What it does catch: intervals
+    /// counting the residuals' autocorrelation twice were 7× too wide, and
+    /// too-narrow Gauss–Newton ones (which missed a curved valley) fell
+    /// under 0.5.
     fn check(&self, name: &str) {
         let n = self.fits as f64;
         for k in 0..4 {

@@ -693,6 +693,11 @@ async fn a_result_file_of_several_pieces_streams_whole() {
         job_npy.body.len().to_string().as_str()
     );
     assert_eq!(job_npy.headers["content-type"], "application/octet-stream");
-    let sync = post(&app_with(limits(1, 8)), "/v1/sweeps?format=npy&field=fra", &body).await;
+    let sync = post(
+        &app_with(limits(1, 8)),
+        "/v1/sweeps?format=npy&field=fra",
+        &body,
+    )
+    .await;
     assert!(job_npy.body == sync.body, "the streamed file differs");
 }

@@ -341,9 +341,14 @@ async fn impulse_trace_fixed_torso_and_switches() {
         .iter()
         .map(|p| f(&p[0]).hypot(f(&p[1])))
         .fold(0.0, f64::max);
+    // π·I/(2T) = 471.2 N. The crest (start + T/2 = 15 ms) is sample 150
+    // of the 10 kHz output, so the sampled peak is the analytic one to
+    // rounding (1e-9 relative: the sine's argument and the direction's
+    // normalisation, a few ulps each).
+    let analytic = 6.0 * std::f64::consts::PI / 0.04;
     assert!(
-        (peak_force - 6.0 * std::f64::consts::PI / 0.04).abs() < 1.0,
-        "{peak_force}"
+        (peak_force - analytic).abs() <= 1e-9 * analytic,
+        "{peak_force} vs {analytic}"
     );
     let tr = post(&app, "/v1/simulations", &json!({"joints": {"subject": 1},
         "force": {"type": "trace", "t": [0.0, 0.01, 0.02], "fx": [0, -100, 0], "fy": [0, 0, 0]}, "duration": 0.05})).await;
@@ -863,8 +868,11 @@ async fn a_simulations_csv_posts_back_to_kinematics_metrics() {
     let m = r.json();
     for k in ["hic15", "hic36", "bric", "damage", "concussion_probability"] {
         let (got, want) = (f(&m[k]), f(&sim["metrics"][k]));
-        assert!(
-            (got - want).abs() <= 1e-12 * want.abs(),
+        // The same inputs, the CSV's numbers read back exactly: the same
+        // metrics to the bit.
+        assert_eq!(
+            got.to_bits(),
+            want.to_bits(),
             "{k}: {got} from the CSV, {want} in the simulation"
         );
     }

@@ -49,3 +49,58 @@ async fn timed_out_simulation_stops_and_frees_its_slot() {
         "the next request waited {waited:?}: the abandoned simulation kept its slot"
     );
 }
+
+/// Beyond `--max-in-flight`, a `/v1/*` request is answered 503 with
+/// `Retry-After` at once (its body unread), while health and readiness
+/// still answer; once the request in flight ends, the next is served.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn requests_beyond_the_in_flight_limit_are_shed() {
+    let app = app_with(Limits {
+        max_in_flight: 1,
+        request_timeout_s: 2,
+        max_integrator_steps: usize::MAX,
+        max_sim_seconds: 120.0,
+        ..Limits::default()
+    });
+    // Hours of work, cut by the 2 s timeout: in flight meanwhile.
+    let endless = json!({
+        "joints": {"k_c7": 20, "k_oc": 30, "b_c7": 0, "b_oc": 0},
+        "force": {"type": "half_sine", "peak": 150, "duration": 0.05},
+        "duration": 10000000, "sample_rate": 0.0001
+    });
+    let quick = json!({"cases": [{"configuration": {"c7_deg": 0, "oc_deg": 0},
+        "point": {"landmark": "com"}}]});
+    let hold = || {
+        let (app, endless) = (app.clone(), endless.clone());
+        tokio::spawn(async move { post(&app, "/v1/simulations", &endless).await })
+    };
+    // Until the long one is admitted, a quick one may get in first (and
+    // the long one is then the one shed: send it again).
+    let t0 = Instant::now();
+    let mut held = hold();
+    let shed = loop {
+        assert!(t0.elapsed() < Duration::from_secs(60), "never shed");
+        if held.is_finished() {
+            held.await.unwrap().assert_problem(503, None);
+            held = hold();
+        }
+        let r = post(&app, "/v1/admittance", &quick).await;
+        if r.status == 503 {
+            break r;
+        }
+        assert_eq!(r.status, 200, "{}", r.text());
+        tokio::time::sleep(Duration::from_millis(5)).await;
+    };
+    let p = shed.assert_problem(503, None);
+    assert!(shed.headers.contains_key("retry-after"));
+    assert!(
+        p["detail"].as_str().unwrap().contains("--max-in-flight"),
+        "{p}"
+    );
+    assert_eq!(common::get(&app, "/healthz").await.status, 200);
+    assert_eq!(common::get(&app, "/readyz").await.status, 200);
+    // The held request ends (its timeout); then the next is served.
+    held.await.unwrap().assert_problem(503, None);
+    let r = post(&app, "/v1/admittance", &quick).await;
+    assert_eq!(r.status, 200, "{}", r.text());
+}

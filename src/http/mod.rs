@@ -45,6 +45,8 @@ pub struct AppState {
     pub data_dir: PathBuf,
     /// Bounds the number of heavy computations running at once.
     heavy: Arc<Semaphore>,
+    /// Bounds the `/v1/*` requests in flight (`--max-in-flight`).
+    in_flight: Arc<Semaphore>,
     /// Renders Prometheus text.
     metrics: metrics_exporter_prometheus::PrometheusHandle,
     /// Background jobs.
@@ -90,6 +92,7 @@ impl AppState {
         .map_err(|e| e.to_string())?;
         Ok(AppState {
             heavy: Arc::new(Semaphore::new(limits.max_concurrent.max(1))),
+            in_flight: Arc::new(Semaphore::new(limits.max_in_flight.max(1))),
             limits,
             data_dir,
             metrics: metrics::handle(),
@@ -172,11 +175,38 @@ impl Drop for CancelOnDrop {
 
 const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
 
+/// Middleware: a `/v1/*` request beyond `--max-in-flight` is answered 503
+/// with `Retry-After` before its body is read (each in-flight request may
+/// hold a body of up to `--max-body-bytes`, so their number bounds that
+/// memory). Health, readiness, metrics and the API document are never
+/// refused, so that probes answer under load.
+async fn admit(
+    axum::extract::State(in_flight): axum::extract::State<Arc<Semaphore>>,
+    req: Request,
+    next: middleware::Next,
+) -> axum::response::Response {
+    if !req.uri().path().starts_with("/v1/") {
+        return next.run(req).await;
+    }
+    match in_flight.try_acquire_owned() {
+        Ok(_permit) => next.run(req).await,
+        Err(_) => {
+            ::metrics::counter!("headneck_http_requests_shed_total").increment(1);
+            ApiError::busy(
+                1,
+                "too many requests in flight (--max-in-flight); retry after Retry-After seconds",
+            )
+            .into_response()
+        }
+    }
+}
+
 /// The full application router.
 pub fn router(state: AppState) -> Router {
     let timeout = Duration::from_secs(state.limits.request_timeout_s.max(1));
     let access = state.access.clone();
     let cors = state.cors.clone();
+    let in_flight = state.in_flight.clone();
     let app = Router::new()
         .merge(routes::system::router())
         .merge(routes::presets::router())
@@ -190,6 +220,7 @@ pub fn router(state: AppState) -> Router {
         .fallback(|| async { ApiError::not_found("no such route; see /openapi.yaml") })
         .method_not_allowed_fallback(|| async { ApiError::method_not_allowed() })
         .layer(DefaultBodyLimit::max(state.limits.max_body_bytes))
+        .layer(middleware::from_fn_with_state(in_flight, admit))
         .layer(middleware::from_fn_with_state(access, access::require_token))
         .layer(middleware::from_fn(metrics::track))
         .layer(TimeoutLayer::with_status_code(StatusCode::SERVICE_UNAVAILABLE, timeout))
