@@ -14,8 +14,11 @@ COPY assets ./assets
 RUN cargo build --release --locked --bin headneck
 
 FROM ${RUNTIME_IMAGE}
-RUN useradd --system --uid 10001 --user-group --no-create-home headneck \
-    && mkdir -p /data && chown headneck:headneck /data
+# The group by number too: useradd --user-group would give a system
+# group outside 10001 (system gids stop at 999).
+RUN groupadd --system --gid 10001 headneck \
+    && useradd --system --uid 10001 --gid 10001 --no-create-home headneck \
+    && mkdir -p /data && chown 10001:10001 /data
 COPY --from=build /src/target/release/headneck /usr/local/bin/headneck
 # Numeric, so that Kubernetes' runAsNonRoot can verify it.
 USER 10001:10001

@@ -22,7 +22,8 @@ pub fn init_logging(json: bool) {
 /// once (running jobs go back to the queue, the attempt not counted) while
 /// in-flight requests finish, for at most `--shutdown-timeout-s`; a second
 /// signal, or the timeout, closes them. Signals are caught from the first
-/// moment: one that comes while the store opens ends the process there.
+/// moment: one that comes while the store opens stops the service as soon
+/// as it is open.
 pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
     init_logging(cfg.log_format == "json");
     let mut signals = Signals::install()?;
@@ -48,6 +49,8 @@ pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
     if access.enabled() {
         tracing::info!("bearer token required on /v1/*");
     }
+    // Checked before the store opens (and its workers start claiming).
+    super::access::cors(&cfg.access.cors_origins)?;
     let shared = cfg.database_url.is_some();
     // Opening the store blocks (PostgreSQL: connect, migrate).
     let (limits, dir, url) = (
@@ -55,15 +58,22 @@ pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
         cfg.data_dir.clone(),
         cfg.database_url.as_ref().map(|u| u.0.clone()),
     );
-    let opening = tokio::task::spawn_blocking(move || AppState::open(limits, dir, url.as_deref()));
+    let mut opening =
+        tokio::task::spawn_blocking(move || AppState::open(limits, dir, url.as_deref()));
     let state = tokio::select! {
-        state = opening => state??,
+        biased;
+        state = &mut opening => state??,
         () = signals.next() => {
-            // Nothing is running yet; the store's opening thread would
-            // hold the runtime's end until it returned (a PostgreSQL
-            // connect: seconds).
-            tracing::info!("shutdown signal received while starting; stopped");
-            std::process::exit(0);
+            // The opening cannot be abandoned: its workers may claim jobs
+            // as it ends. Wait for it (bounded by the store's connect and
+            // lock timeouts) and stop them as at any shutdown.
+            tracing::info!("shutdown signal received while starting; stopping once the job store is open");
+            if let Ok(state) = opening.await? {
+                let pool = state.pool.clone();
+                tokio::task::spawn_blocking(move || pool.shutdown()).await?;
+            }
+            tracing::info!("headneck stopped");
+            return Ok(());
         }
     }
     .with_access(access, &cfg.access.cors_origins)?;
@@ -84,10 +94,13 @@ pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
     tokio::pin!(server);
     tokio::select! {
         ended = &mut server => {
-            // The listener failed: stop the jobs as at a signal.
+            // Not expected (axum's accept loop retries its errors; the
+            // server ends only after the signal), but if it does end, the
+            // jobs stop as at a signal before its error is returned.
             let stopping = pool.clone();
             tokio::task::spawn_blocking(move || stopping.shutdown()).await?;
-            return Ok(ended?);
+            ended?;
+            return Ok(());
         }
         () = signals.next() => {}
     }
@@ -99,16 +112,28 @@ pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
     let _ = signalled.send(true);
     let stopping = pool.clone();
     let jobs = tokio::task::spawn_blocking(move || stopping.shutdown());
-    tokio::select! {
-        ended = &mut server => ended?,
+    let drained = tokio::select! {
+        ended = &mut server => ended,
         () = tokio::time::sleep(drain) => {
             tracing::warn!("requests still in flight after {} s; closing them", drain.as_secs());
+            Ok(())
         }
         () = signals.next() => {
             tracing::warn!("second shutdown signal; closing in-flight requests now");
+            Ok(())
+        }
+    };
+    // The jobs are handed back within a poll of their computations; a
+    // shared store's outcome may be retried for up to a lease meanwhile
+    // (its database away): one more signal stops waiting (the lease then
+    // re-queues the job).
+    tokio::select! {
+        stopped = jobs => stopped?,
+        () = signals.next() => {
+            tracing::warn!("another shutdown signal; not waiting for the job workers");
         }
     }
-    jobs.await?;
+    drained?;
     tracing::info!("headneck stopped");
     Ok(())
 }

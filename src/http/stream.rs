@@ -21,12 +21,17 @@ const PIECE: usize = 1 << 20;
 /// Pieces read ahead of the client.
 const AHEAD: usize = 2;
 
+/// A client that takes no piece for this long is cut off (its download
+/// would otherwise hold a task and its pieces for ever).
+const IDLE: std::time::Duration = std::time::Duration::from_secs(60);
+
 /// A `200` streaming `file` as `format`, with its `Content-Length`.
 ///
 /// A reader task reads each piece on the blocking pool and waits (on the
 /// async runtime, holding no thread) for the client to take it; at most
-/// [`AHEAD`] + 1 pieces of [`PIECE`] bytes are in memory per download. A
-/// client that goes away stops the reads. A read that fails part way ends
+/// [`AHEAD`] + 2 pieces of [`PIECE`] bytes are in memory per download (in
+/// the channel, one waiting to enter it, one being written). A client that
+/// goes away, or takes nothing for [`IDLE`], stops the reads. A read that fails part way ends
 /// the body with an error, which closes the connection short of its
 /// `Content-Length`: the client sees a truncated download, never a
 /// complete-looking wrong one.
@@ -42,13 +47,27 @@ pub fn file(format: Format, file: StoredFile) -> Response {
     res
 }
 
-/// Send `len` bytes of `reader` in pieces until done, failed, or the
-/// body is dropped.
+/// Send `len` bytes of `reader` in pieces until done, failed, the body
+/// is dropped, or the client has taken no piece for [`IDLE`]; then drop
+/// the reader on the blocking pool (a PostgreSQL reader's pool handle must
+/// not be dropped on a runtime thread).
 async fn read_ahead(
-    mut reader: Box<dyn std::io::Read + Send>,
+    reader: Box<dyn std::io::Read + Send>,
     len: u64,
     tx: mpsc::Sender<std::io::Result<Bytes>>,
 ) {
+    if let Some(reader) = pump(reader, len, &tx).await {
+        // Not awaited: the download is over.
+        drop(tokio::task::spawn_blocking(move || drop(reader)));
+    }
+}
+
+/// [`read_ahead`]'s loop; the reader back unless a read panicked.
+async fn pump(
+    mut reader: Box<dyn std::io::Read + Send>,
+    len: u64,
+    tx: &mpsc::Sender<std::io::Result<Bytes>>,
+) -> Option<Box<dyn std::io::Read + Send>> {
     let mut left = len;
     while left > 0 {
         let want = left.min(PIECE as u64) as usize;
@@ -67,18 +86,26 @@ async fn read_ahead(
                 // The read panicked: the reader is gone with it.
                 tracing::warn!(error = %e, "a result file download failed part way");
                 let _ = tx.send(Err(std::io::Error::other(e))).await;
-                return;
+                return None;
             }
         };
         let failed = piece.is_err();
         if let Err(e) = &piece {
             tracing::warn!(error = %e, "a result file download failed part way");
         }
-        if tx.send(piece).await.is_err() || failed {
-            return;
+        match tokio::time::timeout(IDLE, tx.send(piece)).await {
+            Ok(Ok(())) if !failed => {}
+            Ok(_) => return Some(reader),
+            Err(_) => {
+                // Dropping the sender ends the body short of its length:
+                // the connection closes.
+                tracing::info!("a result file download stalled; closed");
+                return Some(reader);
+            }
         }
         left -= want as u64;
     }
+    Some(reader)
 }
 
 /// The body: pieces as they arrive, `left` bytes still to come.
@@ -209,15 +236,20 @@ mod tests {
 
     #[tokio::test]
     async fn a_dropped_body_stops_the_reads() {
-        let reads = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
-        struct Counting(std::sync::Arc<std::sync::atomic::AtomicUsize>);
+        use std::sync::{
+            Arc,
+            atomic::{AtomicUsize, Ordering},
+        };
+        /// Counts its reads; its `Arc` shows whether the reader is alive.
+        struct Counting(Arc<AtomicUsize>);
         impl std::io::Read for Counting {
             fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
-                self.0.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                self.0.fetch_add(1, Ordering::SeqCst);
                 buf.fill(0);
                 Ok(buf.len())
             }
         }
+        let reads = Arc::new(AtomicUsize::new(0));
         let res = file(
             Format::Npy,
             StoredFile {
@@ -225,21 +257,23 @@ mod tests {
                 reader: Box::new(Counting(reads.clone())),
             },
         );
-        drop(res);
-        // The reader task ends once the body is gone; a 1 TiB file is not
-        // read to its end. (Poll until the count settles.)
-        let mut last = usize::MAX;
-        for _ in 0..200 {
-            tokio::time::sleep(std::time::Duration::from_millis(10)).await;
-            let now = reads.load(std::sync::atomic::Ordering::SeqCst);
-            if now == last {
-                break;
-            }
-            last = now;
+        // Let it start, then hang up.
+        while reads.load(Ordering::SeqCst) == 0 {
+            tokio::time::sleep(std::time::Duration::from_millis(1)).await;
         }
-        assert!(
-            last <= AHEAD + 2,
-            "{last} pieces read after the body was dropped"
-        );
+        drop(res);
+        // The reader task ends (and drops the reader) once the body is
+        // gone: a 1 TiB file is not read to its end.
+        let t0 = std::time::Instant::now();
+        while Arc::strong_count(&reads) > 1 {
+            assert!(
+                t0.elapsed() < std::time::Duration::from_secs(20),
+                "the reader outlived its body ({} pieces read)",
+                reads.load(Ordering::SeqCst)
+            );
+            tokio::time::sleep(std::time::Duration::from_millis(5)).await;
+        }
+        let n = reads.load(Ordering::SeqCst);
+        assert!(n <= AHEAD + 2, "{n} pieces read for a dropped body");
     }
 }

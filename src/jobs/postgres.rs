@@ -68,7 +68,8 @@ const MIGRATIONS: &[(i32, &str)] = &[
     ),
     // Result files are read a slice at a time: kept uncompressed
     // out of line, a slice reads only its own pages (compressed, each
-    // slice would decompress everything before it).
+    // slice would decompress everything before it). Applies to files
+    // stored from then on; older ones read as before, only slower.
     (
         2,
         "ALTER TABLE headneck_job_files ALTER COLUMN data SET STORAGE EXTERNAL;",

@@ -425,9 +425,11 @@ impl Pool {
     /// for up to a lease (the heartbeat keeps renewing it meanwhile; past
     /// it another replica may take the job over, and the write is fenced by
     /// the claim, so a late one cannot overwrite another run). One
-    /// process's store: until it takes the outcome or this process stops
-    /// (no one else will ever record the job; had we given up it would
-    /// show `running` until the next start re-queued it).
+    /// process's store: until it takes the outcome, this process stops, or
+    /// [`RECORD_PATIENCE`] has passed (no one else will ever record the
+    /// job; given up after a lease it showed `running` until the next
+    /// start re-queued it; an error that never clears, a corrupt database
+    /// say, must not hold the worker for ever either).
     fn record(&self, claim: &Claim, outcome: Result<String, String>) {
         let t0 = Instant::now();
         let mut wait = Duration::from_millis(100);
@@ -435,7 +437,7 @@ impl Pool {
             if self.store.shared() {
                 t0.elapsed() + wait < self.config.lease
             } else {
-                !self.stopping.load(Ordering::Relaxed)
+                !self.stopping.load(Ordering::Relaxed) && t0.elapsed() + wait < RECORD_PATIENCE
             }
         };
         loop {
@@ -454,6 +456,10 @@ impl Pool {
         }
     }
 }
+
+/// How long a worker keeps trying to record an outcome in one process's
+/// store (a full disk being cleared, a locked database).
+const RECORD_PATIENCE: Duration = Duration::from_secs(600);
 
 /// The host's name, for lease owners (`HOSTNAME`, else `/etc/hostname`).
 fn hostname() -> String {
@@ -546,17 +552,17 @@ mod lease_tests {
         /// A shared store cut off: heartbeats fail (the database is
         /// unreachable), releases are recorded but not made.
         partitioned: bool,
-        /// `finish` fails until then (a full disk, say).
-        finish_fails_until: Option<Instant>,
+        /// The first this many `finish` calls fail (a full disk, say).
+        finish_failures: usize,
     }
 
     impl Faulty {
-        fn new(dir: &std::path::Path, partitioned: bool, finish_fails_for: Duration) -> Faulty {
+        fn new(dir: &std::path::Path, partitioned: bool, finish_failures: usize) -> Faulty {
             Faulty {
                 inner: SqliteStore::open(dir).unwrap(),
                 calls: Mutex::new(Vec::new()),
                 partitioned,
-                finish_fails_until: Some(Instant::now() + finish_fails_for),
+                finish_failures,
             }
         }
     }
@@ -592,10 +598,12 @@ mod lease_tests {
             self.inner.progress(id, p)
         }
         fn finish(&self, id: &str, o: &str, r: Result<String, String>) -> Result<(), JobError> {
-            self.calls.lock().unwrap().push("finish");
-            if self.finish_fails_until.is_some_and(|t| Instant::now() < t) {
+            let mut calls = self.calls.lock().unwrap();
+            calls.push("finish");
+            if calls.iter().filter(|c| **c == "finish").count() <= self.finish_failures {
                 return Err(JobError::Store("database or disk is full".into()));
             }
+            drop(calls);
             self.inner.finish(id, o, r)
         }
         fn cancel(&self, id: &str) -> Result<Job, JobError> {
@@ -652,7 +660,7 @@ mod lease_tests {
     fn lapsed_leases_stop_the_computation_and_record_nothing() {
         let dir =
             std::env::temp_dir().join(format!("headneck-lease-test-{}", uuid::Uuid::new_v4()));
-        let store = Arc::new(Faulty::new(&dir, true, Duration::ZERO));
+        let store = Arc::new(Faulty::new(&dir, true, 0));
         let pool = Pool::start(
             store.clone(),
             Arc::new(Forever),
@@ -747,7 +755,7 @@ mod lease_tests {
     #[test]
     fn an_outcome_outlasts_a_store_outage_longer_than_a_lease() {
         let dir = std::env::temp_dir().join(format!("headneck-full-test-{}", uuid::Uuid::new_v4()));
-        let store = Arc::new(Faulty::new(&dir, false, Duration::from_millis(1500)));
+        let store = Arc::new(Faulty::new(&dir, false, 6));
         let pool = Pool::start(
             store.clone(),
             Arc::new(Quick),
@@ -777,8 +785,8 @@ mod lease_tests {
                 .iter()
                 .filter(|c| **c == "finish")
                 .count()
-                > 2,
-            "retried through the outage"
+                == 7,
+            "retried through the outage: six refusals, then the outcome"
         );
         let _ = std::fs::remove_dir_all(&dir);
     }

@@ -186,9 +186,6 @@ pub fn synthetic_trial(
            "measured": {"t": tr.t, "angular_velocity": tr.angular_velocity}})
 }
 
-/// A fit request over three laboratory trials of subject 1 tensed
-/// (150/180/200 N half-sines of 60/70/80 ms, 0.5 s records at 1 kHz),
-/// population 16, `generations` generations.
 /// A fit that would compute for many minutes: 1000 generations of 256
 /// candidates, each simulating four 3 s trials (about 1 s a generation in
 /// an optimised build). For tests that a stop stops it: one that did not
@@ -203,6 +200,9 @@ pub fn endless_fit_body() -> Value {
            "options": {"population": 256, "generations": 1000}})
 }
 
+/// A fit request over three laboratory trials of subject 1 tensed
+/// (150/180/200 N half-sines of 60/70/80 ms, 0.5 s records at 1 kHz),
+/// population 16, `generations` generations.
 pub fn lab_fit_body(generations: u32, seed: u64) -> String {
     let tensed = headneck::model::Subject::get(1).unwrap().tensed;
     let trials: Vec<Value> = [(150.0, 0.06), (180.0, 0.07), (200.0, 0.08)]
