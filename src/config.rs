@@ -78,8 +78,20 @@ pub struct ServeConfig {
     /// (running jobs are handed back at once); then they are closed. Under
     /// `docker stop`'s default grace of 10 s.
     #[arg(long, env = "HEADNECK_SHUTDOWN_TIMEOUT_S", default_value_t = 8,
-          value_parser = drain_seconds)]
+          value_parser = whole_u64(0, 86_400))]
     pub shutdown_timeout_s: u64,
+    /// Connections open at once; more wait in the listen backlog until
+    /// one closes (each holds a socket and its buffers; the requests among
+    /// them are capped by `--max-in-flight`).
+    #[arg(long, env = "HEADNECK_MAX_CONNECTIONS", default_value_t = 1024,
+          value_parser = whole(1, 1_000_000))]
+    pub max_connections: usize,
+    /// Seconds a connection may take to send a request's headers, or stay
+    /// idle between requests; then it is closed (a client that sends
+    /// nothing, or a byte at a time, held its connection for ever).
+    #[arg(long, env = "HEADNECK_HEADER_TIMEOUT_S", default_value_t = 30,
+          value_parser = whole_u64(1, 3_600))]
+    pub header_timeout_s: u64,
     /// Log format: `text` or `json`.
     #[arg(long, env = "HEADNECK_LOG_FORMAT", default_value = "text", value_parser = ["text", "json"])]
     pub log_format: String,
@@ -144,12 +156,9 @@ fn whole(lo: usize, hi: usize) -> impl Fn(&str) -> Result<usize, String> + Clone
 /// Most of anything a flag counts (requests stay within memory anyway).
 const MANY: usize = 1 << 40;
 
-fn timeout_seconds(s: &str) -> Result<u64, String> {
-    whole(1, 86_400)(s).map(|v| v as u64)
-}
-
-fn drain_seconds(s: &str) -> Result<u64, String> {
-    whole(0, 86_400)(s).map(|v| v as u64)
+/// [`whole`] as a `u64` (seconds).
+fn whole_u64(lo: usize, hi: usize) -> impl Fn(&str) -> Result<u64, String> + Clone {
+    move |s: &str| whole(lo, hi)(s).map(|v| v as u64)
 }
 
 fn sim_seconds(s: &str) -> Result<f64, String> {
@@ -288,7 +297,7 @@ pub struct Limits {
     pub max_in_flight: usize,
     /// Seconds a request may take before it is answered 503.
     #[arg(long, env = "HEADNECK_REQUEST_TIMEOUT_S", default_value_t = 60,
-          value_parser = timeout_seconds)]
+          value_parser = whole_u64(1, 86_400))]
     pub request_timeout_s: u64,
 }
 

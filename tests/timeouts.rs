@@ -12,22 +12,34 @@ use common::{app_with, post};
 use headneck::config::Limits;
 use serde_json::json;
 
+/// Limits under which [`endless_simulation`] runs until stopped: no step
+/// cap, and a wall-time limit (which without cancellation would still end
+/// it) far beyond the request timeouts used here.
+fn endless_limits() -> Limits {
+    Limits {
+        max_integrator_steps: usize::MAX,
+        max_sim_seconds: 120.0,
+        ..Limits::default()
+    }
+}
+
+/// An undamped neck rings forever: 10⁷ s of it is ~3·10⁹ steps, hours.
+fn endless_simulation() -> serde_json::Value {
+    json!({
+        "joints": {"k_c7": 20, "k_oc": 30, "b_c7": 0, "b_oc": 0},
+        "force": {"type": "half_sine", "peak": 150, "duration": 0.05},
+        "duration": 10000000, "sample_rate": 0.0001
+    })
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn timed_out_simulation_stops_and_frees_its_slot() {
     let app = app_with(Limits {
         request_timeout_s: 1,
         max_concurrent: 1,
-        max_integrator_steps: usize::MAX,
-        // Without cancellation the wall-time limit would still end it.
-        max_sim_seconds: 120.0,
-        ..Limits::default()
+        ..endless_limits()
     });
-    // An undamped neck rings forever: 10⁷ s of it is ~3·10⁹ steps, hours.
-    let endless = json!({
-        "joints": {"k_c7": 20, "k_oc": 30, "b_c7": 0, "b_oc": 0},
-        "force": {"type": "half_sine", "peak": 150, "duration": 0.05},
-        "duration": 10000000, "sample_rate": 0.0001
-    });
+    let endless = endless_simulation();
     let started = Instant::now();
     let r = post(&app, "/v1/simulations", &endless).await;
     let waited = started.elapsed();
@@ -58,16 +70,10 @@ async fn requests_beyond_the_in_flight_limit_are_shed() {
     let app = app_with(Limits {
         max_in_flight: 1,
         request_timeout_s: 2,
-        max_integrator_steps: usize::MAX,
-        max_sim_seconds: 120.0,
-        ..Limits::default()
+        ..endless_limits()
     });
     // Hours of work, cut by the 2 s timeout: in flight meanwhile.
-    let endless = json!({
-        "joints": {"k_c7": 20, "k_oc": 30, "b_c7": 0, "b_oc": 0},
-        "force": {"type": "half_sine", "peak": 150, "duration": 0.05},
-        "duration": 10000000, "sample_rate": 0.0001
-    });
+    let endless = endless_simulation();
     let quick = json!({"cases": [{"configuration": {"c7_deg": 0, "oc_deg": 0},
         "point": {"landmark": "com"}}]});
     let hold = || {

@@ -278,7 +278,11 @@ impl<S: Send + Sync> FromRequestParts<S> for JsonOnly {
 
 /// A response body with its media type.
 pub fn body(format: Format, bytes: Vec<u8>) -> Response {
-    let mut res = bytes.into_response();
+    typed(format, bytes.into_response())
+}
+
+/// `res` labelled with `format`'s media type.
+pub fn typed(format: Format, mut res: Response) -> Response {
     res.headers_mut().insert(
         header::CONTENT_TYPE,
         HeaderValue::from_static(format.media_type()),

@@ -7,6 +7,7 @@ pub mod csv_upload;
 pub mod encoding;
 pub mod error;
 pub mod extract;
+pub mod listen;
 mod metrics;
 pub mod openapi;
 mod routes;

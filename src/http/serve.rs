@@ -85,21 +85,22 @@ pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
     let pool = state.pool.clone();
     let app = router(state);
     let (signalled, watch) = tokio::sync::watch::channel(false);
-    let server = axum::serve(listener, app)
-        .with_graceful_shutdown(async move {
-            let mut watch = watch;
-            let _ = watch.wait_for(|s| *s).await;
-        })
-        .into_future();
+    let connections = super::listen::Connections {
+        max: cfg.max_connections,
+        header_timeout: std::time::Duration::from_secs(cfg.header_timeout_s),
+    };
+    let server = super::listen::serve(listener, app, connections, async move {
+        let mut watch = watch;
+        let _ = watch.wait_for(|s| *s).await;
+    });
     tokio::pin!(server);
     tokio::select! {
-        ended = &mut server => {
-            // Not expected (axum's accept loop retries its errors; the
-            // server ends only after the signal), but if it does end, the
-            // jobs stop as at a signal before its error is returned.
+        () = &mut server => {
+            // Not expected (the accept loop retries its errors and ends
+            // only after the signal), but if it does end, the jobs stop
+            // as at a signal.
             let stopping = pool.clone();
             tokio::task::spawn_blocking(move || stopping.shutdown()).await?;
-            ended?;
             return Ok(());
         }
         () = signals.next() => {}
@@ -112,17 +113,15 @@ pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
     let _ = signalled.send(true);
     let stopping = pool.clone();
     let jobs = tokio::task::spawn_blocking(move || stopping.shutdown());
-    let drained = tokio::select! {
-        ended = &mut server => ended,
+    tokio::select! {
+        () = &mut server => {}
         () = tokio::time::sleep(drain) => {
             tracing::warn!("requests still in flight after {} s; closing them", drain.as_secs());
-            Ok(())
         }
         () = signals.next() => {
             tracing::warn!("second shutdown signal; closing in-flight requests now");
-            Ok(())
         }
-    };
+    }
     // The jobs are handed back within a poll of their computations; a
     // shared store's outcome may be retried for up to a lease meanwhile
     // (its database away): one more signal stops waiting (the lease then
@@ -133,7 +132,6 @@ pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
             tracing::warn!("another shutdown signal; not waiting for the job workers");
         }
     }
-    drained?;
     tracing::info!("headneck stopped");
     Ok(())
 }

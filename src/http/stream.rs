@@ -6,14 +6,14 @@ use std::{
     task::{Context, Poll},
 };
 
-use axum::{body::Body, http::HeaderValue, response::Response};
+use axum::{body::Body, response::Response};
 use bytes::Bytes;
 use http_body::{Frame, SizeHint};
 use tokio::sync::mpsc;
 
 use crate::jobs::StoredFile;
 
-use super::encoding::Format;
+use super::encoding::{self, Format};
 
 /// Bytes per piece.
 const PIECE: usize = 1 << 20;
@@ -39,12 +39,7 @@ pub fn file(format: Format, file: StoredFile) -> Response {
     let StoredFile { len, reader } = file;
     let (tx, rx) = mpsc::channel(AHEAD);
     tokio::spawn(read_ahead(reader, len, tx));
-    let mut res = Response::new(Body::new(Pieces { rx, left: len }));
-    res.headers_mut().insert(
-        axum::http::header::CONTENT_TYPE,
-        HeaderValue::from_static(format.media_type()),
-    );
-    res
+    encoding::typed(format, Response::new(Body::new(Pieces { rx, left: len })))
 }
 
 /// Send `len` bytes of `reader` in pieces until done, failed, the body

@@ -1,0 +1,136 @@
+//! The real binary's connection bounds: a connection that sends its
+//! headers too slowly, or idles between requests, is closed after
+//! `--header-timeout-s`; beyond `--max-connections` a new connection waits
+//! until one closes. (The deadlines below are liveness bounds, far above
+//! the 1 s timeout, not timings.)
+
+mod common;
+
+use std::{
+    io::{ErrorKind, Read, Write},
+    net::TcpStream,
+    time::{Duration, Instant},
+};
+
+use common::server::Server;
+
+fn data_dir(name: &str) -> std::path::PathBuf {
+    std::env::temp_dir().join(format!("headneck-{name}-{}", common::uuid_like()))
+}
+
+/// Read until the server closes the connection (or the 60 s bound);
+/// what it sent, and whether it closed.
+fn read_until_closed(s: &mut TcpStream) -> (Vec<u8>, bool) {
+    s.set_read_timeout(Some(Duration::from_secs(60))).unwrap();
+    let mut out = Vec::new();
+    let mut buf = [0u8; 4096];
+    loop {
+        match s.read(&mut buf) {
+            Ok(0) => return (out, true),
+            Ok(n) => out.extend_from_slice(&buf[..n]),
+            Err(e) if e.kind() == ErrorKind::ConnectionReset => return (out, true),
+            Err(_) => return (out, false),
+        }
+    }
+}
+
+const HEALTHZ: &str = "GET /healthz HTTP/1.1\r\nHost: t\r\n\r\n";
+
+#[test]
+fn slow_headers_and_idle_connections_are_closed() {
+    let dir = data_dir("slow-headers");
+    let server = Server::start_with(&dir, &["--header-timeout-s", "1"]);
+    // Half a request's headers, then nothing: closed, nothing answered.
+    let mut slow = TcpStream::connect(&server.addr).unwrap();
+    slow.write_all(b"GET /healthz HTTP/1.1\r\nHost: t\r\n")
+        .unwrap();
+    let started = Instant::now();
+    let (sent, closed) = read_until_closed(&mut slow);
+    assert!(closed, "a half-sent request held its connection");
+    assert!(
+        sent.is_empty() || sent.starts_with(b"HTTP/1.1 408"),
+        "{}",
+        String::from_utf8_lossy(&sent)
+    );
+    eprintln!("half-sent headers closed after {:?}", started.elapsed());
+    // One whole request, answered, then idle: closed too.
+    let mut idle = TcpStream::connect(&server.addr).unwrap();
+    idle.write_all(HEALTHZ.as_bytes()).unwrap();
+    let (sent, closed) = read_until_closed(&mut idle);
+    assert!(closed, "an idle keep-alive connection was kept");
+    assert!(
+        sent.starts_with(b"HTTP/1.1 200"),
+        "{}",
+        String::from_utf8_lossy(&sent)
+    );
+    // A connection that sent nothing at all: closed.
+    let mut silent = TcpStream::connect(&server.addr).unwrap();
+    assert!(
+        read_until_closed(&mut silent).1,
+        "a silent connection was kept"
+    );
+    // The server still serves, and counts only the connection asking
+    // (the closed ones' tasks end just after they close: asked again).
+    let mut open = String::new();
+    for _ in 0..100 {
+        let (st, body) = server.request("GET", "/metrics", None);
+        assert_eq!(st, 200);
+        open = body
+            .lines()
+            .find(|l| l.starts_with("headneck_http_connections_open "))
+            .unwrap_or("no gauge")
+            .to_string();
+        if open == "headneck_http_connections_open 1" {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    assert_eq!(open, "headneck_http_connections_open 1");
+    let status = server.terminate();
+    assert!(status.success(), "exit status {status:?}");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn connections_beyond_the_cap_wait_for_one_to_close() {
+    let dir = data_dir("connection-cap");
+    let server = Server::start_with(
+        &dir,
+        &["--max-connections", "1", "--header-timeout-s", "600"],
+    );
+    // The one connection allowed, kept open (idle, well within its timeout).
+    let mut held = TcpStream::connect(&server.addr).unwrap();
+    held.write_all(HEALTHZ.as_bytes()).unwrap();
+    held.set_read_timeout(Some(Duration::from_secs(60)))
+        .unwrap();
+    let mut buf = [0u8; 512];
+    let n = held.read(&mut buf).unwrap();
+    assert!(buf[..n].starts_with(b"HTTP/1.1 200"));
+    // A second one is taken by the kernel's backlog but not served.
+    let mut waiting = TcpStream::connect(&server.addr).unwrap();
+    waiting.write_all(HEALTHZ.as_bytes()).unwrap();
+    waiting
+        .set_read_timeout(Some(Duration::from_millis(1500)))
+        .unwrap();
+    match waiting.read(&mut buf) {
+        Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => {}
+        other => panic!("a connection beyond the cap was served: {other:?}"),
+    }
+    // Once the first closes, the second is served.
+    drop(held);
+    waiting
+        .set_read_timeout(Some(Duration::from_secs(60)))
+        .unwrap();
+    let n = waiting
+        .read(&mut buf)
+        .expect("served once a connection closed");
+    assert!(
+        buf[..n].starts_with(b"HTTP/1.1 200"),
+        "{}",
+        String::from_utf8_lossy(&buf[..n])
+    );
+    drop(waiting);
+    let status = server.terminate();
+    assert!(status.success(), "exit status {status:?}");
+    let _ = std::fs::remove_dir_all(dir);
+}
