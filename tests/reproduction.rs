@@ -119,6 +119,13 @@ fn posture_matters_more_than_activation() {
     assert_eq!(n.fig3.cells, 1024, "Fig. 3's ≈ 1000 configurations");
     assert!(n.fig3.span > 10.0, "FRA span {}", n.fig3.span);
     assert!(n.fig3.max_change_within_5deg > 100.0);
+    // The report says the > 100 % holds near the FRA's zeros only: away
+    // from them the largest change within 5° is below 100 %.
+    let away = n.fig3.max_change_away_from_zeros;
+    assert!(
+        away.is_finite() && away > 0.0 && away < 100.0,
+        "away from the zeros: {away} %"
+    );
     for f in [&n.fig5a, &n.fig5b] {
         for (d, r) in DURATIONS_MS.iter().zip(&f.reduction_acceleration) {
             if (25.0..=160.0).contains(d) {
@@ -174,6 +181,10 @@ fn readme_quotes_the_committed_numbers() {
         format!(
             "(measured: {:.0}×)",
             f("/fig3/max_change_within_5deg") / 100.0
+        ),
+        format!(
+            "largest it is at most\n  {:.0} % —",
+            f("/fig3/max_change_away_from_zeros")
         ),
         format!("the FRA spans {:.0}×", f("/fig3/span")),
         format!(

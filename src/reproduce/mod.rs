@@ -103,6 +103,11 @@ pub struct Fig3 {
     /// Share of the grid's cells from which a posture within 5° changes
     /// the FRA by more than 100 %, %.
     pub sensitive_share: f64,
+    /// [`Fig3::max_change_within_5deg`] away from the FRA's zeros: over
+    /// pairs of the same sign whose |FRA| are both at least
+    /// [`AWAY_FROM_ZERO`] of the grid's largest, %. (Near a zero any
+    /// small change is a large relative one.)
+    pub max_change_away_from_zeros: f64,
     /// Distance of that pair in joint space, deg.
     pub pair_distance_deg: f64,
     /// The six marked configurations: 1–3 on a diagonal of constant skull
@@ -412,6 +417,10 @@ pub fn fig3_spec() -> SweepSpec {
     }
 }
 
+/// Fig. 3's "away from the zeros": |FRA| at least this share of the
+/// grid's largest.
+pub const AWAY_FROM_ZERO: f64 = 0.1;
+
 fn fig3() -> Result<(Fig3, Figure), ReproduceError> {
     let spec = fig3_spec();
     let g = sweep(&spec, &|| false)?;
@@ -425,6 +434,8 @@ fn fig3() -> Result<(Fig3, Figure), ReproduceError> {
     // Largest relative change within 5°, and the cells from which some
     // posture within 5° changes the FRA by more than 100 %.
     let (mut worst, mut pair) = (0.0f64, ((0, 0), (0, 0)));
+    let floor = AWAY_FROM_ZERO * g.fra.iter().fold(0.0f64, |m, f| m.max(f.abs()));
+    let mut worst_away = 0.0f64;
     let mut sensitive = vec![false; n * n];
     for i in 0..n {
         for j in 0..n {
@@ -445,6 +456,9 @@ fn fig3() -> Result<(Fig3, Figure), ReproduceError> {
                     if change > worst {
                         worst = change;
                         pair = ((i, j), (i2, j2));
+                    }
+                    if a * b > 0.0 && a.abs().min(b.abs()) >= floor {
+                        worst_away = worst_away.max(change);
                     }
                 }
             }
@@ -518,6 +532,7 @@ fn fig3() -> Result<(Fig3, Figure), ReproduceError> {
             cells: g.fra.len(),
             span: s.max_abs_fra.value.abs() / s.min_abs_fra.value.abs(),
             max_change_within_5deg: 100.0 * worst,
+            max_change_away_from_zeros: 100.0 * worst_away,
             sensitive_share: 100.0 * sensitive.iter().filter(|&&x| x).count() as f64
                 / sensitive.len() as f64,
             pair_distance_deg: ((i5 as f64 - i4 as f64) * step)

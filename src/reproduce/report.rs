@@ -79,7 +79,7 @@ MuJoCo/SciPy oracle). The woodpecker preset uses the paper's Table III.
 | Paper (section, figure) | Paper | Model | Why they differ |
 |---|---|---|---|
 | Table II, VAF of the subject fits | 80.0–96.8 % | not reproducible | The laboratory traces are not public. Fig. 2 below is a synthetic analogue; fitting synthetic trials with 1 % noise recovers a VAF at least the true parameters' (tests/fit_recovery.rs). |
-| Abstract, Fig. 3: posture change < 5° changes the FRA | > 100 % | up to {change:.0} % ({dist:.1}° apart); from {sens:.0} % of the configurations a posture within 5° changes it by more than 100 % | Holds. The largest change is to a posture near a zero of the FRA (a posture where the blow's line of action produces no head rotation). |
+| Abstract, Fig. 3: posture change < 5° changes the FRA | > 100 % | up to {change:.0} % ({dist:.1}° apart); from {sens:.0} % of the configurations a posture within 5° changes it by more than 100 % | Holds near the FRA's zeros. The largest change is to a posture near a zero of the FRA (a posture where the blow's line of action produces no head rotation), where any small change is a large relative one; between postures whose FRA have the same sign and magnitudes both at least {floor:.0} % of the map's largest, a change within 5° is at most {away:.0} %. |
 | Fig. 3: FRA over the 20° × 20° grid varies by | orders of magnitude | {span:.0}× ({cells} configurations) | Holds. |
 | Abstract: relaxed → tensed changes peak angular acceleration by | < 30 % | ≤ {acc_long_max:.1} % for 25–160 ms impacts; {acc5a:.1} % (6 N·s) and {acc5b:.1} % (50 N·s) at 5 ms | Holds for 25–160 ms. For shorter impacts activation *raises* peak acceleration, by more than 30 % at 5 ms: the stiffer neck's spring torque adds to the load's. The paper reports the rise for < 15 ms; here it persists {rises_a} at 6 N·s and {rises_b} at 50 N·s (MODEL.md §8). |
 | Fig. 5a: 6 N·s, 160 ms, peak angular velocity reduced by | up to ~40 % | {a_v160} | Holds (subject pairs of Table II; impulse at the head CoM). |
@@ -99,6 +99,8 @@ MuJoCo/SciPy oracle). The woodpecker preset uses the paper's Table III.
         change = f3.max_change_within_5deg,
         dist = f3.pair_distance_deg,
         sens = f3.sensitive_share,
+        away = f3.max_change_away_from_zeros,
+        floor = 100.0 * super::AWAY_FROM_ZERO,
         span = f3.span,
         cells = f3.cells,
         acc5a = acc_5ms.0,
