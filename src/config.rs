@@ -88,8 +88,10 @@ pub struct ServeConfig {
     pub max_connections: usize,
     /// Seconds a connection may take to send a request's headers, or stay
     /// idle between requests; then it is closed (a client that sends
-    /// nothing, or a byte at a time, held its connection for ever).
-    #[arg(long, env = "HEADNECK_HEADER_TIMEOUT_S", default_value_t = 30,
+    /// nothing, or a byte at a time, held its connection for ever). Above
+    /// a proxy's idle timeout for its upstream connections (commonly 60 s),
+    /// or a request it sends as the connection closes fails.
+    #[arg(long, env = "HEADNECK_HEADER_TIMEOUT_S", default_value_t = 65,
           value_parser = whole_u64(1, 3_600))]
     pub header_timeout_s: u64,
     /// Log format: `text` or `json`.

@@ -34,6 +34,20 @@ fn read_until_closed(s: &mut TcpStream) -> (Vec<u8>, bool) {
     }
 }
 
+/// Read a response's head (to its blank line), within 60 s.
+fn read_head(s: &mut TcpStream) -> Vec<u8> {
+    s.set_read_timeout(Some(Duration::from_secs(60))).unwrap();
+    let mut out = Vec::new();
+    let mut byte = [0u8; 1];
+    while !out.ends_with(b"\r\n\r\n") {
+        match s.read(&mut byte) {
+            Ok(1) => out.push(byte[0]),
+            other => panic!("response head cut short ({other:?}): {out:?}"),
+        }
+    }
+    out
+}
+
 const HEALTHZ: &str = "GET /healthz HTTP/1.1\r\nHost: t\r\n\r\n";
 
 #[test]
@@ -104,8 +118,8 @@ fn connections_beyond_the_cap_wait_for_one_to_close() {
     held.set_read_timeout(Some(Duration::from_secs(60)))
         .unwrap();
     let mut buf = [0u8; 512];
-    let n = held.read(&mut buf).unwrap();
-    assert!(buf[..n].starts_with(b"HTTP/1.1 200"));
+    let head = read_head(&mut held);
+    assert!(head.starts_with(b"HTTP/1.1 200"));
     // A second one is taken by the kernel's backlog but not served.
     let mut waiting = TcpStream::connect(&server.addr).unwrap();
     waiting.write_all(HEALTHZ.as_bytes()).unwrap();
@@ -118,19 +132,35 @@ fn connections_beyond_the_cap_wait_for_one_to_close() {
     }
     // Once the first closes, the second is served.
     drop(held);
-    waiting
-        .set_read_timeout(Some(Duration::from_secs(60)))
-        .unwrap();
-    let n = waiting
-        .read(&mut buf)
-        .expect("served once a connection closed");
+    let head = read_head(&mut waiting);
     assert!(
-        buf[..n].starts_with(b"HTTP/1.1 200"),
-        "{}",
-        String::from_utf8_lossy(&buf[..n])
+        head.starts_with(b"HTTP/1.1 200"),
+        "served once a connection closed: {}",
+        String::from_utf8_lossy(&head)
     );
     drop(waiting);
     let status = server.terminate();
     assert!(status.success(), "exit status {status:?}");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// A connection whose headers are half sent at the signal holds the stop
+/// for `--shutdown-timeout-s` only (not its 600 s header timeout): the
+/// process exits cleanly within `terminate`'s 20 s bound.
+#[test]
+fn a_half_sent_request_holds_the_stop_for_the_shutdown_timeout_only() {
+    let dir = data_dir("drain");
+    let server = Server::start_with(
+        &dir,
+        &["--shutdown-timeout-s", "1", "--header-timeout-s", "600"],
+    );
+    let mut half = TcpStream::connect(&server.addr).unwrap();
+    half.write_all(b"GET /healthz HTTP/1.1\r\nHost: t\r\n")
+        .unwrap();
+    // Let the server take the connection and its bytes before the signal.
+    assert_eq!(server.request("GET", "/healthz", None).0, 200);
+    let status = server.terminate();
+    assert!(status.success(), "exit status {status:?}");
+    drop(half);
     let _ = std::fs::remove_dir_all(dir);
 }

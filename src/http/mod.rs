@@ -180,7 +180,8 @@ const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
 /// with `Retry-After` before its body is read (each in-flight request may
 /// hold a body of up to `--max-body-bytes`, so their number bounds that
 /// memory). Health, readiness, metrics and the API document are never
-/// refused, so that probes answer under load.
+/// refused here, so that probes answer under load (beyond
+/// `--max-connections` they wait for a connection like any request).
 async fn admit(
     axum::extract::State(in_flight): axum::extract::State<Arc<Semaphore>>,
     req: Request,

@@ -88,12 +88,17 @@ pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
     let connections = super::listen::Connections {
         max: cfg.max_connections,
         header_timeout: std::time::Duration::from_secs(cfg.header_timeout_s),
+        write_stall: super::listen::WRITE_STALL,
     };
-    let server = super::listen::serve(listener, app, connections, async move {
-        let mut watch = watch;
-        let _ = watch.wait_for(|s| *s).await;
-    });
-    tokio::pin!(server);
+    let mut server = Box::pin(super::listen::serve(
+        listener,
+        app,
+        connections,
+        async move {
+            let mut watch = watch;
+            let _ = watch.wait_for(|s| *s).await;
+        },
+    ));
     tokio::select! {
         () = &mut server => {
             // Not expected (the accept loop retries its errors and ends
@@ -122,6 +127,8 @@ pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
             tracing::warn!("second shutdown signal; closing in-flight requests now");
         }
     }
+    // Closes the connections still open (their requests are abandoned).
+    drop(server);
     // The jobs are handed back within a poll of their computations; a
     // shared store's outcome may be retried for up to a lease meanwhile
     // (its database away): one more signal stops waiting (the lease then

@@ -23,7 +23,7 @@ const AHEAD: usize = 2;
 
 /// A client that takes no piece for this long is cut off (its download
 /// would otherwise hold a task and its pieces for ever).
-const IDLE: std::time::Duration = std::time::Duration::from_secs(60);
+pub(crate) const IDLE: std::time::Duration = std::time::Duration::from_secs(60);
 
 /// A `200` streaming `file` as `format`, with its `Content-Length`.
 ///
