@@ -335,6 +335,14 @@ impl JobStore for PgStore {
         offset: usize,
     ) -> Result<(Vec<Job>, usize), JobError> {
         let mut c = self.conn()?;
+        // One snapshot for the count and the page: a job created or
+        // deleted between them would have made `total` disagree with it.
+        let mut c = c
+            .build_transaction()
+            .isolation_level(postgres::IsolationLevel::RepeatableRead)
+            .read_only(true)
+            .start()
+            .map_err(db)?;
         let status = status.map(Status::name);
         let total: i64 = c
             .query_one(
@@ -359,6 +367,7 @@ impl JobStore for PgStore {
             .iter()
             .map(job)
             .collect::<Result<Vec<_>, _>>()?;
+        c.commit().map_err(db)?;
         Ok((jobs, total.max(0) as usize))
     }
 
