@@ -18,6 +18,13 @@ fn data_dir(name: &str) -> std::path::PathBuf {
     std::env::temp_dir().join(format!("headneck-{name}-{}", common::uuid_like()))
 }
 
+/// SIGTERM the server, which must exit cleanly; remove its data.
+fn stop(server: Server, dir: &std::path::Path) {
+    let status = server.terminate();
+    assert!(status.success(), "exit status {status:?}");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
 /// Read until the server closes the connection (or the 60 s bound);
 /// what it sent, and whether it closed.
 fn read_until_closed(s: &mut TcpStream) -> (Vec<u8>, bool) {
@@ -100,9 +107,7 @@ fn slow_headers_and_idle_connections_are_closed() {
         std::thread::sleep(Duration::from_millis(50));
     }
     assert_eq!(open, "headneck_http_connections_open 1");
-    let status = server.terminate();
-    assert!(status.success(), "exit status {status:?}");
-    let _ = std::fs::remove_dir_all(dir);
+    stop(server, &dir);
 }
 
 #[test]
@@ -115,8 +120,6 @@ fn connections_beyond_the_cap_wait_for_one_to_close() {
     // The one connection allowed, kept open (idle, well within its timeout).
     let mut held = TcpStream::connect(&server.addr).unwrap();
     held.write_all(HEALTHZ.as_bytes()).unwrap();
-    held.set_read_timeout(Some(Duration::from_secs(60)))
-        .unwrap();
     let mut buf = [0u8; 512];
     let head = read_head(&mut held);
     assert!(head.starts_with(b"HTTP/1.1 200"));
@@ -139,9 +142,7 @@ fn connections_beyond_the_cap_wait_for_one_to_close() {
         String::from_utf8_lossy(&head)
     );
     drop(waiting);
-    let status = server.terminate();
-    assert!(status.success(), "exit status {status:?}");
-    let _ = std::fs::remove_dir_all(dir);
+    stop(server, &dir);
 }
 
 /// A connection whose headers are half sent at the signal holds the stop
@@ -159,8 +160,6 @@ fn a_half_sent_request_holds_the_stop_for_the_shutdown_timeout_only() {
         .unwrap();
     // Let the server take the connection and its bytes before the signal.
     assert_eq!(server.request("GET", "/healthz", None).0, 200);
-    let status = server.terminate();
-    assert!(status.success(), "exit status {status:?}");
+    stop(server, &dir);
     drop(half);
-    let _ = std::fs::remove_dir_all(dir);
 }
