@@ -42,7 +42,8 @@ paths:
         Prometheus text exposition: `headneck_http_requests_total` and
         `headneck_http_request_duration_seconds` (histogram) by method, route
         and status; `headneck_http_requests_in_flight`,
-        `headneck_http_requests_shed_total` (refused beyond `--max-in-flight`)
+        `headneck_http_requests_shed_total` (refused beyond `--max-in-flight`,
+        or on a spare connection beyond `--max-connections`)
         and `headneck_http_connections_open`; `headneck_jobs_queued`,
         `headneck_jobs_running`, `headneck_jobs_submitted_total` and
         `headneck_job_duration_seconds` by kind and outcome;

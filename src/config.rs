@@ -86,6 +86,13 @@ pub struct ServeConfig {
     #[arg(long, env = "HEADNECK_MAX_CONNECTIONS", default_value_t = 1024,
           value_parser = whole(1, 1_000_000))]
     pub max_connections: usize,
+    /// Connections beyond `--max-connections` kept for health, readiness
+    /// and metrics probes (one request each; `/v1/*` on them gets 503 +
+    /// `Retry-After` at once): probes answer while the others are all
+    /// open. Beyond both, new connections wait in the listen backlog.
+    #[arg(long, env = "HEADNECK_PROBE_CONNECTIONS", default_value_t = 64,
+          value_parser = whole(0, 1_000_000))]
+    pub probe_connections: usize,
     /// Seconds a connection may take to send a request's headers, or stay
     /// idle between requests; then it is closed (a client that sends
     /// nothing, or a byte at a time, held its connection for ever). Above

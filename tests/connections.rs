@@ -1,6 +1,7 @@
 //! The real binary's connection bounds: a connection that sends its
 //! headers too slowly, or idles between requests, is closed after
-//! `--header-timeout-s`; beyond `--max-connections` a new connection waits
+//! `--header-timeout-s`; beyond `--max-connections` a new connection
+//! serves probes only, and beyond `--probe-connections` more it waits
 //! until one closes. (The deadlines below are liveness bounds, far above
 //! the 1 s timeout, not timings.)
 
@@ -110,30 +111,52 @@ fn slow_headers_and_idle_connections_are_closed() {
     stop(server, &dir);
 }
 
+/// With `--max-connections` open, probes are served on a spare
+/// connection and `/v1/*` there gets 503 at once; with the spares taken
+/// too, a new connection waits until one closes.
 #[test]
-fn connections_beyond_the_cap_wait_for_one_to_close() {
+fn connections_beyond_the_cap_get_probes_only_then_wait() {
     let dir = data_dir("connection-cap");
     let server = Server::start_with(
         &dir,
-        &["--max-connections", "1", "--header-timeout-s", "600"],
+        &[
+            "--max-connections",
+            "1",
+            "--probe-connections",
+            "1",
+            "--header-timeout-s",
+            "600",
+        ],
     );
-    // The one connection allowed, kept open (idle, well within its timeout).
+    // The one full connection, kept open (idle, well within its timeout).
     let mut held = TcpStream::connect(&server.addr).unwrap();
     held.write_all(HEALTHZ.as_bytes()).unwrap();
-    let mut buf = [0u8; 512];
     let head = read_head(&mut held);
     assert!(head.starts_with(b"HTTP/1.1 200"));
-    // A second one is taken by the kernel's backlog but not served.
+    // The spare one: a probe is served, an API request refused at once.
+    let (st, body) = server.request("GET", "/readyz", None);
+    assert_eq!(st, 200, "{body}");
+    let (st, body) = server.request(
+        "POST",
+        "/v1/admittance",
+        Some(r#"{"cases":[{"configuration":{"c7_deg":0,"oc_deg":0},"point":{"landmark":"com"}}]}"#),
+    );
+    assert_eq!(st, 503, "{body}");
+    assert!(body.contains("--max-connections"), "{body}");
+    // The spare taken too (by a connection that sends nothing, within
+    // the spare's 5 s header timeout): the next waits in the backlog.
+    let spare = TcpStream::connect(&server.addr).unwrap();
     let mut waiting = TcpStream::connect(&server.addr).unwrap();
     waiting.write_all(HEALTHZ.as_bytes()).unwrap();
     waiting
         .set_read_timeout(Some(Duration::from_millis(1500)))
         .unwrap();
+    let mut buf = [0u8; 512];
     match waiting.read(&mut buf) {
         Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => {}
-        other => panic!("a connection beyond the cap was served: {other:?}"),
+        other => panic!("a connection beyond both caps was served: {other:?}"),
     }
-    // Once the first closes, the second is served.
+    // Once the full one closes, the waiting one is served.
     drop(held);
     let head = read_head(&mut waiting);
     assert!(
@@ -141,7 +164,7 @@ fn connections_beyond_the_cap_wait_for_one_to_close() {
         "served once a connection closed: {}",
         String::from_utf8_lossy(&head)
     );
-    drop(waiting);
+    drop((spare, waiting));
     stop(server, &dir);
 }
 

@@ -16,7 +16,10 @@ use std::{
     time::Duration,
 };
 
-use axum::Router;
+use axum::{
+    Router,
+    response::{IntoResponse, Response},
+};
 use hyper::server::conn::http1;
 use hyper_util::{
     rt::{TokioIo, TokioTimer},
@@ -48,6 +51,11 @@ pub struct Connections {
     /// stay idle between requests (hyper's header-read timeout, which
     /// runs from the moment a request is awaited).
     pub header_timeout: Duration,
+    /// Connections beyond `max` that serve health, readiness, metrics
+    /// and the API document only (`/v1/*` gets 503 at once), one request
+    /// each: probes still answer when `max` are open. Beyond both, new
+    /// connections wait in the backlog.
+    pub probes: usize,
     /// Longest a response's write may wait for the client to take bytes;
     /// then the connection is closed ([`Stalling`]).
     pub write_stall: Duration,
@@ -64,25 +72,33 @@ pub async fn serve(
     stop: impl Future<Output = ()>,
 ) {
     let permits = Arc::new(Semaphore::new(limits.max));
+    let spare = Arc::new(Semaphore::new(limits.probes));
     let graceful = GracefulShutdown::new();
     let mut tasks = JoinSet::new();
     let mut http = http1::Builder::new();
     http.timer(TokioTimer::new())
         .header_read_timeout(limits.header_timeout)
         .keep_alive(true);
+    // A spare connection: one request, soon or never.
+    let mut http_spare = http1::Builder::new();
+    http_spare
+        .timer(TokioTimer::new())
+        .header_read_timeout(limits.header_timeout.min(SPARE_HEADER_TIMEOUT))
+        .keep_alive(false);
+    let probes_only = app.clone().layer(axum::middleware::from_fn(probes_only));
     tokio::pin!(stop);
     loop {
         // Ended connections' tasks leave the set (a few at most: one
         // more is reaped per connection accepted).
         while tasks.try_join_next().is_some() {}
+        // A full connection when one is free, else a spare one.
         let permit = tokio::select! {
             biased;
             () = &mut stop => break,
-            p = permits.clone().acquire_owned() => match p {
-                Ok(p) => p,
-                Err(_) => break, // never closed
-            },
+            p = permits.clone().acquire_owned() => p.map(Lane::Full),
+            p = spare.clone().acquire_owned() => p.map(Lane::Spare),
         };
+        let Ok(permit) = permit else { break }; // never closed
         let stream = tokio::select! {
             biased;
             () = &mut stop => break,
@@ -104,9 +120,26 @@ pub async fn serve(
         };
         let _ = stream.set_nodelay(true);
         let io = TokioIo::new(Stalling::new(stream, limits.write_stall));
-        let service = TowerToHyperService::new(app.clone());
-        let connection = graceful.watch(http.serve_connection(io, service));
-        let open = Open::new(permit);
+        // One freed meanwhile is taken rather than a spare.
+        let permit = match permit {
+            Lane::Spare(p) => permits
+                .clone()
+                .try_acquire_owned()
+                .map_or(Lane::Spare(p), Lane::Full),
+            full => full,
+        };
+        let (connection, open) = match permit {
+            Lane::Full(p) => (
+                graceful.watch(http.serve_connection(io, TowerToHyperService::new(app.clone()))),
+                Open::new(p),
+            ),
+            Lane::Spare(p) => (
+                graceful.watch(
+                    http_spare.serve_connection(io, TowerToHyperService::new(probes_only.clone())),
+                ),
+                Open::new(p),
+            ),
+        };
         tasks.spawn(async move {
             let _open = open;
             // A timeout, a reset or a client gone: the connection ends,
@@ -118,6 +151,33 @@ pub async fn serve(
     }
     drop(listener);
     graceful.shutdown().await;
+}
+
+/// Which of the two kinds of connection a permit admits.
+enum Lane {
+    /// One of `--max-connections`.
+    Full(OwnedSemaphorePermit),
+    /// One of `--probe-connections`, taken while the others are all open.
+    Spare(OwnedSemaphorePermit),
+}
+
+/// A spare connection's header timeout (at most): a probe sends its
+/// request at once.
+const SPARE_HEADER_TIMEOUT: Duration = Duration::from_secs(5);
+
+/// On a spare connection: health, readiness, metrics and the API
+/// document are served; a `/v1/*` request is answered 503 with
+/// `Retry-After` at once (it would otherwise wait in the backlog).
+async fn probes_only(req: axum::extract::Request, next: axum::middleware::Next) -> Response {
+    if req.uri().path().starts_with("/v1/") {
+        metrics::counter!("headneck_http_requests_shed_total").increment(1);
+        return super::ApiError::busy(
+            1,
+            "too many connections open (--max-connections); retry after Retry-After seconds",
+        )
+        .into_response();
+    }
+    next.run(req).await
 }
 
 /// A connection counted open: its permit and its share of the gauge,

@@ -87,6 +87,7 @@ pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
     let (signalled, watch) = tokio::sync::watch::channel(false);
     let connections = super::listen::Connections {
         max: cfg.max_connections,
+        probes: cfg.probe_connections,
         header_timeout: std::time::Duration::from_secs(cfg.header_timeout_s),
         write_stall: super::listen::WRITE_STALL,
     };
