@@ -80,9 +80,10 @@ pub struct ServeConfig {
     #[arg(long, env = "HEADNECK_SHUTDOWN_TIMEOUT_S", default_value_t = 8,
           value_parser = whole_u64(0, 86_400))]
     pub shutdown_timeout_s: u64,
-    /// Connections open at once; more wait in the listen backlog until
-    /// one closes (each holds a socket and its buffers; the requests among
-    /// them are capped by `--max-in-flight`).
+    /// Connections open at once (each holds a socket and its buffers; the
+    /// requests among them are capped by `--max-in-flight`); beyond them
+    /// `--probe-connections` spare ones, then the listen backlog until one
+    /// closes.
     #[arg(long, env = "HEADNECK_MAX_CONNECTIONS", default_value_t = 1024,
           value_parser = whole(1, 1_000_000))]
     pub max_connections: usize,

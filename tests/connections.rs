@@ -133,9 +133,15 @@ fn connections_beyond_the_cap_get_probes_only_then_wait() {
     held.write_all(HEALTHZ.as_bytes()).unwrap();
     let head = read_head(&mut held);
     assert!(head.starts_with(b"HTTP/1.1 200"));
-    // The spare one: a probe is served, an API request refused at once.
-    let (st, body) = server.request("GET", "/readyz", None);
-    assert_eq!(st, 200, "{body}");
+    // The spare one: a probe is served, once (the connection is then
+    // closed though the request asked to keep it), and an API request
+    // refused at once.
+    let mut probe = TcpStream::connect(&server.addr).unwrap();
+    probe.write_all(HEALTHZ.as_bytes()).unwrap();
+    let (sent, closed) = read_until_closed(&mut probe);
+    let sent = String::from_utf8_lossy(&sent).to_lowercase();
+    assert!(closed && sent.starts_with("http/1.1 200"), "{sent}");
+    assert!(sent.contains("connection: close"), "{sent}");
     let (st, body) = server.request(
         "POST",
         "/v1/admittance",
@@ -143,13 +149,15 @@ fn connections_beyond_the_cap_get_probes_only_then_wait() {
     );
     assert_eq!(st, 503, "{body}");
     assert!(body.contains("--max-connections"), "{body}");
-    // The spare taken too (by a connection that sends nothing, within
-    // the spare's 5 s header timeout): the next waits in the backlog.
+    assert!(body.contains("\"status\":503"), "problem+json: {body}");
+    // The spare taken too (by a connection that sends nothing, well
+    // within the spare's 5 s header timeout): the next waits in the
+    // backlog.
     let spare = TcpStream::connect(&server.addr).unwrap();
     let mut waiting = TcpStream::connect(&server.addr).unwrap();
     waiting.write_all(HEALTHZ.as_bytes()).unwrap();
     waiting
-        .set_read_timeout(Some(Duration::from_millis(1500)))
+        .set_read_timeout(Some(Duration::from_millis(500)))
         .unwrap();
     let mut buf = [0u8; 512];
     match waiting.read(&mut buf) {

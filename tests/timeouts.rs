@@ -110,3 +110,32 @@ async fn requests_beyond_the_in_flight_limit_are_shed() {
     let r = post(&app, "/v1/admittance", &quick).await;
     assert_eq!(r.status, 200, "{}", r.text());
 }
+
+/// A request that came on a spare connection (every one of
+/// `--max-connections` open) is refused 503 with `Retry-After: 5` inside
+/// the app's middleware (its request id set) unless it is a probe.
+#[tokio::test]
+async fn a_request_on_a_spare_connection_is_refused_unless_a_probe() {
+    use axum::{body::Body, http::Request};
+    use headneck::http::listen::SpareLane;
+    use tower::ServiceExt;
+    let app = common::app();
+    let on_spare = |mut req: Request<Body>| {
+        req.extensions_mut().insert(SpareLane);
+        req
+    };
+    let req = Request::post("/v1/admittance")
+        .header("content-type", "application/json")
+        .body(Body::from(r#"{"cases":[]}"#))
+        .unwrap();
+    let res = app.clone().oneshot(on_spare(req)).await.unwrap();
+    assert_eq!(res.status(), 503);
+    assert_eq!(res.headers()["retry-after"], "5");
+    assert!(res.headers().contains_key("x-request-id"));
+    assert_eq!(res.headers()["content-type"], "application/problem+json");
+    for path in ["/healthz", "/readyz", "/metrics", "/openapi.yaml"] {
+        let req = Request::get(path).body(Body::empty()).unwrap();
+        let res = app.clone().oneshot(on_spare(req)).await.unwrap();
+        assert_eq!(res.status(), 200, "{path}");
+    }
+}

@@ -1,5 +1,6 @@
 //! The accept loop: HTTP/1.1 connections, at most `--max-connections` at
-//! once, each closed when it takes longer than `--header-timeout-s` to
+//! once (then up to `--probe-connections` spare ones, which serve probes
+//! only; then the backlog), each closed when it takes longer than `--header-timeout-s` to
 //! send a request's headers or stays idle that long between requests, or
 //! when a client takes none of a response for [`WRITE_STALL`].
 //!
@@ -16,10 +17,7 @@ use std::{
     time::Duration,
 };
 
-use axum::{
-    Router,
-    response::{IntoResponse, Response},
-};
+use axum::Router;
 use hyper::server::conn::http1;
 use hyper_util::{
     rt::{TokioIo, TokioTimer},
@@ -33,6 +31,7 @@ use tokio::{
     task::JoinSet,
     time::Sleep,
 };
+use tower::ServiceExt;
 
 /// Longest a response may wait for its client to read (as long as a
 /// download's reader waits, [`super::stream::IDLE`]).
@@ -44,8 +43,8 @@ const OPEN: &str = "headneck_http_connections_open";
 /// Bounds on the connections [`serve`] holds.
 #[derive(Debug, Clone, Copy)]
 pub struct Connections {
-    /// Connections open at once; beyond them new ones wait in the
-    /// listen backlog until one closes.
+    /// Connections open at once; beyond them spare ones ([`Self::probes`]),
+    /// then the listen backlog until one closes.
     pub max: usize,
     /// Longest a connection may take to send a request's headers, or
     /// stay idle between requests (hyper's header-read timeout, which
@@ -85,7 +84,6 @@ pub async fn serve(
         .timer(TokioTimer::new())
         .header_read_timeout(limits.header_timeout.min(SPARE_HEADER_TIMEOUT))
         .keep_alive(false);
-    let probes_only = app.clone().layer(axum::middleware::from_fn(probes_only));
     tokio::pin!(stop);
     loop {
         // Ended connections' tasks leave the set (a few at most: one
@@ -128,18 +126,22 @@ pub async fn serve(
                 .map_or(Lane::Spare(p), Lane::Full),
             full => full,
         };
-        let (connection, open) = match permit {
-            Lane::Full(p) => (
-                graceful.watch(http.serve_connection(io, TowerToHyperService::new(app.clone()))),
-                Open::new(p),
-            ),
-            Lane::Spare(p) => (
-                graceful.watch(
-                    http_spare.serve_connection(io, TowerToHyperService::new(probes_only.clone())),
-                ),
-                Open::new(p),
-            ),
+        let (permit, spare) = match permit {
+            Lane::Full(p) => (p, false),
+            Lane::Spare(p) => (p, true),
         };
+        let service =
+            app.clone()
+                .map_request(move |mut req: hyper::Request<hyper::body::Incoming>| {
+                    if spare {
+                        req.extensions_mut().insert(SpareLane);
+                    }
+                    req
+                });
+        let builder = if spare { &http_spare } else { &http };
+        let connection =
+            graceful.watch(builder.serve_connection(io, TowerToHyperService::new(service)));
+        let open = Open::new(permit);
         tasks.spawn(async move {
             let _open = open;
             // A timeout, a reset or a client gone: the connection ends,
@@ -165,20 +167,17 @@ enum Lane {
 /// request at once.
 const SPARE_HEADER_TIMEOUT: Duration = Duration::from_secs(5);
 
-/// On a spare connection: health, readiness, metrics and the API
-/// document are served; a `/v1/*` request is answered 503 with
-/// `Retry-After` at once (it would otherwise wait in the backlog).
-async fn probes_only(req: axum::extract::Request, next: axum::middleware::Next) -> Response {
-    if req.uri().path().starts_with("/v1/") {
-        metrics::counter!("headneck_http_requests_shed_total").increment(1);
-        return super::ApiError::busy(
-            1,
-            "too many connections open (--max-connections); retry after Retry-After seconds",
-        )
-        .into_response();
-    }
-    next.run(req).await
-}
+/// Marks a request that came on a spare connection: the app's `admit`
+/// answers it 503 unless it is a probe (inside the app's middleware, so
+/// the answer has its CORS headers, request id, log line and metrics).
+#[derive(Debug, Clone, Copy)]
+pub struct SpareLane;
+
+/// `Retry-After` of a request refused on a spare connection, seconds:
+/// the full ones may be held by idle clients for up to
+/// `--header-timeout-s`, so asking again within a second mostly meets
+/// the same refusal.
+pub const SPARE_RETRY_AFTER_S: u64 = 5;
 
 /// A connection counted open: its permit and its share of the gauge,
 /// both given back when it is dropped, however its task ends (done,

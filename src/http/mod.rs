@@ -179,9 +179,10 @@ const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
 /// Middleware: a `/v1/*` request beyond `--max-in-flight` is answered 503
 /// with `Retry-After` before its body is read (each in-flight request may
 /// hold a body of up to `--max-body-bytes`, so their number bounds that
-/// memory). Health, readiness, metrics and the API document are never
-/// refused here, so that probes answer under load (beyond
-/// `--max-connections` they wait for a connection like any request).
+/// memory); so is one that came on a spare connection
+/// ([`listen::SpareLane`]: every one of `--max-connections` is open).
+/// Health, readiness, metrics and the API document are never refused
+/// here, so that probes answer under load.
 async fn admit(
     axum::extract::State(in_flight): axum::extract::State<Arc<Semaphore>>,
     req: Request,
@@ -189,6 +190,14 @@ async fn admit(
 ) -> axum::response::Response {
     if !req.uri().path().starts_with("/v1/") {
         return next.run(req).await;
+    }
+    if req.extensions().get::<listen::SpareLane>().is_some() {
+        ::metrics::counter!("headneck_http_requests_shed_total").increment(1);
+        return ApiError::busy(
+            listen::SPARE_RETRY_AFTER_S,
+            "every connection is taken (--max-connections); retry after Retry-After seconds",
+        )
+        .into_response();
     }
     match in_flight.try_acquire_owned() {
         Ok(_permit) => next.run(req).await,

@@ -117,6 +117,10 @@ impl utoipa::Modify for RetryAfterOn503 {
         };
         const TIMEOUT: &str = "the request took longer than the configured \
             `--request-timeout-s` (default 60 s)";
+        const CROWDED: &str = "more than `--max-in-flight` API requests \
+            (default 256) are in flight, or every one of `--max-connections` \
+            (default 1024) is open and the request came on a spare connection \
+            (`Retry-After: 5`); the body is then not read";
         let retry_after = HeaderBuilder::new()
             .schema(Some(
                 ObjectBuilder::new()
@@ -125,7 +129,7 @@ impl utoipa::Modify for RetryAfterOn503 {
             ))
             .description(Some("Seconds to wait before retrying."))
             .build();
-        for item in api.paths.paths.values_mut() {
+        for (path, item) in api.paths.paths.iter_mut() {
             for op in operations(item) {
                 let entry = op.responses.responses.entry("503".to_string());
                 let response = entry.or_insert_with(|| {
@@ -143,6 +147,9 @@ impl utoipa::Modify for RetryAfterOn503 {
                 if let RefOr::T(r) = response {
                     if !r.description.contains("request-timeout-s") {
                         r.description.push_str(&format!("; also when {TIMEOUT}"));
+                    }
+                    if path.starts_with("/v1/") && !r.description.contains(CROWDED) {
+                        r.description.push_str(&format!("; also when {CROWDED}"));
                     }
                     r.headers
                         .insert("Retry-After".to_string(), retry_after.clone().into());
