@@ -90,13 +90,13 @@ pub async fn serve(
         // more is reaped per connection accepted).
         while tasks.try_join_next().is_some() {}
         // A full connection when one is free, else a spare one.
-        let permit = tokio::select! {
+        let (permit, mut on_spare) = tokio::select! {
             biased;
             () = &mut stop => break,
-            p = permits.clone().acquire_owned() => p.map(Lane::Full),
-            p = spare.clone().acquire_owned() => p.map(Lane::Spare),
+            p = permits.clone().acquire_owned() => (p, false),
+            p = spare.clone().acquire_owned() => (p, true),
         };
-        let Ok(permit) = permit else { break }; // never closed
+        let Ok(mut permit) = permit else { break }; // never closed
         let stream = tokio::select! {
             biased;
             () = &mut stop => break,
@@ -119,26 +119,18 @@ pub async fn serve(
         let _ = stream.set_nodelay(true);
         let io = TokioIo::new(Stalling::new(stream, limits.write_stall));
         // One freed meanwhile is taken rather than a spare.
-        let permit = match permit {
-            Lane::Spare(p) => permits
-                .clone()
-                .try_acquire_owned()
-                .map_or(Lane::Spare(p), Lane::Full),
-            full => full,
-        };
-        let (permit, spare) = match permit {
-            Lane::Full(p) => (p, false),
-            Lane::Spare(p) => (p, true),
-        };
+        if on_spare && let Ok(full) = permits.clone().try_acquire_owned() {
+            (permit, on_spare) = (full, false);
+        }
         let service =
             app.clone()
                 .map_request(move |mut req: hyper::Request<hyper::body::Incoming>| {
-                    if spare {
+                    if on_spare {
                         req.extensions_mut().insert(SpareLane);
                     }
                     req
                 });
-        let builder = if spare { &http_spare } else { &http };
+        let builder = if on_spare { &http_spare } else { &http };
         let connection =
             graceful.watch(builder.serve_connection(io, TowerToHyperService::new(service)));
         let open = Open::new(permit);
@@ -153,14 +145,6 @@ pub async fn serve(
     }
     drop(listener);
     graceful.shutdown().await;
-}
-
-/// Which of the two kinds of connection a permit admits.
-enum Lane {
-    /// One of `--max-connections`.
-    Full(OwnedSemaphorePermit),
-    /// One of `--probe-connections`, taken while the others are all open.
-    Spare(OwnedSemaphorePermit),
 }
 
 /// A spare connection's header timeout (at most): a probe sends its
@@ -182,12 +166,14 @@ pub const SPARE_RETRY_AFTER_S: u64 = 5;
 /// A connection counted open: its permit and its share of the gauge,
 /// both given back when it is dropped, however its task ends (done,
 /// panicked or aborted).
-struct Open(#[allow(dead_code)] OwnedSemaphorePermit);
+struct Open {
+    _permit: OwnedSemaphorePermit,
+}
 
 impl Open {
     fn new(permit: OwnedSemaphorePermit) -> Open {
         metrics::gauge!(OPEN).increment(1.0);
-        Open(permit)
+        Open { _permit: permit }
     }
 }
 

@@ -334,10 +334,10 @@ impl JobStore for PgStore {
         limit: usize,
         offset: usize,
     ) -> Result<(Vec<Job>, usize), JobError> {
-        let mut c = self.conn()?;
+        let mut conn = self.conn()?;
         // One snapshot for the count and the page: a job created or
         // deleted between them would have made `total` disagree with it.
-        let mut c = c
+        let mut c = conn
             .build_transaction()
             .isolation_level(postgres::IsolationLevel::RepeatableRead)
             .read_only(true)
