@@ -74,6 +74,14 @@ pub struct ServeConfig {
     #[arg(long, env = "HEADNECK_DATABASE_URL", hide_env_values = true,
           value_parser = DatabaseUrlParser)]
     pub database_url: Option<DatabaseUrl>,
+    /// Seconds to keep retrying at start while the `--database-url`
+    /// database cannot be reached yet (refused, timed out, name not
+    /// resolving, starting up), as when both start together; then the
+    /// service exits. A wrong password or database fails at once. 0: one
+    /// attempt.
+    #[arg(long, env = "HEADNECK_DATABASE_WAIT_S", default_value_t = 60,
+          value_parser = whole_u64(0, 3_600))]
+    pub database_wait_s: u64,
     /// Seconds in-flight requests may take to finish after SIGTERM/SIGINT
     /// (running jobs are handed back at once); then they are closed. Under
     /// `docker stop`'s default grace of 10 s.

@@ -565,3 +565,96 @@ fn any_replica_serves_any_jobs_result_files() {
         assert!(s.terminate().success());
     }
 }
+
+/// `url` with its host and port replaced by `127.0.0.1:port`.
+fn through_port(url: &str, port: u16) -> String {
+    let start = url.find("://").expect("a URL") + 3;
+    let end = url[start..].find('/').map_or(url.len(), |i| start + i);
+    let host_at = url[start..end].rfind('@').map_or(start, |i| start + i + 1);
+    format!("{}127.0.0.1:{port}{}", &url[..host_at], &url[end..])
+}
+
+/// A replica started before its database is reachable waits for it
+/// (`--database-wait-s`) and then serves jobs: the database is reached
+/// through a TCP relay on a port that opens only 6 s after the start
+/// (past the connection pool's own 5 s of retrying).
+#[test]
+#[cfg_attr(not(headneck_pg), ignore = "set HEADNECK_TEST_DATABASE_URL to run")]
+fn a_replica_waits_for_a_database_that_comes_up_late() {
+    const RELAY_AFTER: Duration = Duration::from_secs(6);
+    use std::net::{TcpListener, TcpStream};
+    let db = Db::fresh();
+    let config: postgres::Config = db.url.parse().unwrap();
+    let target = match (&config.get_hosts()[0], config.get_ports().first()) {
+        (postgres::config::Host::Tcp(h), port) => format!("{h}:{}", port.copied().unwrap_or(5432)),
+        _ => panic!("HEADNECK_TEST_DATABASE_URL must name a TCP host for this test"),
+    };
+    let port = TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let t0 = Instant::now();
+    std::thread::spawn(move || {
+        std::thread::sleep(RELAY_AFTER);
+        let relay = TcpListener::bind(("127.0.0.1", port)).expect("the relay's port is free");
+        for client in relay.incoming().map_while(Result::ok) {
+            let server = TcpStream::connect(&target).unwrap();
+            for (mut from, mut to) in [
+                (client.try_clone().unwrap(), server.try_clone().unwrap()),
+                (server, client),
+            ] {
+                std::thread::spawn(move || {
+                    let _ = std::io::copy(&mut from, &mut to);
+                    let _ = to.shutdown(std::net::Shutdown::Write);
+                });
+            }
+        }
+    });
+    let url = through_port(&db.url, port);
+    let dir = std::env::temp_dir().join(format!("headneck-pg-late-{}", common::uuid_like()));
+    let s = Server::start_with(&dir, &["--database-url", &url, "--database-wait-s", "60"]);
+    let waited = t0.elapsed();
+    assert!(
+        waited >= RELAY_AFTER,
+        "listening after {waited:?}, before the relay"
+    );
+    assert_eq!(s.request("GET", "/readyz", None).0, 200);
+    let id = s.submit("/v1/fits", &common::lab_fit_body(2, 1));
+    s.wait_job(&id, "succeeded", Duration::from_secs(120));
+    assert!(s.terminate().success());
+}
+
+/// A refusal that waiting cannot mend (here a role that does not exist)
+/// ends the start at once, not after `--database-wait-s`.
+#[test]
+#[cfg_attr(not(headneck_pg), ignore = "set HEADNECK_TEST_DATABASE_URL to run")]
+fn a_refusing_database_is_not_waited_for() {
+    let db = Db::fresh();
+    let start = db.url.find("://").unwrap() + 3;
+    let host = start + db.url[start..].find('@').map_or(0, |i| i + 1);
+    let url = format!("{}no_such_role@{}", &db.url[..start], &db.url[host..]);
+    let dir = std::env::temp_dir().join(format!("headneck-pg-refused-{}", common::uuid_like()));
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_headneck"))
+        .args([
+            "--addr",
+            "127.0.0.1:0",
+            "--database-wait-s",
+            "20",
+            "--database-url",
+            &url,
+        ])
+        .arg("--data-dir")
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("the job database refused the connection (not retried)")
+            && err.contains("no_such_role"),
+        "stderr: {err}"
+    );
+    let log = String::from_utf8_lossy(&out.stdout);
+    assert!(!log.contains("retrying"), "{log}");
+}

@@ -3,6 +3,8 @@
 
 mod common;
 
+use std::time::{Duration, Instant};
+
 use common::server::Server;
 
 #[test]
@@ -26,4 +28,186 @@ fn serves_and_stops_gracefully() {
     let status = server.terminate();
     assert!(status.success(), "exit status {status:?}");
     let _ = std::fs::remove_dir_all(dir);
+}
+
+/// A port nothing listens on (bound, then closed): connections are refused.
+fn closed_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+/// The binary with `args`, its stdout (the log) and stderr in files.
+struct Run {
+    child: std::process::Child,
+    out: std::path::PathBuf,
+    err: std::path::PathBuf,
+}
+
+impl Run {
+    fn start(args: &[&str]) -> Run {
+        Self::start_under("", args)
+    }
+
+    /// Start after the shell commands `pre` (such as `ulimit -n 256`).
+    fn start_under(pre: &str, args: &[&str]) -> Run {
+        let base = std::env::temp_dir().join(format!("headneck-run-{}", common::uuid_like()));
+        let (out, err) = (base.with_extension("out"), base.with_extension("err"));
+        let child = std::process::Command::new("sh")
+            .arg("-c")
+            .arg(format!("set -e\n{pre}\nexec \"$0\" \"$@\""))
+            .arg(env!("CARGO_BIN_EXE_headneck"))
+            .args(["--addr", "127.0.0.1:0", "--data-dir"])
+            .arg(&base)
+            .args(args)
+            .stdout(std::fs::File::create(&out).unwrap())
+            .stderr(std::fs::File::create(&err).unwrap())
+            .spawn()
+            .expect("binary starts");
+        Run { child, out, err }
+    }
+
+    fn log(&self) -> String {
+        std::fs::read_to_string(&self.out).unwrap_or_default()
+    }
+
+    /// Wait until the log shows `text`, at most `within`.
+    fn wait_log(&self, text: &str, within: Duration) {
+        let deadline = Instant::now() + within;
+        while !self.log().contains(text) {
+            assert!(
+                Instant::now() < deadline,
+                "no {text:?} in the log within {within:?}: {}",
+                self.log()
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    /// The exit status, the log and stderr; the process must end `within`.
+    fn finish(mut self, within: Duration) -> (std::process::ExitStatus, String, String) {
+        let deadline = Instant::now() + within;
+        let status = loop {
+            if let Some(st) = self.child.try_wait().unwrap() {
+                break st;
+            }
+            if Instant::now() > deadline {
+                let _ = self.child.kill();
+                panic!("still running after {within:?}: {}", self.log());
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        };
+        let err = std::fs::read_to_string(&self.err).unwrap_or_default();
+        (status, self.log(), err)
+    }
+}
+
+impl Drop for Run {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = std::fs::remove_file(&self.out);
+        let _ = std::fs::remove_file(&self.err);
+    }
+}
+
+/// A job database that does not answer at start is retried for
+/// `--database-wait-s`, each attempt logged, then the service exits with a
+/// reason naming the flag; the URL's password is shown nowhere.
+#[test]
+fn an_unreachable_database_is_retried_for_the_wait_then_named() {
+    let url = format!(
+        "postgres://headneck:hunter2@127.0.0.1:{}/jobs",
+        closed_port()
+    );
+    let run = Run::start(&["--database-url", &url, "--database-wait-s", "1"]);
+    let (status, log, err) = run.finish(Duration::from_secs(30));
+    assert!(!status.success(), "it started without its database");
+    // Attempts at 0, 0.25 and 0.75 s; the next pause (1 s) ends past the wait.
+    let retries = log.matches("retrying (--database-wait-s 1)").count();
+    assert!(retries >= 2, "{retries} retries logged: {log}");
+    assert!(
+        err.contains("cannot reach the job database (attempt ")
+            && err.contains(" of --database-wait-s 1 s)"),
+        "stderr: {err}"
+    );
+    assert!(
+        !log.contains("hunter2") && !err.contains("hunter2"),
+        "the password was shown: {log}{err}"
+    );
+}
+
+/// SIGTERM while the service waits for its database ends the wait (not
+/// after the 600 s given), with exit status 0.
+#[test]
+fn a_signal_ends_the_wait_for_the_database() {
+    let url = format!("postgres://headneck@127.0.0.1:{}/jobs", closed_port());
+    let run = Run::start(&["--database-url", &url, "--database-wait-s", "600"]);
+    run.wait_log("retrying (--database-wait-s 600)", Duration::from_secs(30));
+    let pid = run.child.id().to_string();
+    std::process::Command::new("kill")
+        .args(["-TERM", &pid])
+        .status()
+        .unwrap();
+    // Within docker stop's 10 s grace.
+    let (status, log, err) = run.finish(Duration::from_secs(10));
+    assert!(status.success(), "exit {status:?}: {log}{err}");
+    assert!(log.contains("headneck stopped"), "{log}");
+}
+
+/// The open-file limits of process `pid` (soft, hard), from `/proc`.
+#[cfg(target_os = "linux")]
+fn open_file_limits(pid: u32) -> (String, String) {
+    let limits = std::fs::read_to_string(format!("/proc/{pid}/limits")).unwrap();
+    let line = limits
+        .lines()
+        .find(|l| l.starts_with("Max open files"))
+        .expect("an open-file line");
+    let mut words = line["Max open files".len()..].split_whitespace();
+    (
+        words.next().unwrap().to_string(),
+        words.next().unwrap().to_string(),
+    )
+}
+
+/// A soft open-file limit below the hard one is raised to it at start (a
+/// shell's 1024 is below the default connection limits); where the hard
+/// limit itself is too low, the log says so, naming the flags.
+#[cfg(target_os = "linux")]
+#[test]
+fn the_open_file_limit_is_raised_or_its_shortfall_logged() {
+    let run = Run::start_under("ulimit -Sn 256", &[]);
+    run.wait_log("listening on", Duration::from_secs(30));
+    let (soft, hard) = open_file_limits(run.child.id());
+    assert_eq!(soft, hard, "the soft limit was not raised");
+    if hard.parse::<u64>().map_or(true, |h| h >= 1216) {
+        assert!(!run.log().contains("open-file limit"), "{}", run.log());
+    }
+
+    let run = Run::start_under("ulimit -n 256", &[]);
+    run.wait_log("listening on", Duration::from_secs(30));
+    assert_eq!(
+        open_file_limits(run.child.id()),
+        ("256".to_string(), "256".to_string())
+    );
+    let log = run.log();
+    assert!(
+        log.contains("open-file limit is below --max-connections + --probe-connections")
+            && log.contains("needed=1216"),
+        "{log}"
+    );
+    // It still serves.
+    let addr = log.split("listening on http://").nth(1).unwrap();
+    let addr = addr.split_whitespace().next().unwrap();
+    let mut c = std::net::TcpStream::connect(addr).unwrap();
+    c.set_read_timeout(Some(Duration::from_secs(30))).unwrap();
+    std::io::Write::write_all(
+        &mut c,
+        b"GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n",
+    )
+    .unwrap();
+    let mut answer = String::new();
+    std::io::Read::read_to_string(&mut c, &mut answer).unwrap();
+    assert!(answer.starts_with("HTTP/1.1 200"), "{answer}");
 }

@@ -74,8 +74,24 @@ impl AppState {
         data_dir: PathBuf,
         database_url: Option<&str>,
     ) -> Result<AppState, String> {
+        Self::open_waiting(limits, data_dir, database_url, Duration::ZERO, &|| false)
+    }
+
+    /// [`AppState::open`], waiting up to `wait` for a PostgreSQL database
+    /// that cannot be reached yet ([`crate::jobs::PgStore::connect_waiting`];
+    /// `stop()` true ends the wait).
+    pub fn open_waiting(
+        limits: Limits,
+        data_dir: PathBuf,
+        database_url: Option<&str>,
+        wait: Duration,
+        stop: &dyn Fn() -> bool,
+    ) -> Result<AppState, String> {
         let store: Arc<dyn crate::jobs::JobStore> = match database_url {
-            Some(url) => Arc::new(crate::jobs::PgStore::connect(url).map_err(|e| e.to_string())?),
+            Some(url) => Arc::new(
+                crate::jobs::PgStore::connect_waiting(url, wait, stop)
+                    .map_err(|e| e.to_string())?,
+            ),
             None => Arc::new(crate::jobs::SqliteStore::open(&data_dir).map_err(|e| e.to_string())?),
         };
         let pool = crate::jobs::Pool::start(

@@ -1,5 +1,13 @@
 //! Serving: logging, listener, graceful shutdown on SIGINT/SIGTERM.
 
+use std::{
+    sync::{
+        Arc,
+        atomic::{AtomicBool, Ordering},
+    },
+    time::Duration,
+};
+
 use tokio::net::TcpListener;
 
 use super::{AppState, router};
@@ -17,6 +25,53 @@ pub fn init_logging(json: bool) {
         builder.try_init()
     };
 }
+
+/// Descriptors beyond the connections': the listener, the log, the job
+/// store (SQLite's files, or up to 24 PostgreSQL connections and the
+/// listener's), files being read or written.
+const FD_RESERVE: u64 = 128;
+
+/// Raise the soft limit on open files to the hard one (as Go's runtime
+/// does): a shell's soft limit is often 1024, below `--max-connections`'
+/// default and its spares, and a connection beyond it fails to be accepted
+/// (`EMFILE`). Warns when even the hard limit is below `needed`.
+#[cfg(unix)]
+fn open_files(needed: u64) {
+    let mut limit = libc::rlimit {
+        rlim_cur: 0,
+        rlim_max: 0,
+    };
+    // SAFETY: getrlimit only writes the struct it is given.
+    if unsafe { libc::getrlimit(libc::RLIMIT_NOFILE, &mut limit) } != 0 {
+        return;
+    }
+    if limit.rlim_cur < limit.rlim_max {
+        let raised = libc::rlimit {
+            rlim_cur: limit.rlim_max,
+            rlim_max: limit.rlim_max,
+        };
+        // SAFETY: setrlimit only reads the struct it is given. It may be
+        // refused (macOS caps the soft limit): the old one then stands.
+        if unsafe { libc::setrlimit(libc::RLIMIT_NOFILE, &raised) } == 0 {
+            limit.rlim_cur = limit.rlim_max;
+        }
+    }
+    // rlim_t is u64 on Linux, not on every Unix.
+    #[allow(clippy::useless_conversion)]
+    let have = u64::try_from(limit.rlim_cur).unwrap_or(u64::MAX);
+    if have < needed {
+        tracing::warn!(
+            open_files = have,
+            needed,
+            "the open-file limit is below --max-connections + --probe-connections + {FD_RESERVE}: \
+             accepting beyond it fails and new connections wait in the backlog \
+             until one closes (raise `ulimit -n` or lower --max-connections)"
+        );
+    }
+}
+
+#[cfg(not(unix))]
+fn open_files(_needed: u64) {}
 
 /// Serve until SIGINT or SIGTERM. At the signal the job pool stops at
 /// once (running jobs go back to the queue, the attempt not counted) while
@@ -37,6 +92,7 @@ pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
             )
         })?;
     }
+    open_files(cfg.max_connections as u64 + cfg.probe_connections as u64 + FD_RESERVE);
     let listener = TcpListener::bind(cfg.addr)
         .await
         .map_err(|e| format!("cannot listen on {}: {e}", cfg.addr))?;
@@ -58,8 +114,14 @@ pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
         cfg.data_dir.clone(),
         cfg.database_url.as_ref().map(|u| u.0.clone()),
     );
-    let mut opening =
-        tokio::task::spawn_blocking(move || AppState::open(limits, dir, url.as_deref()));
+    let wait = Duration::from_secs(cfg.database_wait_s);
+    let stopping = Arc::new(AtomicBool::new(false));
+    let stop = stopping.clone();
+    let mut opening = tokio::task::spawn_blocking(move || {
+        AppState::open_waiting(limits, dir, url.as_deref(), wait, &|| {
+            stop.load(Ordering::Relaxed)
+        })
+    });
     let state = tokio::select! {
         biased;
         state = &mut opening => state??,
@@ -68,6 +130,8 @@ pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
             // as it ends. Wait for it (bounded by the store's connect and
             // lock timeouts) and stop them as at any shutdown.
             tracing::info!("shutdown signal received while starting; stopping once the job store is open");
+            // A wait for the database ends at its next pause.
+            stopping.store(true, Ordering::Relaxed);
             if let Ok(state) = opening.await? {
                 let pool = state.pool.clone();
                 tokio::task::spawn_blocking(move || pool.shutdown()).await?;
@@ -88,7 +152,7 @@ pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
     let connections = super::listen::Connections {
         max: cfg.max_connections,
         probes: cfg.probe_connections,
-        header_timeout: std::time::Duration::from_secs(cfg.header_timeout_s),
+        header_timeout: Duration::from_secs(cfg.header_timeout_s),
         write_stall: super::listen::WRITE_STALL,
     };
     let mut server = Box::pin(super::listen::serve(
@@ -111,7 +175,7 @@ pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
         }
         () = signals.next() => {}
     }
-    let drain = std::time::Duration::from_secs(cfg.shutdown_timeout_s);
+    let drain = Duration::from_secs(cfg.shutdown_timeout_s);
     tracing::info!(
         "shutdown signal received; handing running jobs back and finishing in-flight requests (at most {} s)",
         drain.as_secs()
@@ -192,7 +256,7 @@ pub fn healthcheck(addr: std::net::SocketAddr) -> Result<(), String> {
     if target.ip().is_unspecified() {
         target.set_ip(std::net::Ipv4Addr::LOCALHOST.into());
     }
-    let t = std::time::Duration::from_secs(5);
+    let t = Duration::from_secs(5);
     let mut s = std::net::TcpStream::connect_timeout(&target, t).map_err(|e| e.to_string())?;
     s.set_read_timeout(Some(t)).map_err(|e| e.to_string())?;
     write!(

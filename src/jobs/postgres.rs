@@ -21,7 +21,10 @@
 //! replicas' clocks need not agree. TLS is not supported: connect over a
 //! trusted network or a local proxy.
 
-use std::{sync::Arc, time::Duration};
+use std::{
+    sync::Arc,
+    time::{Duration, Instant},
+};
 
 use postgres::{NoTls, Row, fallible_iterator::FallibleIterator};
 use r2d2_postgres::PostgresConnectionManager;
@@ -161,6 +164,96 @@ impl std::io::Read for FileSlices {
     }
 }
 
+/// First pause between connection attempts at start; it doubles up to
+/// [`RETRY_MAX`].
+const RETRY_FIRST: Duration = Duration::from_millis(250);
+const RETRY_MAX: Duration = Duration::from_secs(5);
+
+/// Whether a failed connection may succeed if tried again: the server is
+/// not reachable (an I/O error or timeout: refused, unreachable, a host
+/// name not resolving yet), or it answered SQLSTATE class 57 (`57P03`, the
+/// database system is starting up) or 53 (too many connections).
+fn transient(e: &postgres::Error) -> bool {
+    match e.as_db_error() {
+        Some(d) => matches!(d.code().code().get(..2), Some("57" | "53")),
+        None => std::error::Error::source(e).is_some_and(|s| s.is::<std::io::Error>()),
+    }
+}
+
+/// `e` and its causes (a connection error's own text is only "error
+/// connecting to server").
+fn with_causes(e: &postgres::Error) -> String {
+    let mut text = e.to_string();
+    let mut cause = std::error::Error::source(e);
+    while let Some(c) = cause {
+        text = format!("{text}: {c}");
+        cause = c.source();
+    }
+    text
+}
+
+/// Connect once to check the database answers, retrying transient
+/// failures for up to `wait`, each logged.
+fn wait_for(
+    config: &postgres::Config,
+    wait: Duration,
+    stop: &dyn Fn() -> bool,
+) -> Result<(), JobError> {
+    let start = Instant::now();
+    let mut pause = RETRY_FIRST;
+    let mut attempt = 0u32;
+    loop {
+        attempt += 1;
+        let e = match config.connect(NoTls) {
+            Ok(_) => return Ok(()),
+            Err(e) => e,
+        };
+        let waited = start.elapsed();
+        if !transient(&e) {
+            return Err(JobError::Store(format!(
+                "the job database refused the connection (not retried): {}",
+                with_causes(&e)
+            )));
+        }
+        if waited + pause > wait {
+            let within = if wait.is_zero() {
+                String::new()
+            } else {
+                format!(
+                    " (attempt {attempt}, {:.1} s of --database-wait-s {} s)",
+                    waited.as_secs_f64(),
+                    wait.as_secs()
+                )
+            };
+            return Err(JobError::Store(format!(
+                "cannot reach the job database{within}: {}",
+                with_causes(&e)
+            )));
+        }
+        tracing::warn!(
+            attempt,
+            retry_in_ms = pause.as_millis() as u64,
+            error = %with_causes(&e),
+            "the job database does not answer yet; retrying (--database-wait-s {})",
+            wait.as_secs()
+        );
+        let until = Instant::now() + pause;
+        loop {
+            if stop() {
+                return Err(JobError::Store(
+                    "stopped while waiting for the job database".into(),
+                ));
+            }
+            let left = until.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                break;
+            }
+            std::thread::sleep(left.min(Duration::from_millis(50)));
+        }
+        pause = (pause * 2).min(RETRY_MAX);
+    }
+}
+
 fn db(e: impl std::fmt::Display) -> JobError {
     JobError::Store(e.to_string())
 }
@@ -191,6 +284,20 @@ impl PgStore {
     /// Connect to `url` (`postgres://user:password@host:port/database`) and
     /// bring the schema up to date.
     pub fn connect(url: &str) -> Result<PgStore, JobError> {
+        Self::connect_waiting(url, Duration::ZERO, &|| false)
+    }
+
+    /// [`PgStore::connect`], retrying for up to `wait` while the database
+    /// cannot be reached yet (connection refused or timed out, a name that
+    /// does not resolve, a server starting up or out of connections), as
+    /// when the service and its database start together; other refusals
+    /// (a wrong password, no such database) fail at once. Between
+    /// attempts, `stop()` true gives up.
+    pub fn connect_waiting(
+        url: &str,
+        wait: Duration,
+        stop: &dyn Fn() -> bool,
+    ) -> Result<PgStore, JobError> {
         let mut config: postgres::Config = url
             .parse()
             .map_err(|e| JobError::Store(format!("--database-url is not a PostgreSQL URL: {e}")))?;
@@ -209,6 +316,7 @@ impl PgStore {
             config.get_options().unwrap_or("")
         );
         config.options(options.trim());
+        wait_for(&config, wait, stop)?;
         let pool = r2d2::Pool::builder()
             .max_size(24)
             .min_idle(Some(1))
