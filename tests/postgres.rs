@@ -631,9 +631,23 @@ fn a_replica_waits_for_a_database_that_comes_up_late() {
 #[cfg_attr(not(headneck_pg), ignore = "set HEADNECK_TEST_DATABASE_URL to run")]
 fn a_refusing_database_is_not_waited_for() {
     let db = Db::fresh();
+    // The user replaced, a password kept (with password authentication
+    // a missing one fails on the client before the role is judged).
     let start = db.url.find("://").unwrap() + 3;
-    let host = start + db.url[start..].find('@').map_or(0, |i| i + 1);
-    let url = format!("{}no_such_role@{}", &db.url[..start], &db.url[host..]);
+    let authority = &db.url[start..];
+    let authority = &authority[..authority.find('/').unwrap_or(authority.len())];
+    let url = match authority.rfind('@') {
+        Some(at) => {
+            let user_info = &authority[..at];
+            let password = user_info.find(':').map_or("", |i| &user_info[i..]);
+            format!(
+                "{}no_such_role{password}{}",
+                &db.url[..start],
+                &db.url[start + at..]
+            )
+        }
+        None => format!("{}no_such_role@{}", &db.url[..start], &db.url[start..]),
+    };
     let dir = std::env::temp_dir().join(format!("headneck-pg-refused-{}", common::uuid_like()));
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_headneck"))
         .args([
@@ -651,7 +665,7 @@ fn a_refusing_database_is_not_waited_for() {
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        err.contains("the job database refused the connection (not retried)")
+        err.contains("connecting to the job database failed (not retried)")
             && err.contains("no_such_role"),
         "stderr: {err}"
     );

@@ -39,9 +39,27 @@ fn closed_port() -> u16 {
         .port()
 }
 
+/// A server that accepts connections and never says a word (a proxy
+/// waiting for its database); its address, and a channel told of each
+/// connection.
+fn silent_server() -> (std::net::SocketAddr, std::sync::mpsc::Receiver<()>) {
+    let l = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let addr = l.local_addr().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let mut held = Vec::new();
+        for c in l.incoming().map_while(Result::ok) {
+            held.push(c);
+            let _ = tx.send(());
+        }
+    });
+    (addr, rx)
+}
+
 /// The binary with `args`, its stdout (the log) and stderr in files.
 struct Run {
     child: std::process::Child,
+    base: std::path::PathBuf,
     out: std::path::PathBuf,
     err: std::path::PathBuf,
 }
@@ -66,7 +84,12 @@ impl Run {
             .stderr(std::fs::File::create(&err).unwrap())
             .spawn()
             .expect("binary starts");
-        Run { child, out, err }
+        Run {
+            child,
+            base,
+            out,
+            err,
+        }
     }
 
     fn log(&self) -> String {
@@ -107,51 +130,71 @@ impl Run {
 impl Drop for Run {
     fn drop(&mut self) {
         let _ = self.child.kill();
+        let _ = self.child.wait();
         let _ = std::fs::remove_file(&self.out);
         let _ = std::fs::remove_file(&self.err);
+        let _ = std::fs::remove_dir_all(&self.base);
     }
 }
 
 /// A job database that does not answer at start is retried for
 /// `--database-wait-s`, each attempt logged, then the service exits with a
-/// reason naming the flag; the URL's password is shown nowhere.
+/// reason naming the flag; neither the URL nor its password is shown.
 #[test]
 fn an_unreachable_database_is_retried_for_the_wait_then_named() {
-    let url = format!(
-        "postgres://headneck:hunter2@127.0.0.1:{}/jobs",
-        closed_port()
-    );
+    let url = format!("postgres://alice:hunter2@127.0.0.1:{}/jobs", closed_port());
     let run = Run::start(&["--database-url", &url, "--database-wait-s", "1"]);
     let (status, log, err) = run.finish(Duration::from_secs(30));
     assert!(!status.success(), "it started without its database");
-    // Attempts at 0, 0.25 and 0.75 s; the next pause (1 s) ends past the wait.
+    // Attempts at 0, 0.25, 0.75 and 1 s (the last pause cut to the wait).
     let retries = log.matches("retrying (--database-wait-s 1)").count();
     assert!(retries >= 2, "{retries} retries logged: {log}");
     assert!(
         err.contains("cannot reach the job database (attempt ")
-            && err.contains(" of --database-wait-s 1 s)"),
+            && err.contains(" of --database-wait-s 1 s): error connecting to server: "),
         "stderr: {err}"
     );
+    for secret in ["hunter2", "alice", "postgres://"] {
+        assert!(
+            !log.contains(secret) && !err.contains(secret),
+            "{secret} was shown: {log}{err}"
+        );
+    }
+}
+
+/// A database that accepts the connection and then says nothing (a proxy
+/// waiting for its own) is given up on after 5 s, not waited on for ever.
+#[test]
+fn a_silent_database_is_given_up_on() {
+    let (addr, _accepted) = silent_server();
+    let url = format!("postgres://headneck@{addr}/jobs");
+    let run = Run::start(&["--database-url", &url, "--database-wait-s", "0"]);
+    let (status, log, err) = run.finish(Duration::from_secs(30));
+    assert!(!status.success(), "{log}");
     assert!(
-        !log.contains("hunter2") && !err.contains("hunter2"),
-        "the password was shown: {log}{err}"
+        err.contains("cannot reach the job database: no answer within 5 s"),
+        "stderr: {err}"
     );
 }
 
-/// SIGTERM while the service waits for its database ends the wait (not
-/// after the 600 s given), with exit status 0.
+/// SIGTERM while the service waits for its database (here in the middle
+/// of an attempt on a silent one) ends the wait at once, not after the
+/// 600 s given nor the attempt's 5 s, with exit status 0.
 #[test]
 fn a_signal_ends_the_wait_for_the_database() {
-    let url = format!("postgres://headneck@127.0.0.1:{}/jobs", closed_port());
+    let (addr, accepted) = silent_server();
+    let url = format!("postgres://headneck@{addr}/jobs");
     let run = Run::start(&["--database-url", &url, "--database-wait-s", "600"]);
-    run.wait_log("retrying (--database-wait-s 600)", Duration::from_secs(30));
+    accepted
+        .recv_timeout(Duration::from_secs(30))
+        .expect("the service tried the database");
     let pid = run.child.id().to_string();
     std::process::Command::new("kill")
         .args(["-TERM", &pid])
         .status()
         .unwrap();
-    // Within docker stop's 10 s grace.
-    let (status, log, err) = run.finish(Duration::from_secs(10));
+    // The stop is checked every 50 ms; 3 s is under the attempt's 5 s.
+    let (status, log, err) = run.finish(Duration::from_secs(3));
     assert!(status.success(), "exit {status:?}: {log}{err}");
     assert!(log.contains("headneck stopped"), "{log}");
 }
@@ -194,7 +237,7 @@ fn the_open_file_limit_is_raised_or_its_shortfall_logged() {
     let log = run.log();
     assert!(
         log.contains("open-file limit is below --max-connections + --probe-connections")
-            && log.contains("needed=1216"),
+            && log.contains("needed=1344"),
         "{log}"
     );
     // It still serves.

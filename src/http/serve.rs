@@ -27,9 +27,10 @@ pub fn init_logging(json: bool) {
 }
 
 /// Descriptors beyond the connections': the listener, the log, the job
-/// store (SQLite's files, or up to 24 PostgreSQL connections and the
-/// listener's), files being read or written.
-const FD_RESERVE: u64 = 128;
+/// store (SQLite's files, or up to 24 pooled PostgreSQL connections and the
+/// listener's, each with a socket and its own runtime's two), files being
+/// read or written.
+const FD_RESERVE: u64 = 256;
 
 /// Raise the soft limit on open files to the hard one (as Go's runtime
 /// does): a shell's soft limit is often 1024, below `--max-connections`'
@@ -127,10 +128,11 @@ pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
         state = &mut opening => state??,
         () = signals.next() => {
             // The opening cannot be abandoned: its workers may claim jobs
-            // as it ends. Wait for it (bounded by the store's connect and
-            // lock timeouts) and stop them as at any shutdown.
+            // as it ends. Wait for it and stop them as at any shutdown:
+            // a wait for the database ends within 50 ms of this; past it,
+            // the pool's connect (5 s) and the migrations' lock and
+            // statement timeouts (10 s) bound the rest.
             tracing::info!("shutdown signal received while starting; stopping once the job store is open");
-            // A wait for the database ends at its next pause.
             stopping.store(true, Ordering::Relaxed);
             if let Ok(state) = opening.await? {
                 let pool = state.pool.clone();

@@ -169,14 +169,29 @@ impl std::io::Read for FileSlices {
 const RETRY_FIRST: Duration = Duration::from_millis(250);
 const RETRY_MAX: Duration = Duration::from_secs(5);
 
+/// Longest one connection attempt at start may take: the connect timeout
+/// covers the TCP connect only, not a name lookup, a second address or a
+/// peer that accepts and then says nothing (a proxy waiting for its
+/// database).
+const ATTEMPT_MAX: Duration = Duration::from_secs(5);
+
+/// How often a wait checks whether to stop.
+const STOP_POLL: Duration = Duration::from_millis(50);
+
 /// Whether a failed connection may succeed if tried again: the server is
-/// not reachable (an I/O error or timeout: refused, unreachable, a host
-/// name not resolving yet), or it answered SQLSTATE class 57 (`57P03`, the
-/// database system is starting up) or 53 (too many connections).
+/// not reachable (an I/O error: refused, unreachable, a host name not
+/// resolving yet, reset), or closed the connection during start-up (a
+/// proxy accepting before its database is up), or answered SQLSTATE
+/// class 08 (connection exception: pgbouncer without its server), 53 (too
+/// many connections) or 57 (`57P03`, the database system is starting up).
+/// Anything else (a wrong password, an unknown role or database) fails at
+/// once.
 fn transient(e: &postgres::Error) -> bool {
     match e.as_db_error() {
-        Some(d) => matches!(d.code().code().get(..2), Some("57" | "53")),
-        None => std::error::Error::source(e).is_some_and(|s| s.is::<std::io::Error>()),
+        Some(d) => matches!(d.code().code().get(..2), Some("08" | "53" | "57")),
+        None => {
+            e.is_closed() || std::error::Error::source(e).is_some_and(|s| s.is::<std::io::Error>())
+        }
     }
 }
 
@@ -192,63 +207,105 @@ fn with_causes(e: &postgres::Error) -> String {
     text
 }
 
+/// How one connection attempt ended.
+enum Attempt {
+    Connected,
+    Failed(postgres::Error),
+    /// No answer within [`ATTEMPT_MAX`] (its thread is left to end on its
+    /// own; the connection timeouts end it in the end).
+    Silent,
+    Stopped,
+}
+
+/// Connect once, on a thread of its own, waiting at most [`ATTEMPT_MAX`]
+/// and checking `stop()` every [`STOP_POLL`].
+fn attempt(config: &postgres::Config, stop: &dyn Fn() -> bool) -> Result<Attempt, JobError> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    let config = config.clone();
+    std::thread::Builder::new()
+        .name("headneck-db-wait".into())
+        .spawn(move || {
+            let _ = tx.send(config.connect(NoTls).map(drop));
+        })
+        .map_err(|e| JobError::Store(format!("cannot start a thread: {e}")))?;
+    let until = Instant::now() + ATTEMPT_MAX;
+    loop {
+        match rx.recv_timeout(STOP_POLL) {
+            Ok(Ok(())) => return Ok(Attempt::Connected),
+            Ok(Err(e)) => return Ok(Attempt::Failed(e)),
+            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                return Err(JobError::Store("the connection attempt panicked".into()));
+            }
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
+        }
+        if stop() {
+            return Ok(Attempt::Stopped);
+        }
+        if Instant::now() >= until {
+            return Ok(Attempt::Silent);
+        }
+    }
+}
+
 /// Connect once to check the database answers, retrying transient
-/// failures for up to `wait`, each logged.
+/// failures until `wait` has passed (the last attempt starts at its end,
+/// so the whole may take `wait` + [`ATTEMPT_MAX`]), each logged.
 fn wait_for(
     config: &postgres::Config,
     wait: Duration,
     stop: &dyn Fn() -> bool,
 ) -> Result<(), JobError> {
+    let stopped = || JobError::Store("stopped while waiting for the job database".into());
     let start = Instant::now();
     let mut pause = RETRY_FIRST;
-    let mut attempt = 0u32;
+    let mut attempt_no = 0u32;
     loop {
-        attempt += 1;
-        let e = match config.connect(NoTls) {
-            Ok(_) => return Ok(()),
-            Err(e) => e,
+        attempt_no += 1;
+        let why = match attempt(config, stop)? {
+            Attempt::Connected => return Ok(()),
+            Attempt::Stopped => return Err(stopped()),
+            Attempt::Failed(e) if !transient(&e) => {
+                return Err(JobError::Store(format!(
+                    "connecting to the job database failed (not retried): {}",
+                    with_causes(&e)
+                )));
+            }
+            Attempt::Failed(e) => with_causes(&e),
+            Attempt::Silent => format!("no answer within {} s", ATTEMPT_MAX.as_secs()),
         };
         let waited = start.elapsed();
-        if !transient(&e) {
-            return Err(JobError::Store(format!(
-                "the job database refused the connection (not retried): {}",
-                with_causes(&e)
-            )));
-        }
-        if waited + pause > wait {
+        if waited >= wait {
             let within = if wait.is_zero() {
                 String::new()
             } else {
                 format!(
-                    " (attempt {attempt}, {:.1} s of --database-wait-s {} s)",
+                    " (attempt {attempt_no}, {:.1} s of --database-wait-s {} s)",
                     waited.as_secs_f64(),
                     wait.as_secs()
                 )
             };
             return Err(JobError::Store(format!(
-                "cannot reach the job database{within}: {}",
-                with_causes(&e)
+                "cannot reach the job database{within}: {why}"
             )));
         }
+        let pause_now = pause.min(wait - waited);
         tracing::warn!(
-            attempt,
-            retry_in_ms = pause.as_millis() as u64,
-            error = %with_causes(&e),
+            attempt = attempt_no,
+            retry_in_ms = pause_now.as_millis() as u64,
+            error = %why,
             "the job database does not answer yet; retrying (--database-wait-s {})",
             wait.as_secs()
         );
-        let until = Instant::now() + pause;
+        let until = Instant::now() + pause_now;
         loop {
             if stop() {
-                return Err(JobError::Store(
-                    "stopped while waiting for the job database".into(),
-                ));
+                return Err(stopped());
             }
             let left = until.saturating_duration_since(Instant::now());
             if left.is_zero() {
                 break;
             }
-            std::thread::sleep(left.min(Duration::from_millis(50)));
+            std::thread::sleep(left.min(STOP_POLL));
         }
         pause = (pause * 2).min(RETRY_MAX);
     }
