@@ -27,7 +27,9 @@ ENV HEADNECK_ADDR=0.0.0.0:8080 \
     HEADNECK_LOG_FORMAT=json
 VOLUME ["/data"]
 EXPOSE 8080
-HEALTHCHECK --interval=15s --timeout=6s --start-period=5s --retries=3 \
+# The start period covers --database-wait-s (60 s) and one attempt (5 s):
+# failures in it do not count, a success ends it.
+HEALTHCHECK --interval=15s --timeout=6s --start-period=70s --retries=3 \
     CMD ["headneck", "healthcheck"]
 ENTRYPOINT ["headneck"]
 CMD ["serve"]
