@@ -373,13 +373,23 @@ impl Pool {
         metrics::gauge!("headneck_jobs_running").increment(1.0);
         let started = Instant::now();
         let store = &self.store;
+        // Whether the computation was told to stop: only then is its error
+        // the stop's (a real failure during a shutdown is recorded, not
+        // handed back to fail again on the next start).
+        let told = AtomicBool::new(false);
+        let stopped = || {
+            let halt = stop.load(Ordering::Relaxed) || self.stopping.load(Ordering::Relaxed);
+            if halt {
+                told.store(true, Ordering::Relaxed);
+            }
+            halt
+        };
         let mut progress = |p: f64| {
             if p.is_finite() {
                 progress_now.store(p.clamp(0.0, 1.0).to_bits(), Ordering::Relaxed);
             }
-            !stop.load(Ordering::Relaxed) && !self.stopping.load(Ordering::Relaxed)
+            !stopped()
         };
-        let stopped = || stop.load(Ordering::Relaxed) || self.stopping.load(Ordering::Relaxed);
         let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             self.compute
                 .install(|| executor.run(&job, &mut progress, &stopped))
@@ -393,8 +403,9 @@ impl Pool {
             .lock()
             .is_ok_and(|runs| runs.get(&token).is_some_and(|r| r.lost));
         // Stopped by this process (shutting down, or its lease lapsed) rather
-        // than finished or cancelled: hand the job back.
+        // than finished, failed or cancelled: hand the job back.
         let interrupted = outcome.is_err()
+            && told.load(Ordering::Relaxed)
             && (lost || (self.stopping.load(Ordering::Relaxed) && !stop.load(Ordering::Relaxed)));
         let claim = Claim {
             id: job.id.clone(),
@@ -732,6 +743,77 @@ mod lease_tests {
         }
         pool.shutdown();
         assert_eq!(store.get(&job.id).unwrap().status, Status::Cancelled);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// Fails for a reason of its own once `.0` is set, never asking
+    /// whether to stop.
+    struct FailsWhenTold(Arc<AtomicBool>);
+
+    impl Executor for FailsWhenTold {
+        fn run(
+            &self,
+            _: &Job,
+            _: &mut dyn FnMut(f64) -> bool,
+            _: &(dyn Fn() -> bool + Sync),
+        ) -> Result<String, String> {
+            while !self.0.load(Ordering::Relaxed) {
+                std::thread::sleep(Duration::from_millis(5));
+            }
+            Err("the trace has a bad cell".into())
+        }
+    }
+
+    /// At a shutdown, a run stopped by it goes back to the queue, but one
+    /// that fails for a reason of its own meanwhile is recorded as failed
+    /// (it was handed back too, to fail again at the next start).
+    #[test]
+    fn a_real_failure_during_a_shutdown_is_recorded() {
+        let dir = std::env::temp_dir().join(format!("headneck-fail-stop-{}", uuid::Uuid::new_v4()));
+        let store = Arc::new(SqliteStore::open(&dir).unwrap());
+        let wait_running = |id: &str| {
+            let t0 = Instant::now();
+            while store.get(id).unwrap().status != Status::Running {
+                assert!(t0.elapsed() < Duration::from_secs(20), "never ran");
+                std::thread::sleep(Duration::from_millis(5));
+            }
+        };
+
+        let fail = Arc::new(AtomicBool::new(false));
+        let pool = Pool::start(
+            store.clone(),
+            Arc::new(FailsWhenTold(fail.clone())),
+            one_worker(Duration::from_secs(30)),
+        )
+        .unwrap();
+        let failing = pool.submit("test", "{}").unwrap().id;
+        wait_running(&failing);
+        let stopping = {
+            let pool = pool.clone();
+            std::thread::spawn(move || pool.shutdown())
+        };
+        while !pool.stopping.load(Ordering::Relaxed) {
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        fail.store(true, Ordering::Relaxed);
+        stopping.join().unwrap();
+        let job = store.get(&failing).unwrap();
+        assert_eq!(job.status, Status::Failed);
+        assert_eq!(job.error.as_deref(), Some("the trace has a bad cell"));
+
+        let executor = Arc::new(UntilStopped(Default::default()));
+        let pool =
+            Pool::start(store.clone(), executor, one_worker(Duration::from_secs(30))).unwrap();
+        let stopped = pool.submit("test", "{}").unwrap().id;
+        wait_running(&stopped);
+        pool.shutdown();
+        let job = store.get(&stopped).unwrap();
+        assert_eq!(
+            job.status,
+            Status::Queued,
+            "the stopped run was handed back"
+        );
+        assert_eq!(job.attempts, 0, "its attempt not counted");
         let _ = std::fs::remove_dir_all(&dir);
     }
 
