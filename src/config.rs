@@ -77,8 +77,8 @@ pub struct ServeConfig {
     /// Seconds to keep retrying at start while the `--database-url`
     /// database cannot be reached yet (refused, silent, name not
     /// resolving, connection closed, starting up), as when both start
-    /// together; then the service exits. Each attempt takes at most 5 s. A
-    /// wrong password, role or database fails at once. 0: one attempt.
+    /// together; then the service exits, at most 5 s past it. A wrong
+    /// password, role or database fails at once. 0: one attempt.
     #[arg(long, env = "HEADNECK_DATABASE_WAIT_S", default_value_t = 60,
           value_parser = whole_u64(0, 3_600))]
     pub database_wait_s: u64,

@@ -163,18 +163,24 @@ fn an_unreachable_database_is_retried_for_the_wait_then_named() {
 }
 
 /// A database that accepts the connection and then says nothing (a proxy
-/// waiting for its own) is given up on after 5 s, not waited on for ever.
+/// waiting for its own) is given up on at the end of the wait, and its
+/// one attempt is watched on rather than a second started beside it
+/// (each would hold a thread and a socket for as long as the peer is
+/// silent).
 #[test]
 fn a_silent_database_is_given_up_on() {
-    let (addr, _accepted) = silent_server();
-    let url = format!("postgres://headneck@{addr}/jobs");
-    let run = Run::start(&["--database-url", &url, "--database-wait-s", "0"]);
-    let (status, log, err) = run.finish(Duration::from_secs(30));
+    let (addr, accepted) = silent_server();
+    let url = format!("postgres://alice@{addr}/jobs");
+    // Watched 5 s, a pause, watched 5 s more: past the 6 s.
+    let run = Run::start(&["--database-url", &url, "--database-wait-s", "6"]);
+    let (status, log, err) = run.finish(Duration::from_secs(60));
     assert!(!status.success(), "{log}");
     assert!(
-        err.contains("cannot reach the job database: no answer within 5 s"),
+        err.contains("cannot reach the job database (attempt 2, ")
+            && err.contains("no answer within 5 s"),
         "stderr: {err}"
     );
+    assert_eq!(accepted.try_iter().count(), 1, "connections made");
 }
 
 /// SIGTERM while the service waits for its database (here in the middle

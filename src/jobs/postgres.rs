@@ -169,26 +169,31 @@ impl std::io::Read for FileSlices {
 const RETRY_FIRST: Duration = Duration::from_millis(250);
 const RETRY_MAX: Duration = Duration::from_secs(5);
 
-/// Longest one connection attempt at start may take: the connect timeout
-/// covers the TCP connect only, not a name lookup, a second address or a
-/// peer that accepts and then says nothing (a proxy waiting for its
-/// database).
+/// How long a wait watches one connection attempt before counting it as
+/// unanswered: the connect timeout covers each address's TCP connect only,
+/// not a name lookup or a peer that accepts and then says nothing (a proxy
+/// waiting for its database). The attempt is not abandoned: the next
+/// round watches it again rather than start another beside it, so one
+/// thread at most works on it, and it goes on to a second address.
 const ATTEMPT_MAX: Duration = Duration::from_secs(5);
 
-/// How often a wait checks whether to stop.
 const STOP_POLL: Duration = Duration::from_millis(50);
 
 /// Whether a failed connection may succeed if tried again: the server is
 /// not reachable (an I/O error: refused, unreachable, a host name not
 /// resolving yet, reset), or closed the connection during start-up (a
 /// proxy accepting before its database is up), or answered SQLSTATE
-/// class 08 (connection exception: pgbouncer without its server), 53 (too
-/// many connections) or 57 (`57P03`, the database system is starting up).
-/// Anything else (a wrong password, an unknown role or database) fails at
-/// once.
+/// 08000, 08001 or 08006 (connection exception, failure, unable to
+/// connect), or class 53 (too many connections) or 57 (`57P03`, the
+/// database system is starting up). Anything else (a wrong password, an
+/// unknown role or database, pgbouncer's `08P01` for those) fails at once.
 fn transient(e: &postgres::Error) -> bool {
     match e.as_db_error() {
-        Some(d) => matches!(d.code().code().get(..2), Some("08" | "53" | "57")),
+        Some(d) => {
+            let code = d.code().code();
+            matches!(code, "08000" | "08001" | "08006")
+                || matches!(code.get(..2), Some("53" | "57"))
+        }
         None => {
             e.is_closed() || std::error::Error::source(e).is_some_and(|s| s.is::<std::io::Error>())
         }
@@ -207,27 +212,40 @@ fn with_causes(e: &postgres::Error) -> String {
     text
 }
 
-/// How one connection attempt ended.
+/// How watching a connection attempt ended.
 enum Attempt {
     Connected,
     Failed(postgres::Error),
-    /// No answer within [`ATTEMPT_MAX`] (its thread is left to end on its
-    /// own; the connection timeouts end it in the end).
+    /// No answer within [`ATTEMPT_MAX`]: still going, watched again next.
     Silent,
     Stopped,
 }
 
-/// Connect once, on a thread of its own, waiting at most [`ATTEMPT_MAX`]
-/// and checking `stop()` every [`STOP_POLL`].
-fn attempt(config: &postgres::Config, stop: &dyn Fn() -> bool) -> Result<Attempt, JobError> {
-    let (tx, rx) = std::sync::mpsc::channel();
-    let config = config.clone();
-    std::thread::Builder::new()
-        .name("headneck-db-wait".into())
-        .spawn(move || {
-            let _ = tx.send(config.connect(NoTls).map(drop));
-        })
-        .map_err(|e| JobError::Store(format!("cannot start a thread: {e}")))?;
+/// The answer of a connection attempt running on its own thread.
+type Pending = std::sync::mpsc::Receiver<Result<(), postgres::Error>>;
+
+/// Watch the connection attempt in `pending`, or start one there (on a
+/// thread of its own), for at most [`ATTEMPT_MAX`], checking `stop()`
+/// every [`STOP_POLL`]. `pending` is left holding an attempt still going.
+fn attempt(
+    config: &postgres::Config,
+    pending: &mut Option<Pending>,
+    stop: &dyn Fn() -> bool,
+) -> Result<Attempt, JobError> {
+    let rx = match pending.take() {
+        Some(rx) => rx,
+        None => {
+            let (tx, rx) = std::sync::mpsc::channel();
+            let config = config.clone();
+            std::thread::Builder::new()
+                .name("headneck-db-wait".into())
+                .spawn(move || {
+                    let _ = tx.send(config.connect(NoTls).map(drop));
+                })
+                .map_err(|e| JobError::Store(format!("cannot start a thread: {e}")))?;
+            rx
+        }
+    };
     let until = Instant::now() + ATTEMPT_MAX;
     loop {
         match rx.recv_timeout(STOP_POLL) {
@@ -242,14 +260,15 @@ fn attempt(config: &postgres::Config, stop: &dyn Fn() -> bool) -> Result<Attempt
             return Ok(Attempt::Stopped);
         }
         if Instant::now() >= until {
+            *pending = Some(rx);
             return Ok(Attempt::Silent);
         }
     }
 }
 
 /// Connect once to check the database answers, retrying transient
-/// failures until `wait` has passed (the last attempt starts at its end,
-/// so the whole may take `wait` + [`ATTEMPT_MAX`]), each logged.
+/// failures until `wait` has passed (the last round starts at its end, so
+/// the whole may take `wait` + [`ATTEMPT_MAX`]), each logged.
 fn wait_for(
     config: &postgres::Config,
     wait: Duration,
@@ -259,9 +278,10 @@ fn wait_for(
     let start = Instant::now();
     let mut pause = RETRY_FIRST;
     let mut attempt_no = 0u32;
+    let mut pending = None;
     loop {
         attempt_no += 1;
-        let why = match attempt(config, stop)? {
+        let why = match attempt(config, &mut pending, stop)? {
             Attempt::Connected => return Ok(()),
             Attempt::Stopped => return Err(stopped()),
             Attempt::Failed(e) if !transient(&e) => {
@@ -345,11 +365,11 @@ impl PgStore {
     }
 
     /// [`PgStore::connect`], retrying for up to `wait` while the database
-    /// cannot be reached yet (connection refused or timed out, a name that
+    /// cannot be reached yet (see `transient`: refused, silent, a name that
     /// does not resolve, a server starting up or out of connections), as
     /// when the service and its database start together; other refusals
-    /// (a wrong password, no such database) fail at once. Between
-    /// attempts, `stop()` true gives up.
+    /// (a wrong password, no such role or database) fail at once.
+    /// `stop()` true, checked every 50 ms, gives up.
     pub fn connect_waiting(
         url: &str,
         wait: Duration,

@@ -373,8 +373,8 @@ impl Pool {
         metrics::gauge!("headneck_jobs_running").increment(1.0);
         let started = Instant::now();
         let store = &self.store;
-        // Whether the computation was told to stop: only then is its error
-        // the stop's (a real failure during a shutdown is recorded, not
+        // Whether the computation was told to stop: only then is an error
+        // during a shutdown the stop's (a real failure is recorded, not
         // handed back to fail again on the next start).
         let told = AtomicBool::new(false);
         let stopped = || {
@@ -404,9 +404,14 @@ impl Pool {
             .is_ok_and(|runs| runs.get(&token).is_some_and(|r| r.lost));
         // Stopped by this process (shutting down, or its lease lapsed) rather
         // than finished, failed or cancelled: hand the job back.
+        // A lapsed lease hands back whatever the error (another process may
+        // hold the job, and a store outage may be the cause); a shutdown
+        // only a run that was told.
         let interrupted = outcome.is_err()
-            && told.load(Ordering::Relaxed)
-            && (lost || (self.stopping.load(Ordering::Relaxed) && !stop.load(Ordering::Relaxed)));
+            && (lost
+                || (told.load(Ordering::Relaxed)
+                    && self.stopping.load(Ordering::Relaxed)
+                    && !stop.load(Ordering::Relaxed)));
         let claim = Claim {
             id: job.id.clone(),
             token: token.clone(),
@@ -692,6 +697,50 @@ mod lease_tests {
         let _ = std::fs::remove_dir_all(&dir);
     }
 
+    /// Fails after `.0`, never asking whether to stop.
+    struct FailsLate(Duration);
+
+    impl Executor for FailsLate {
+        fn run(
+            &self,
+            _: &Job,
+            _: &mut dyn FnMut(f64) -> bool,
+            _: &(dyn Fn() -> bool + Sync),
+        ) -> Result<String, String> {
+            std::thread::sleep(self.0);
+            Err("cannot keep results: connection refused".into())
+        }
+    }
+
+    /// A run whose lease lapsed is handed back even when it fails without
+    /// having been told to stop (the store outage that cost the lease may
+    /// be its error, and another replica may hold the job by then).
+    #[test]
+    fn a_lapsed_run_that_fails_is_handed_back() {
+        let dir =
+            std::env::temp_dir().join(format!("headneck-lapse-fail-{}", uuid::Uuid::new_v4()));
+        let store = Arc::new(Faulty::new(&dir, true, 0));
+        // The lease (0.3 s) lapses long before the run ends (2 s).
+        let pool = Pool::start(
+            store.clone(),
+            Arc::new(FailsLate(Duration::from_secs(2))),
+            one_worker(Duration::from_millis(300)),
+        )
+        .unwrap();
+        pool.submit("test", "{}").unwrap();
+        let t0 = Instant::now();
+        while store.calls.lock().unwrap().is_empty() {
+            assert!(
+                t0.elapsed() < Duration::from_secs(20),
+                "the run never ended"
+            );
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        pool.shutdown();
+        assert_eq!(*store.calls.lock().unwrap(), ["release"]);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
     /// Runs until `stopped()` says so, never asking `progress` (as a
     /// parallel loop's items do); counts the runs that saw the stop.
     struct UntilStopped(std::sync::atomic::AtomicUsize);
@@ -748,9 +797,9 @@ mod lease_tests {
 
     /// Fails for a reason of its own once `.0` is set, never asking
     /// whether to stop.
-    struct FailsWhenTold(Arc<AtomicBool>);
+    struct FailsOnCue(Arc<AtomicBool>);
 
-    impl Executor for FailsWhenTold {
+    impl Executor for FailsOnCue {
         fn run(
             &self,
             _: &Job,
@@ -782,7 +831,7 @@ mod lease_tests {
         let fail = Arc::new(AtomicBool::new(false));
         let pool = Pool::start(
             store.clone(),
-            Arc::new(FailsWhenTold(fail.clone())),
+            Arc::new(FailsOnCue(fail.clone())),
             one_worker(Duration::from_secs(30)),
         )
         .unwrap();
