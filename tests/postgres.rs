@@ -589,11 +589,7 @@ fn a_replica_waits_for_a_database_that_comes_up_late() {
         (postgres::config::Host::Tcp(h), port) => format!("{h}:{}", port.copied().unwrap_or(5432)),
         _ => panic!("HEADNECK_TEST_DATABASE_URL must name a TCP host for this test"),
     };
-    let port = TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port();
+    let port = common::closed_port();
     let t0 = Instant::now();
     std::thread::spawn(move || {
         std::thread::sleep(RELAY_AFTER);

@@ -30,15 +30,6 @@ fn serves_and_stops_gracefully() {
     let _ = std::fs::remove_dir_all(dir);
 }
 
-/// A port nothing listens on (bound, then closed): connections are refused.
-fn closed_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
-
 /// A server that accepts connections and never says a word (a proxy
 /// waiting for its database); its address, and a channel told of each
 /// connection.
@@ -142,7 +133,10 @@ impl Drop for Run {
 /// reason naming the flag; neither the URL nor its password is shown.
 #[test]
 fn an_unreachable_database_is_retried_for_the_wait_then_named() {
-    let url = format!("postgres://alice:hunter2@127.0.0.1:{}/jobs", closed_port());
+    let url = format!(
+        "postgres://alice:hunter2@127.0.0.1:{}/jobs",
+        common::closed_port()
+    );
     let run = Run::start(&["--database-url", &url, "--database-wait-s", "1"]);
     let (status, log, err) = run.finish(Duration::from_secs(30));
     assert!(!status.success(), "it started without its database");

@@ -177,6 +177,7 @@ const RETRY_MAX: Duration = Duration::from_secs(5);
 /// thread at most works on it, and it goes on to a second address.
 const ATTEMPT_MAX: Duration = Duration::from_secs(5);
 
+/// How often a wait checks whether to stop.
 const STOP_POLL: Duration = Duration::from_millis(50);
 
 /// Whether a failed connection may succeed if tried again: the server is

@@ -669,17 +669,15 @@ mod lease_tests {
         }
     }
 
-    /// A replica cut off from a shared store stops its jobs once their lease
-    /// has lapsed unrenewed, and hands them back instead of recording an
-    /// outcome (another replica may be running them by then).
-    #[test]
-    fn lapsed_leases_stop_the_computation_and_record_nothing() {
+    /// The store calls (`finish`, `release`) a run of `executor` makes when
+    /// its shared store is cut off and its 0.3 s lease lapses.
+    fn calls_after_a_lapsed_lease(executor: Arc<dyn Executor>) -> Vec<&'static str> {
         let dir =
             std::env::temp_dir().join(format!("headneck-lease-test-{}", uuid::Uuid::new_v4()));
         let store = Arc::new(Faulty::new(&dir, true, 0));
         let pool = Pool::start(
             store.clone(),
-            Arc::new(Forever),
+            executor,
             one_worker(Duration::from_millis(300)),
         )
         .unwrap();
@@ -688,13 +686,21 @@ mod lease_tests {
         while store.calls.lock().unwrap().is_empty() {
             assert!(
                 t0.elapsed() < Duration::from_secs(20),
-                "the job never stopped"
+                "the run never ended"
             );
             std::thread::sleep(Duration::from_millis(10));
         }
         pool.shutdown();
-        assert_eq!(*store.calls.lock().unwrap(), ["release"]);
         let _ = std::fs::remove_dir_all(&dir);
+        store.calls.lock().unwrap().clone()
+    }
+
+    /// A replica cut off from a shared store stops its jobs once their lease
+    /// has lapsed unrenewed, and hands them back instead of recording an
+    /// outcome (another replica may be running them by then).
+    #[test]
+    fn lapsed_leases_stop_the_computation_and_record_nothing() {
+        assert_eq!(calls_after_a_lapsed_lease(Arc::new(Forever)), ["release"]);
     }
 
     /// Fails after `.0`, never asking whether to stop.
@@ -717,28 +723,9 @@ mod lease_tests {
     /// be its error, and another replica may hold the job by then).
     #[test]
     fn a_lapsed_run_that_fails_is_handed_back() {
-        let dir =
-            std::env::temp_dir().join(format!("headneck-lapse-fail-{}", uuid::Uuid::new_v4()));
-        let store = Arc::new(Faulty::new(&dir, true, 0));
         // The lease (0.3 s) lapses long before the run ends (2 s).
-        let pool = Pool::start(
-            store.clone(),
-            Arc::new(FailsLate(Duration::from_secs(2))),
-            one_worker(Duration::from_millis(300)),
-        )
-        .unwrap();
-        pool.submit("test", "{}").unwrap();
-        let t0 = Instant::now();
-        while store.calls.lock().unwrap().is_empty() {
-            assert!(
-                t0.elapsed() < Duration::from_secs(20),
-                "the run never ended"
-            );
-            std::thread::sleep(Duration::from_millis(10));
-        }
-        pool.shutdown();
-        assert_eq!(*store.calls.lock().unwrap(), ["release"]);
-        let _ = std::fs::remove_dir_all(&dir);
+        let executor = Arc::new(FailsLate(Duration::from_secs(2)));
+        assert_eq!(calls_after_a_lapsed_lease(executor), ["release"]);
     }
 
     /// Runs until `stopped()` says so, never asking `progress` (as a

@@ -43,6 +43,16 @@ pub fn uuid_like() -> String {
     )
 }
 
+/// A loopback port nothing listens on (bound, then closed): connections
+/// to it are refused until someone binds it.
+pub fn closed_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
 /// A response: status, content type, body bytes.
 pub struct Reply {
     pub status: StatusCode,
