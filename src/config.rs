@@ -69,8 +69,9 @@ pub struct ServeConfig {
     #[arg(long, env = "HEADNECK_DATA_DIR", default_value = "./headneck-data")]
     pub data_dir: PathBuf,
     /// PostgreSQL job store shared by replicas
-    /// (`postgres://user:password@host:port/database`; no TLS); unset: the
-    /// embedded SQLite store in the data directory.
+    /// (`postgres://user:password@host:port/database`; TLS as libpq's
+    /// `?sslmode=` and `&sslrootcert=` say, `prefer` by default); unset:
+    /// the embedded SQLite store in the data directory.
     #[arg(long, env = "HEADNECK_DATABASE_URL", hide_env_values = true,
           value_parser = DatabaseUrlParser)]
     pub database_url: Option<DatabaseUrl>,

@@ -644,27 +644,247 @@ fn a_refusing_database_is_not_waited_for() {
         }
         None => format!("{}no_such_role@{}", &db.url[..start], &db.url[start..]),
     };
-    let dir = std::env::temp_dir().join(format!("headneck-pg-refused-{}", common::uuid_like()));
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_headneck"))
-        .args([
-            "--addr",
-            "127.0.0.1:0",
-            "--database-wait-s",
-            "20",
-            "--database-url",
-            &url,
-        ])
-        .arg("--data-dir")
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
+    let (err, log, _) = failed_start(&url, "20");
     assert!(
         err.contains("connecting to the job database failed (not retried)")
             && err.contains("no_such_role"),
         "stderr: {err}"
     );
-    let log = String::from_utf8_lossy(&out.stdout);
     assert!(!log.contains("retrying"), "{log}");
+}
+
+/// Start a replica on `url` that must fail: (stderr, stdout, how long).
+fn failed_start(url: &str, wait_s: &str) -> (String, String, Duration) {
+    let dir = std::env::temp_dir().join(format!("headneck-pg-refused-{}", common::uuid_like()));
+    let t0 = Instant::now();
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_headneck"))
+        .args(["--addr", "127.0.0.1:0", "--database-wait-s", wait_s])
+        .args(["--database-url", url])
+        .arg("--data-dir")
+        .arg(&dir)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // A start that wrongly succeeds serves until stopped: fail, not hang.
+    let limit = Duration::from_secs(wait_s.parse::<u64>().unwrap() + 30);
+    while child.try_wait().unwrap().is_none() {
+        if t0.elapsed() > limit {
+            let _ = child.kill();
+            let out = child.wait_with_output().unwrap();
+            let _ = std::fs::remove_dir_all(&dir);
+            panic!(
+                "started on {url}: still running after {limit:?}; stderr: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let took = t0.elapsed();
+    let out = child.wait_with_output().unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(!out.status.success(), "started on {url}");
+    (
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        took,
+    )
+}
+
+/// `url` with its host replaced by `host` (port kept) and `query` added.
+fn on_host(url: &str, host: &str, query: &str) -> String {
+    let start = url.find("://").expect("a URL") + 3;
+    let end = url[start..].find('/').map_or(url.len(), |i| start + i);
+    let host_at = url[start..end].rfind('@').map_or(start, |i| start + i + 1);
+    let port = url[host_at..end]
+        .rfind(':')
+        .map_or("", |i| &url[host_at + i..end]);
+    let joined = if url.contains('?') { '&' } else { '?' };
+    format!(
+        "{}{host}{port}{}{joined}{query}",
+        &url[..host_at],
+        &url[end..]
+    )
+}
+
+/// The server's certificate file, for a test that trusts it (a
+/// self-signed one, as Debian's "snakeoil"; a relative `ssl_cert_file` is
+/// the data directory's), and a DNS name it is issued for (Debian makes it
+/// for the host name at install, so no one name can be assumed; the tests
+/// connect to it at 127.0.0.1 with `hostaddr`). The server must have TLS
+/// on (Debian's default) and its certificate must not hold 127.0.0.1 (the
+/// tests use that address as a name it does not hold).
+fn server_certificate(db: &Db) -> (String, String) {
+    use rustls::pki_types::{CertificateDer, ServerName, pem::PemObject};
+    let mut c = db.client();
+    let ssl: String = c.query_one("SHOW ssl", &[]).unwrap().get(0);
+    assert_eq!(
+        ssl, "on",
+        "the test database server must have TLS on (ssl = on)"
+    );
+    let file: String = c.query_one("SHOW ssl_cert_file", &[]).unwrap().get(0);
+    let data: String = c.query_one("SHOW data_directory", &[]).unwrap().get(0);
+    let file = std::path::Path::new(&data).join(file).display().to_string();
+    let der = CertificateDer::from_pem_file(&file).unwrap_or_else(|e| panic!("{file}: {e}"));
+    let cert = webpki::EndEntityCert::try_from(&der).unwrap_or_else(|e| panic!("{file}: {e}"));
+    let ip = ServerName::try_from("127.0.0.1").unwrap();
+    assert!(
+        cert.verify_is_valid_for_subject_name(&ip).is_err(),
+        "{file} is issued for 127.0.0.1"
+    );
+    let name = cert
+        .valid_dns_names()
+        .find(|n| !n.contains('*'))
+        .unwrap_or_else(|| {
+            panic!("{file} names no DNS host (webpki reads names from its subjectAltName only)")
+        });
+    (file, name.to_string())
+}
+
+/// A CA that signed neither certificate of the tests: Let's Encrypt's
+/// ISRG Root X1 (from Debian's ca-certificates; valid to 2035).
+const UNRELATED_CA: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/tests/fixtures/unrelated_ca_isrg_root_x1.pem"
+);
+
+/// (connections, of them encrypted) the server sees from `application`.
+fn connections_of(db: &Db, application: &str) -> (i64, i64) {
+    let r = db
+        .client()
+        .query_one(
+            "SELECT count(*), count(*) FILTER (WHERE s.ssl) FROM pg_stat_activity a
+             JOIN pg_stat_ssl s USING (pid) WHERE a.application_name = $1",
+            &[&application],
+        )
+        .unwrap();
+    (r.get(0), r.get(1))
+}
+
+/// TLS as `sslmode` says (libpq's meanings): `verify-full` against the
+/// server's own certificate connects encrypted and runs a job; the
+/// default (`prefer`) encrypts when the server offers it; `disable` does
+/// not; `verify-ca`, and `require` with a root certificate, check the
+/// chain but not the name (127.0.0.1 is not in the certificate; that the
+/// chain is checked, the next test shows). The server's view
+/// (`pg_stat_ssl`) says which. The certificate's name is connected to at
+/// 127.0.0.1 (`hostaddr`).
+#[test]
+#[cfg_attr(not(headneck_pg), ignore = "set HEADNECK_TEST_DATABASE_URL to run")]
+fn tls_is_used_and_checked_as_sslmode_says() {
+    let _fleet = FLEET.lock().unwrap_or_else(|e| e.into_inner());
+    let db = Db::fresh();
+    let (cert, name) = server_certificate(&db);
+    let tag = common::uuid_like().replace('-', "");
+    let cases = [
+        (
+            name.as_str(),
+            format!("sslmode=verify-full&sslrootcert={cert}&hostaddr=127.0.0.1"),
+            true,
+        ),
+        (
+            "127.0.0.1",
+            format!("sslmode=verify-ca&sslrootcert={cert}"),
+            true,
+        ),
+        // libpq: require with a root certificate checks as verify-ca.
+        (
+            "127.0.0.1",
+            format!("sslmode=require&sslrootcert={cert}"),
+            true,
+        ),
+        ("127.0.0.1", String::new(), true),
+        ("127.0.0.1", "sslmode=disable".to_string(), false),
+    ];
+    for (i, (host, query, encrypted)) in cases.iter().enumerate() {
+        let app = format!("headneck_tls_{tag}_{i}");
+        let query = if query.is_empty() {
+            format!("application_name={app}")
+        } else {
+            format!("{query}&application_name={app}")
+        };
+        let url = on_host(&db.url, host, &query);
+        let dir = std::env::temp_dir().join(format!("headneck-pg-tls-{}", common::uuid_like()));
+        let s = Server::start_with(&dir, &["--database-url", &url, "--database-wait-s", "0"]);
+        assert_eq!(s.request("GET", "/readyz", None).0, 200, "{query}");
+        if i == 0 {
+            let id = s.submit("/v1/fits", &common::lab_fit_body(2, 1));
+            s.wait_job(&id, "succeeded", Duration::from_secs(120));
+        }
+        let (all, tls) = connections_of(&db, &app);
+        assert!(all >= 1, "{query}: no connection seen");
+        assert_eq!(
+            tls,
+            if *encrypted { all } else { 0 },
+            "{query}: {tls} of {all} encrypted"
+        );
+        assert!(s.terminate().success());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
+/// A certificate that does not check out ends the start at once, named
+/// (waiting does not mend it), as do TLS settings that cannot be
+/// honoured; none of the messages shows the URL.
+#[test]
+#[cfg_attr(not(headneck_pg), ignore = "set HEADNECK_TEST_DATABASE_URL to run")]
+fn a_certificate_that_does_not_check_out_is_not_waited_for() {
+    let db = Db::fresh();
+    let (cert, name) = server_certificate(&db);
+    for (host, query, says) in [
+        // The certificate is for `name`, not 127.0.0.1.
+        (
+            "127.0.0.1",
+            format!("sslmode=verify-full&sslrootcert={cert}"),
+            "not valid for name",
+        ),
+        // A self-signed certificate is no Mozilla root's.
+        (
+            name.as_str(),
+            "sslrootcert=system&hostaddr=127.0.0.1".to_string(),
+            "UnknownIssuer",
+        ),
+        // verify-ca checks the chain though not the name, and so does
+        // require with a root certificate.
+        (
+            "127.0.0.1",
+            format!("sslmode=verify-ca&sslrootcert={UNRELATED_CA}"),
+            "UnknownIssuer",
+        ),
+        (
+            "127.0.0.1",
+            format!("sslmode=require&sslrootcert={UNRELATED_CA}"),
+            "UnknownIssuer",
+        ),
+    ] {
+        let (err, log, took) = failed_start(&on_host(&db.url, host, &query), "20");
+        assert!(
+            err.contains("connecting to the job database failed (not retried)")
+                && err.contains("invalid peer certificate")
+                && err.contains(says),
+            "{query}: {err}"
+        );
+        assert!(!log.contains("retrying"), "{query}: {log}");
+        assert!(took < Duration::from_secs(10), "{query}: {took:?}");
+    }
+    for (query, says) in [
+        (
+            "sslmode=verify-full&sslrootcert=/nonexistent/ca.pem",
+            "--database-url: sslrootcert `/nonexistent/ca.pem`",
+        ),
+        (
+            "sslmode=verify-fulll",
+            "--database-url: sslmode `verify-fulll` is not one of",
+        ),
+        ("sslmode=verify-full", "needs sslrootcert"),
+        (
+            "sslcert=/client.pem",
+            "client certificates are not supported",
+        ),
+    ] {
+        let url = on_host(&db.url, "localhost", query);
+        let (err, _, _) = failed_start(&url, "20");
+        assert!(err.contains(says), "{query}: {err}");
+        assert!(!err.contains(&db.name), "{query}: the URL shown: {err}");
+    }
 }

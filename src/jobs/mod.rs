@@ -7,6 +7,7 @@
 
 use std::time::Duration;
 
+mod pg_tls;
 mod postgres;
 mod sqlite;
 mod worker;

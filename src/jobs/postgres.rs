@@ -18,22 +18,23 @@
 //!   (`headneck_migrations`), so replicas may start together.
 //!
 //! Every time in the table is the database server's clock (Unix ms), so
-//! replicas' clocks need not agree. TLS is not supported: connect over a
-//! trusted network or a local proxy.
+//! replicas' clocks need not agree. TLS as libpq's `sslmode` and
+//! `sslrootcert` in the URL say ([`super::pg_tls`]).
 
 use std::{
     sync::Arc,
     time::{Duration, Instant},
 };
 
-use postgres::{NoTls, Row, fallible_iterator::FallibleIterator};
+use postgres::{Row, fallible_iterator::FallibleIterator};
 use r2d2_postgres::PostgresConnectionManager;
 
 use super::{
     COLUMNS, Claim, Job, JobError, JobStore, LIST_COLUMNS, MAX_ATTEMPTS, Status, StoredFile,
+    pg_tls::{self, PgTls},
 };
 
-type Manager = PostgresConnectionManager<NoTls>;
+type Manager = PostgresConnectionManager<PgTls>;
 
 /// The database server's clock, Unix ms.
 const NOW: &str = "(EXTRACT(EPOCH FROM clock_timestamp()) * 1000)::BIGINT";
@@ -89,6 +90,7 @@ const FILE_SLICE: u64 = 1 << 20;
 pub struct PgStore {
     pool: OffThread<r2d2::Pool<Manager>>,
     config: postgres::Config,
+    tls: PgTls,
 }
 
 /// Drops its value on a thread of its own: a `postgres` client closing
@@ -187,7 +189,9 @@ const STOP_POLL: Duration = Duration::from_millis(50);
 /// 08000, 08001 or 08006 (connection exception, failure, unable to
 /// connect), or class 53 (too many connections) or 57 (`57P03`, the
 /// database system is starting up). Anything else (a wrong password, an
-/// unknown role or database, pgbouncer's `08P01` for those) fails at once.
+/// unknown role or database, pgbouncer's `08P01` for those, a TLS
+/// refusal such as a certificate that does not check out, though it
+/// arrives as an I/O error) fails at once.
 fn transient(e: &postgres::Error) -> bool {
     match e.as_db_error() {
         Some(d) => {
@@ -196,7 +200,9 @@ fn transient(e: &postgres::Error) -> bool {
                 || matches!(code.get(..2), Some("53" | "57"))
         }
         None => {
-            e.is_closed() || std::error::Error::source(e).is_some_and(|s| s.is::<std::io::Error>())
+            e.is_closed()
+                || std::error::Error::source(e)
+                    .is_some_and(|s| s.is::<std::io::Error>() && !pg_tls::is_tls_refusal(s))
         }
     }
 }
@@ -230,6 +236,7 @@ type Pending = std::sync::mpsc::Receiver<Result<(), postgres::Error>>;
 /// every [`STOP_POLL`]. `pending` is left holding an attempt still going.
 fn attempt(
     config: &postgres::Config,
+    tls: &PgTls,
     pending: &mut Option<Pending>,
     stop: &dyn Fn() -> bool,
 ) -> Result<Attempt, JobError> {
@@ -237,11 +244,11 @@ fn attempt(
         Some(rx) => rx,
         None => {
             let (tx, rx) = std::sync::mpsc::channel();
-            let config = config.clone();
+            let (config, tls) = (config.clone(), tls.clone());
             std::thread::Builder::new()
                 .name("headneck-db-wait".into())
                 .spawn(move || {
-                    let _ = tx.send(config.connect(NoTls).map(drop));
+                    let _ = tx.send(config.connect(tls).map(drop));
                 })
                 .map_err(|e| JobError::Store(format!("cannot start a thread: {e}")))?;
             rx
@@ -272,6 +279,7 @@ fn attempt(
 /// the whole may take `wait` + [`ATTEMPT_MAX`]), each logged.
 fn wait_for(
     config: &postgres::Config,
+    tls: &PgTls,
     wait: Duration,
     stop: &dyn Fn() -> bool,
 ) -> Result<(), JobError> {
@@ -282,7 +290,7 @@ fn wait_for(
     let mut pending = None;
     loop {
         attempt_no += 1;
-        let why = match attempt(config, &mut pending, stop)? {
+        let why = match attempt(config, tls, &mut pending, stop)? {
             Attempt::Connected => return Ok(()),
             Attempt::Stopped => return Err(stopped()),
             Attempt::Failed(e) if !transient(&e) => {
@@ -376,9 +384,41 @@ impl PgStore {
         wait: Duration,
         stop: &dyn Fn() -> bool,
     ) -> Result<PgStore, JobError> {
-        let mut config: postgres::Config = url
+        let settings =
+            pg_tls::settings(url).map_err(|e| JobError::Store(format!("--database-url: {e}")))?;
+        let tls =
+            PgTls::new(&settings).map_err(|e| JobError::Store(format!("--database-url: {e}")))?;
+        let mut config: postgres::Config = settings
+            .url
             .parse()
             .map_err(|e| JobError::Store(format!("--database-url is not a PostgreSQL URL: {e}")))?;
+        // The crate must read the sslmode given it: a URL it splits
+        // otherwise than `settings` did must not connect with less TLS
+        // than asked.
+        let read = match config.get_ssl_mode() {
+            postgres::config::SslMode::Disable => pg_tls::Mode::Disable,
+            postgres::config::SslMode::Require => pg_tls::Mode::Require,
+            _ => pg_tls::Mode::Prefer,
+        };
+        if read.for_client() != settings.mode.for_client() {
+            return Err(JobError::Store(format!(
+                "--database-url: its sslmode could not be read unambiguously (percent-encode `?`, `@` and `&` \
+                 in the user name and password); asked {}",
+                settings.mode.name()
+            )));
+        }
+        // Addresses without host names (`hostaddr` only): their IPs are
+        // the names TLS checks (the crate will not start TLS without a
+        // name).
+        if config.get_hosts().is_empty() {
+            for ip in config.get_hostaddrs().to_vec() {
+                config.host(&ip.to_string());
+            }
+        }
+        // Named in the server's pg_stat_activity, unless the URL names it.
+        if config.get_application_name().is_none() {
+            config.application_name("headneck");
+        }
         // A silent network partition must fail calls within seconds, not
         // after TCP's retransmissions (~15 min): the heartbeat then stops
         // jobs whose lease it cannot renew.
@@ -394,17 +434,18 @@ impl PgStore {
             config.get_options().unwrap_or("")
         );
         config.options(options.trim());
-        wait_for(&config, wait, stop)?;
+        wait_for(&config, &tls, wait, stop)?;
         let pool = r2d2::Pool::builder()
             .max_size(24)
             .min_idle(Some(1))
             .connection_timeout(Duration::from_secs(5))
             .error_handler(Box::new(r2d2::LoggingErrorHandler))
-            .build(PostgresConnectionManager::new(config.clone(), NoTls))
+            .build(PostgresConnectionManager::new(config.clone(), tls.clone()))
             .map_err(|e| JobError::Store(format!("cannot reach the job database: {e}")))?;
         let store = PgStore {
             pool: OffThread(Some(pool)),
             config,
+            tls,
         };
         store.migrate()?;
         Ok(store)
@@ -769,12 +810,12 @@ impl JobStore for PgStore {
     }
 
     fn watch(&self, wake: Arc<dyn Fn() + Send + Sync>) {
-        let config = self.config.clone();
+        let (config, tls) = (self.config.clone(), self.tls.clone());
         let spawned = std::thread::Builder::new()
             .name("headneck-job-listen".into())
             .spawn(move || {
                 loop {
-                    match config.connect(NoTls) {
+                    match config.connect(tls.clone()) {
                         Ok(mut c) => {
                             if c.batch_execute("LISTEN headneck_jobs").is_ok() {
                                 let mut n = c.notifications();
