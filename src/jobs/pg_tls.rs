@@ -55,7 +55,7 @@ pub enum Mode {
 }
 
 impl Mode {
-    pub(super) fn name(self) -> &'static str {
+    fn name(self) -> &'static str {
         match self {
             Mode::Disable => "disable",
             Mode::Prefer => "prefer",
@@ -67,7 +67,16 @@ impl Mode {
 
     /// The `sslmode` the `postgres` crate is given: it knows only whether
     /// TLS is off, optional or required; the checks are ours.
-    pub(super) fn for_client(self) -> &'static str {
+    /// The mode the `postgres` crate read from its configuration.
+    fn read_by_client(c: &postgres::Config) -> Mode {
+        match c.get_ssl_mode() {
+            postgres::config::SslMode::Disable => Mode::Disable,
+            postgres::config::SslMode::Require => Mode::Require,
+            _ => Mode::Prefer,
+        }
+    }
+
+    fn for_client(self) -> &'static str {
         match self {
             Mode::Disable => "disable",
             Mode::Prefer => "prefer",
@@ -118,10 +127,8 @@ pub fn settings(url: &str) -> Result<Settings, String> {
         // (disable, prefer, require; anything else is its error, which
         // the caller reports; only then are these words looked for, so a
         // password holding them is no trouble).
-        let mode = match url.parse::<postgres::Config>().map(|c| c.get_ssl_mode()) {
-            Ok(postgres::config::SslMode::Disable) => Mode::Disable,
-            Ok(postgres::config::SslMode::Require) => Mode::Require,
-            Ok(_) => Mode::Prefer,
+        let mode = match url.parse::<postgres::Config>() {
+            Ok(c) => Mode::read_by_client(&c),
             Err(_)
                 if ["sslrootcert", "verify-ca", "verify-full"]
                     .iter()
@@ -228,11 +235,20 @@ pub fn settings(url: &str) -> Result<Settings, String> {
     };
     let for_client = format!("sslmode={}", mode.for_client());
     kept.push(&for_client);
-    Ok(Settings {
-        mode,
-        roots,
-        url: format!("{base}?{}", kept.join("&")),
-    })
+    let url = format!("{base}?{}", kept.join("&"));
+    // The crate must read the sslmode given it: a URL it splits otherwise
+    // than here must not connect with less TLS than asked. (One it cannot
+    // parse at all is its error, reported by the caller.)
+    if let Ok(c) = url.parse::<postgres::Config>()
+        && Mode::read_by_client(&c).for_client() != mode.for_client()
+    {
+        return Err(format!(
+            "its sslmode could not be read unambiguously (percent-encode `?`, `@` and `&` in the user name \
+             and password); asked {}",
+            mode.name()
+        ));
+    }
+    Ok(Settings { mode, roots, url })
 }
 
 /// Percent-decoding of a URL query part (`+` left as is, as libpq does).
@@ -263,19 +279,23 @@ impl PgTls {
         // for a job queue on a private network, classical key exchange.
         #[allow(deprecated)]
         let provider = Arc::new(rustls::crypto::ring::default_provider());
-        let verifier: Arc<dyn ServerCertVerifier> = match s.mode {
-            Mode::Disable | Mode::Prefer | Mode::Require => Arc::new(Unchecked(provider.clone())),
-            Mode::VerifyCa | Mode::VerifyFull => {
-                let roots = Arc::new(root_store(&s.roots)?);
-                let webpki = WebPkiServerVerifier::builder_with_provider(roots, provider.clone())
-                    .build()
-                    .map_err(|e| format!("sslrootcert: {e}"))?;
-                if s.mode == Mode::VerifyCa {
-                    Arc::new(AnyName(webpki))
-                } else {
-                    webpki
-                }
-            }
+        let chain = match s.mode {
+            Mode::Disable | Mode::Prefer | Mode::Require => None,
+            Mode::VerifyCa | Mode::VerifyFull => Some(
+                WebPkiServerVerifier::builder_with_provider(
+                    Arc::new(root_store(&s.roots)?),
+                    provider.clone(),
+                )
+                .build()
+                .map_err(|e| format!("sslrootcert: {e}"))?,
+            ),
+        };
+        let verifier: Arc<dyn ServerCertVerifier> = match chain {
+            Some(webpki) if s.mode == Mode::VerifyFull => webpki,
+            chain => Arc::new(Relaxed {
+                chain,
+                provider: provider.clone(),
+            }),
         };
         let mut config = ClientConfig::builder_with_provider(provider)
             .with_safe_default_protocol_versions()
@@ -316,61 +336,18 @@ fn root_store(roots: &Roots) -> Result<RootCertStore, String> {
     Ok(store)
 }
 
-/// `prefer` and `require`: encrypted, the certificate not checked (as
-/// libpq); the handshake's signatures still are.
+/// The two modes that check less than webpki: `prefer` and `require`
+/// (`chain` none: encrypted, the certificate not checked, as libpq) and
+/// `verify-ca` (the chain, dates and signatures checked by webpki, the
+/// name not: rustls checks the name last). The handshake's signatures
+/// are checked either way.
 #[derive(Debug)]
-struct Unchecked(Arc<CryptoProvider>);
-
-impl ServerCertVerifier for Unchecked {
-    fn verify_server_cert(
-        &self,
-        _: &CertificateDer<'_>,
-        _: &[CertificateDer<'_>],
-        _: &ServerName<'_>,
-        _: &[u8],
-        _: UnixTime,
-    ) -> Result<ServerCertVerified, rustls::Error> {
-        Ok(ServerCertVerified::assertion())
-    }
-
-    fn verify_tls12_signature(
-        &self,
-        message: &[u8],
-        cert: &CertificateDer<'_>,
-        dss: &DigitallySignedStruct,
-    ) -> Result<HandshakeSignatureValid, rustls::Error> {
-        rustls::crypto::verify_tls12_signature(
-            message,
-            cert,
-            dss,
-            &self.0.signature_verification_algorithms,
-        )
-    }
-
-    fn verify_tls13_signature(
-        &self,
-        message: &[u8],
-        cert: &CertificateDer<'_>,
-        dss: &DigitallySignedStruct,
-    ) -> Result<HandshakeSignatureValid, rustls::Error> {
-        rustls::crypto::verify_tls13_signature(
-            message,
-            cert,
-            dss,
-            &self.0.signature_verification_algorithms,
-        )
-    }
-
-    fn supported_verify_schemes(&self) -> Vec<SignatureScheme> {
-        self.0.signature_verification_algorithms.supported_schemes()
-    }
+struct Relaxed {
+    chain: Option<Arc<WebPkiServerVerifier>>,
+    provider: Arc<CryptoProvider>,
 }
 
-/// `verify-ca`: the chain checked, the name not.
-#[derive(Debug)]
-struct AnyName(Arc<WebPkiServerVerifier>);
-
-impl ServerCertVerifier for AnyName {
+impl ServerCertVerifier for Relaxed {
     fn verify_server_cert(
         &self,
         end_entity: &CertificateDer<'_>,
@@ -379,10 +356,10 @@ impl ServerCertVerifier for AnyName {
         ocsp: &[u8],
         now: UnixTime,
     ) -> Result<ServerCertVerified, rustls::Error> {
-        match self
-            .0
-            .verify_server_cert(end_entity, intermediates, server_name, ocsp, now)
-        {
+        let Some(chain) = &self.chain else {
+            return Ok(ServerCertVerified::assertion());
+        };
+        match chain.verify_server_cert(end_entity, intermediates, server_name, ocsp, now) {
             Err(rustls::Error::InvalidCertificate(
                 rustls::CertificateError::NotValidForName
                 | rustls::CertificateError::NotValidForNameContext { .. },
@@ -397,7 +374,12 @@ impl ServerCertVerifier for AnyName {
         cert: &CertificateDer<'_>,
         dss: &DigitallySignedStruct,
     ) -> Result<HandshakeSignatureValid, rustls::Error> {
-        self.0.verify_tls12_signature(message, cert, dss)
+        rustls::crypto::verify_tls12_signature(
+            message,
+            cert,
+            dss,
+            &self.provider.signature_verification_algorithms,
+        )
     }
 
     fn verify_tls13_signature(
@@ -406,11 +388,18 @@ impl ServerCertVerifier for AnyName {
         cert: &CertificateDer<'_>,
         dss: &DigitallySignedStruct,
     ) -> Result<HandshakeSignatureValid, rustls::Error> {
-        self.0.verify_tls13_signature(message, cert, dss)
+        rustls::crypto::verify_tls13_signature(
+            message,
+            cert,
+            dss,
+            &self.provider.signature_verification_algorithms,
+        )
     }
 
     fn supported_verify_schemes(&self) -> Vec<SignatureScheme> {
-        self.0.supported_verify_schemes()
+        self.provider
+            .signature_verification_algorithms
+            .supported_schemes()
     }
 }
 

@@ -392,21 +392,6 @@ impl PgStore {
             .url
             .parse()
             .map_err(|e| JobError::Store(format!("--database-url is not a PostgreSQL URL: {e}")))?;
-        // The crate must read the sslmode given it: a URL it splits
-        // otherwise than `settings` did must not connect with less TLS
-        // than asked.
-        let read = match config.get_ssl_mode() {
-            postgres::config::SslMode::Disable => pg_tls::Mode::Disable,
-            postgres::config::SslMode::Require => pg_tls::Mode::Require,
-            _ => pg_tls::Mode::Prefer,
-        };
-        if read.for_client() != settings.mode.for_client() {
-            return Err(JobError::Store(format!(
-                "--database-url: its sslmode could not be read unambiguously (percent-encode `?`, `@` and `&` \
-                 in the user name and password); asked {}",
-                settings.mode.name()
-            )));
-        }
         // Addresses without host names (`hostaddr` only): their IPs are
         // the names TLS checks (the crate will not start TLS without a
         // name).
