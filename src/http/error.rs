@@ -274,6 +274,13 @@ impl ApiError {
         e
     }
 
+    /// 503 with `Retry-After`: the request was abandoned (timed out or
+    /// its client went away) and its computation stopped; no one reads
+    /// this answer but the logs.
+    pub fn abandoned() -> Self {
+        Self::busy(1, "the request was abandoned")
+    }
+
     /// 500: an internal failure. The cause is logged, not returned.
     pub fn internal(cause: impl std::fmt::Display) -> Self {
         tracing::error!(%cause, "internal error");
@@ -345,5 +352,12 @@ pub fn model_error(base: &str, e: ModelError) -> ApiError {
                 .collect(),
         ),
         ModelError::Singular => ApiError::invalid_field(base, e.to_string()),
+    }
+}
+
+/// A computation stopped by its [`crate::http::Cancel`]: [`ApiError::abandoned`].
+impl From<crate::sim::Stopped> for ApiError {
+    fn from(_: crate::sim::Stopped) -> Self {
+        Self::abandoned()
     }
 }

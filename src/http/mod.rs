@@ -159,7 +159,7 @@ impl AppState {
         tokio::task::spawn_blocking(move || {
             let _permit = permit;
             if cancel.is_cancelled() {
-                return Err(ApiError::busy(1, "the request was abandoned"));
+                return Err(ApiError::abandoned());
             }
             f(&cancel)
         })

@@ -14,7 +14,7 @@ use super::{
     force::{ForceProfile, Samples},
     integrate::{Breakpoint, IntegrateError, Integrator, Rhs, Sink, State, Stats, Tolerances},
     isa::{Isa, Kernel},
-    metrics::{Metrics, kinematic_metrics},
+    metrics::{Metrics, Stopped, kinematic_metrics_until},
     trig,
 };
 use crate::model::{
@@ -731,16 +731,25 @@ impl ImpactTrace {
     /// [`simulate`] because exact HIC over every sample pair can cost more
     /// than the integration at high sample rates.
     pub fn metrics(&self) -> Metrics {
+        self.metrics_until(&|| false)
+            .unwrap_or_else(|Stopped| unreachable!("stopped by a stop that never holds"))
+    }
+
+    /// [`ImpactTrace::metrics`], ending early with [`Stopped`] once
+    /// `stop()` holds (HIC's search polls it,
+    /// [`hics_until`](super::metrics::hics_until)).
+    pub fn metrics_until(&self, stop: &dyn Fn() -> bool) -> Result<Metrics, Stopped> {
         let lin: Vec<f64> = self
             .linear_acceleration
             .iter()
             .map(|a| a[0].hypot(a[1]))
             .collect();
-        kinematic_metrics(
+        kinematic_metrics_until(
             &self.t,
             Some(&self.angular_velocity),
             Some(&self.angular_acceleration),
             Some(&lin),
+            stop,
         )
     }
 }

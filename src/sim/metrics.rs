@@ -102,7 +102,30 @@ pub fn hic(t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
 /// integrated once for all of them (HIC15 and HIC36: `[0.015, 0.036]`);
 /// each result is [`hic`]'s for its window.
 pub fn hics<const N: usize>(t: &[f64], a_g: &[f64], windows: [f64; N]) -> [Option<Hic>; N] {
-    hics_on(Hulling::Worthwhile, t, a_g, windows)
+    never_stopped(hics_until(t, a_g, windows, &|| false))
+}
+
+/// A computation ended early because its `stop` held (the request that
+/// asked for it was abandoned).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Stopped;
+
+/// The result of a computation whose `stop` never holds.
+fn never_stopped<T>(r: Result<T, Stopped>) -> T {
+    r.unwrap_or_else(|Stopped| unreachable!("stopped by a stop that never holds"))
+}
+
+/// [`hics`], ending early with [`Stopped`] once `stop()` holds: it is
+/// asked before the first start is scanned and every [`STOP_POLL_STARTS`]
+/// starts after (a worst-case search, [`MAX_HIC_PAIRS`] pairs of it,
+/// takes about a second; one poll interval, a few milliseconds).
+pub fn hics_until<const N: usize>(
+    t: &[f64],
+    a_g: &[f64],
+    windows: [f64; N],
+    stop: &dyn Fn() -> bool,
+) -> Result<[Option<Hic>; N], Stopped> {
+    hics_on(Hulling::Worthwhile, t, a_g, windows, stop)
 }
 
 /// [`hics`] without the block hulls ([`Hulls`]): the same result, for
@@ -113,19 +136,31 @@ pub fn hics_without_hulls<const N: usize>(
     a_g: &[f64],
     windows: [f64; N],
 ) -> [Option<Hic>; N] {
-    hics_on(Hulling::Never, t, a_g, windows)
+    never_stopped(hics_on(Hulling::Never, t, a_g, windows, &|| false))
 }
 
-/// [`hics`] with the hulls used as `hulling` says.
+/// [`hics_until`] with the hulls used as `hulling` says.
 fn hics_on<const N: usize>(
     hulling: Hulling,
     t: &[f64],
     a_g: &[f64],
     windows: [f64; N],
-) -> [Option<Hic>; N] {
-    let record = HicRecord::new(t, a_g, hulling);
-    windows.map(|w| record.as_ref().and_then(|r| r.search(Isa::best(), w)))
+    stop: &dyn Fn() -> bool,
+) -> Result<[Option<Hic>; N], Stopped> {
+    let mut out = [None; N];
+    if let Some(record) = HicRecord::new(t, a_g, hulling) {
+        for (o, w) in out.iter_mut().zip(windows) {
+            *o = record.search(Isa::best(), w, stop)?;
+        }
+    }
+    Ok(out)
 }
+
+/// Starts of HIC's search between two polls of its `stop`
+/// ([`hics_until`]). A start judges at most the samples of one window:
+/// at [`MAX_HIC_PAIRS`], at most ≈ 77 000 (a record wholly inside 36 ms),
+/// so 64 starts are at most ≈ 5·10⁶ pairs, a few milliseconds.
+pub const STOP_POLL_STARTS: usize = 64;
 
 /// The most pairs of samples within HIC36's 36 ms window of each other
 /// ([`hic_pairs`]) a request may have HIC judge. HIC15 and HIC36 together
@@ -194,7 +229,9 @@ enum Hulling {
 /// [`hic`] with its scan compiled for `isa` (the same result on each), and
 /// the block hulls used or not (the same result either way).
 fn hic_on(isa: Isa, hulls: Hulling, t: &[f64], a_g: &[f64], window: f64) -> Option<Hic> {
-    HicRecord::new(t, a_g, hulls)?.search(isa, window)
+    never_stopped(
+        HicRecord::new(t, a_g, hulls).map_or(Ok(None), |r| r.search(isa, window, &|| false)),
+    )
 }
 
 /// A record prepared once for HIC's search over any window: checked,
@@ -268,14 +305,26 @@ impl<'a> HicRecord<'a> {
     }
 
     /// HIC over windows up to `window`; `None` when no two samples lie
-    /// within it.
-    fn search(&self, isa: Isa, window: f64) -> Option<Hic> {
-        self.search_with(isa, window, self.hulling)
+    /// within it. [`Stopped`] once `stop()` holds (polled every
+    /// [`STOP_POLL_STARTS`] starts).
+    fn search(
+        &self,
+        isa: Isa,
+        window: f64,
+        stop: &dyn Fn() -> bool,
+    ) -> Result<Option<Hic>, Stopped> {
+        self.search_with(isa, window, self.hulling, stop)
     }
 
     /// [`HicRecord::search`] with the hulls used as `hulling` says
     /// (`Never`, or the record's own).
-    fn search_with(&self, isa: Isa, window: f64, hulling: Hulling) -> Option<Hic> {
+    fn search_with(
+        &self,
+        isa: Isa,
+        window: f64,
+        hulling: Hulling,
+        stop: &dyn Fn() -> bool,
+    ) -> Result<Option<Hic>, Stopped> {
         let HicRecord { t, a_g, c, .. } = *self;
         let s = &self.s[..];
         let n = t.len();
@@ -293,7 +342,7 @@ impl<'a> HicRecord<'a> {
             },
         );
         if widest < 2 {
-            return None;
+            return Ok(None);
         }
         // amax[i]: max of a over [i, end[i]) (at least 0, scaled below),
         // smax[i]: max of the integral s there (its last value where `s`
@@ -361,11 +410,20 @@ impl<'a> HicRecord<'a> {
         // are scanned once: the pass below skips them).
         let peak = self.peak;
         let mut seeded = peak + 1;
-        for i in (0..=peak).rev().take_while(|&i| end[i] > peak) {
+        let poll = |k: usize| {
+            if k.is_multiple_of(STOP_POLL_STARTS) && stop() {
+                Err(Stopped)
+            } else {
+                Ok(())
+            }
+        };
+        for (k, i) in (0..=peak).rev().take_while(|&i| end[i] > peak).enumerate() {
+            poll(k)?;
             scan(i, &mut best);
             seeded = i;
         }
-        for i in (0..seeded).chain(peak + 1..n) {
+        for (k, i) in (0..seeded).chain(peak + 1..n).enumerate() {
+            poll(k)?;
             let e = end[i];
             let span = t[e - 1] - t[i];
             let top = smax.as_ref().map_or(s[e - 1], |smax| smax[i]);
@@ -382,10 +440,10 @@ impl<'a> HicRecord<'a> {
         // such records in range: HIC ≈ 4e-321 of accelerations ≈ 1e-129 g
         // moved its window).
         if hulls.is_some() && !(best.value.is_finite() && best.value >= 1e-290) {
-            return self.search_with(isa, window, Hulling::Never);
+            return self.search_with(isa, window, Hulling::Never, stop);
         }
         best.value = scale2(best.value, 5 * self.m);
-        Some(best)
+        Ok(Some(best))
     }
 }
 
@@ -1068,6 +1126,19 @@ pub fn kinematic_metrics(
     alpha: Option<&[f64]>,
     lin: Option<&[f64]>,
 ) -> Metrics {
+    never_stopped(kinematic_metrics_until(t, omega, alpha, lin, &|| false))
+}
+
+/// [`kinematic_metrics`], ending early with [`Stopped`] once `stop()`
+/// holds (HIC's search polls it: [`hics_until`]; the other metrics are
+/// one pass over the samples).
+pub fn kinematic_metrics_until(
+    t: &[f64],
+    omega: Option<&[f64]>,
+    alpha: Option<&[f64]>,
+    lin: Option<&[f64]>,
+    stop: &dyn Fn() -> bool,
+) -> Result<Metrics, Stopped> {
     let mut m = Metrics::default();
     if let Some(w) = omega {
         m.peak_angular_velocity = peak(t, w);
@@ -1085,12 +1156,12 @@ pub fn kinematic_metrics(
             time: p.time,
         });
         let g: Vec<f64> = l.iter().map(|x| x.abs() / G0).collect();
-        [m.hic15, m.hic36] = hics(t, &g, [0.015, 0.036]);
+        [m.hic15, m.hic36] = hics_until(t, &g, [0.015, 0.036], stop)?;
     }
     if let (Some(pa), Some(pl)) = (m.peak_angular_acceleration, m.peak_linear_acceleration) {
         m.concussion_probability = Some(concussion_probability(pl.value / G0, pa.value.abs()));
     }
-    m
+    Ok(m)
 }
 
 #[cfg(test)]
@@ -1229,9 +1300,13 @@ mod tests {
                     "{isa:?} {case} window {w} hulls {hulls:?}"
                 );
                 let record = HicRecord::new(t, a, hulls).unwrap();
-                let half = record.search(isa, 0.5 * w);
-                assert_eq!(half, hic_on(isa, hulls, t, a, 0.5 * w), "{case}");
-                assert_eq!(record.search(isa, w), Some(want), "{case}, after w/2");
+                let half = record.search(isa, 0.5 * w, &|| false);
+                assert_eq!(half, Ok(hic_on(isa, hulls, t, a, 0.5 * w)), "{case}");
+                assert_eq!(
+                    record.search(isa, w, &|| false),
+                    Ok(Some(want)),
+                    "{case}, after w/2"
+                );
             }
         }
         let [half, whole] = hics(t, a, [0.5 * w, w]);
@@ -1665,6 +1740,54 @@ mod tests {
             last = now;
         }
         assert!(found >= 20, "{found}");
+    }
+
+    /// HIC's search asks its `stop` at least once per
+    /// [`STOP_POLL_STARTS`] starts of each window (on the sawtooth that
+    /// defeats its pruning, so every start is scanned), ends at the first
+    /// `true` with [`Stopped`], and with a stop that never holds finds
+    /// what [`hics`] does; so do the metrics around it.
+    #[test]
+    fn hic_search_polls_its_stop_and_ends_when_it_holds() {
+        use std::cell::Cell;
+        let n = 20_000;
+        let t: Vec<f64> = (0..n).map(|i| i as f64 / 83_000.0).collect();
+        let a: Vec<f64> = (0..n)
+            .map(|i| 1e3 * (1.0 - (i % 32) as f64 / 32.0))
+            .collect();
+        let windows = [0.015, 0.036];
+        let calls = Cell::new(0usize);
+        let never = || {
+            calls.set(calls.get() + 1);
+            false
+        };
+        assert_eq!(
+            hics_until(&t, &a, windows, &never),
+            Ok(hics(&t, &a, windows))
+        );
+        assert!(
+            calls.get() >= 2 * n / STOP_POLL_STARTS,
+            "{} polls over two windows of {n} starts",
+            calls.get()
+        );
+        for at in [1, 2, 3, n / STOP_POLL_STARTS] {
+            calls.set(0);
+            let third = || {
+                calls.set(calls.get() + 1);
+                calls.get() >= at
+            };
+            assert_eq!(hics_until(&t, &a, windows, &third), Err(Stopped), "at {at}");
+            assert_eq!(calls.get(), at, "asked again after it held");
+        }
+        let lin: Vec<f64> = a.iter().map(|x| x * G0).collect();
+        let all = |stop: &dyn Fn() -> bool| {
+            kinematic_metrics_until(&t, Some(&a), Some(&a), Some(&lin), stop)
+        };
+        assert_eq!(
+            all(&|| false),
+            Ok(kinematic_metrics(&t, Some(&a), Some(&a), Some(&lin)))
+        );
+        assert_eq!(all(&|| true), Err(Stopped));
     }
 
     /// The pair count HIC is held to, against counting every pair; and for

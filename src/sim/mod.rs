@@ -16,4 +16,7 @@ pub use impact::{
     simulate, simulate_at, simulate_with,
 };
 pub use integrate::{Breakpoint, Dopri5, Integrator, Tolerances};
-pub use metrics::{Metrics, Peak, damage, hic, hics, kinematic_metrics};
+pub use metrics::{
+    Metrics, Peak, Stopped, damage, hic, hics, hics_until, kinematic_metrics,
+    kinematic_metrics_until,
+};

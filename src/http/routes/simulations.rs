@@ -25,7 +25,7 @@ use crate::{
         Tolerances,
         impact::sample_count,
         integrate::IntegrateError,
-        kinematic_metrics,
+        kinematic_metrics_until,
         metrics::{G0, MAX_HIC_PAIRS, hic_pairs, hic_pairs_of},
     },
 };
@@ -689,7 +689,7 @@ pub async fn simulations(
             p.settings.steps = tr.stats.steps;
             p.settings.evaluations = tr.stats.evaluations;
             p.settings.samples = tr.t.len();
-            encode(tr, p.settings, format)
+            encode(tr, p.settings, format, cancel)
         })
         .await
 }
@@ -708,7 +708,12 @@ const SIMULATION_CSV_COLUMNS: [&str; 10] = [
     "force_y",
 ];
 
-fn encode(tr: ImpactTrace, settings: SimulationSettings, format: Format) -> ApiResult<Response> {
+fn encode(
+    tr: ImpactTrace,
+    settings: SimulationSettings,
+    format: Format,
+    cancel: &crate::http::Cancel,
+) -> ApiResult<Response> {
     match format {
         Format::Csv => {
             let mut out = String::with_capacity(tr.t.len() * 160);
@@ -769,7 +774,7 @@ fn encode(tr: ImpactTrace, settings: SimulationSettings, format: Format) -> ApiR
             }
         }
         _ => {
-            let metrics = MetricsOut::from(&tr.metrics());
+            let metrics = MetricsOut::from(&tr.metrics_until(&|| cancel.is_cancelled())?);
             let peaks = PeaksOut {
                 angular_velocity: metrics.peak_angular_velocity,
                 angular_acceleration: metrics.peak_angular_acceleration,
@@ -876,7 +881,13 @@ fn check_impact_sampling(t: &[f64], issues: &mut Issues) {
     }
 }
 
-fn metrics_of(req: &KinematicsRequest, max_samples: usize) -> ApiResult<MetricsOut> {
+/// The metrics of a checked request; [`ApiError::abandoned`] once
+/// `stop()` holds.
+fn metrics_of(
+    req: &KinematicsRequest,
+    max_samples: usize,
+    stop: &dyn Fn() -> bool,
+) -> ApiResult<MetricsOut> {
     let mut issues = Issues::default();
     let n = req.t.len();
     if n < 2 {
@@ -987,12 +998,13 @@ fn metrics_of(req: &KinematicsRequest, max_samples: usize) -> ApiResult<MetricsO
         );
     }
     issues.finish(Some(()))?;
-    let m = kinematic_metrics(
+    let m = kinematic_metrics_until(
         &req.t,
         req.angular_velocity.as_deref(),
         req.angular_acceleration.as_deref(),
         lin.as_deref(),
-    );
+        stop,
+    )?;
     Ok(MetricsOut::from(&m))
 }
 
@@ -1162,14 +1174,15 @@ pub async fn kinematics_metrics(
     let body = crate::http::extract::body_bytes(req, &state).await?;
     let max = state.limits.max_samples;
     state
-        .blocking(move || {
+        .blocking_cancellable(move |cancel| {
+            let stop = || cancel.is_cancelled();
             if is_csv {
                 let (req, lines) = parse_csv(&body)?;
-                let m = metrics_of(&req, max)
+                let m = metrics_of(&req, max, &stop)
                     .map_err(|e| e.rename_fields(|errors| with_csv_lines(errors, &lines)))?;
                 encoding::json(&m)
             } else {
-                encoding::json(&metrics_of(&parse_json(&body)?, max)?)
+                encoding::json(&metrics_of(&parse_json(&body)?, max, &stop)?)
             }
         })
         .await

@@ -379,7 +379,7 @@ pub async fn activation(
             }
             let r = execute(&study, &mut |_| !cancel.is_cancelled())
                 .map_err(|e| ApiError::invalid_field("/durations", e))?
-                .ok_or_else(|| ApiError::busy(1, "the request was abandoned"))?;
+                .ok_or_else(ApiError::abandoned)?;
             Ok(Json(r).into_response())
         })
         .await
