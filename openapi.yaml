@@ -17,7 +17,7 @@ paths:
       operationId: healthz
       responses:
         '200':
-          description: The process is alive
+          description: The process is alive (also while the job store opens at start, when every other route answers 503)
           content:
             application/json:
               schema:
@@ -57,7 +57,7 @@ paths:
               schema:
                 type: string
         '503':
-          description: 'Busy: the request took longer than the configured `--request-timeout-s` (default 60 s); retry after `Retry-After` seconds'
+          description: 'Busy: the request took longer than the configured `--request-timeout-s` (default 60 s); retry after `Retry-After` seconds; also when the service is starting and its job store is not open yet (`Retry-After: 5`; a PostgreSQL job database is waited for up to `--database-wait-s`, default 60 s, while `/healthz` answers 200)'
           headers:
             Retry-After:
               schema:
@@ -82,7 +82,7 @@ paths:
               schema:
                 type: string
         '503':
-          description: 'Busy: the request took longer than the configured `--request-timeout-s` (default 60 s); retry after `Retry-After` seconds'
+          description: 'Busy: the request took longer than the configured `--request-timeout-s` (default 60 s); retry after `Retry-After` seconds; also when the service is starting and its job store is not open yet (`Retry-After: 5`; a PostgreSQL job database is waited for up to `--database-wait-s`, default 60 s, while `/healthz` answers 200)'
           headers:
             Retry-After:
               schema:
@@ -110,7 +110,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Health'
         '503':
-          description: The data directory is not usable or the job store (SQLite or PostgreSQL) does not answer; also when the request took longer than the configured `--request-timeout-s` (default 60 s)
+          description: 'The data directory is not usable or the job store (SQLite or PostgreSQL) does not answer; also when the request took longer than the configured `--request-timeout-s` (default 60 s); also when the service is starting and its job store is not open yet (`Retry-After: 5`; a PostgreSQL job database is waited for up to `--database-wait-s`, default 60 s, while `/healthz` answers 200)'
           headers:
             Retry-After:
               schema:
@@ -187,7 +187,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '503':
-          description: 'Busy: the request took longer than the configured `--request-timeout-s` (default 60 s); retry after `Retry-After` seconds; also when more than `--max-in-flight` API requests (default 256) are in flight, or every one of `--max-connections` (default 1024) is open and the request came on a spare connection (`Retry-After: 5`); the body is then not read'
+          description: 'Busy: the request took longer than the configured `--request-timeout-s` (default 60 s); retry after `Retry-After` seconds; also when more than `--max-in-flight` API requests (default 256) are in flight, or every one of `--max-connections` (default 1024) is open and the request came on a spare connection (`Retry-After: 5`); the body is then not read; also when the service is starting and its job store is not open yet (`Retry-After: 5`; a PostgreSQL job database is waited for up to `--database-wait-s`, default 60 s, while `/healthz` answers 200)'
           headers:
             Retry-After:
               schema:
@@ -276,7 +276,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '503':
-          description: 'The job queue is full; retry after `Retry-After` seconds; also when the request took longer than the configured `--request-timeout-s` (default 60 s); also when more than `--max-in-flight` API requests (default 256) are in flight, or every one of `--max-connections` (default 1024) is open and the request came on a spare connection (`Retry-After: 5`); the body is then not read'
+          description: 'The job queue is full; retry after `Retry-After` seconds; also when the request took longer than the configured `--request-timeout-s` (default 60 s); also when more than `--max-in-flight` API requests (default 256) are in flight, or every one of `--max-connections` (default 1024) is open and the request came on a spare connection (`Retry-After: 5`); the body is then not read; also when the service is starting and its job store is not open yet (`Retry-After: 5`; a PostgreSQL job database is waited for up to `--database-wait-s`, default 60 s, while `/healthz` answers 200)'
           headers:
             Retry-After:
               schema:
@@ -349,7 +349,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '503':
-          description: 'The job store (SQLite or PostgreSQL) is unavailable; retry after `Retry-After` seconds; also when the request took longer than the configured `--request-timeout-s` (default 60 s); also when more than `--max-in-flight` API requests (default 256) are in flight, or every one of `--max-connections` (default 1024) is open and the request came on a spare connection (`Retry-After: 5`); the body is then not read'
+          description: 'The job store (SQLite or PostgreSQL) is unavailable; retry after `Retry-After` seconds; also when the request took longer than the configured `--request-timeout-s` (default 60 s); also when more than `--max-in-flight` API requests (default 256) are in flight, or every one of `--max-connections` (default 1024) is open and the request came on a spare connection (`Retry-After: 5`); the body is then not read; also when the service is starting and its job store is not open yet (`Retry-After: 5`; a PostgreSQL job database is waited for up to `--database-wait-s`, default 60 s, while `/healthz` answers 200)'
           headers:
             Retry-After:
               schema:
@@ -417,7 +417,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '503':
-          description: 'The job store (SQLite or PostgreSQL) is unavailable; retry after `Retry-After` seconds; also when the request took longer than the configured `--request-timeout-s` (default 60 s); also when more than `--max-in-flight` API requests (default 256) are in flight, or every one of `--max-connections` (default 1024) is open and the request came on a spare connection (`Retry-After: 5`); the body is then not read'
+          description: 'The job store (SQLite or PostgreSQL) is unavailable; retry after `Retry-After` seconds; also when the request took longer than the configured `--request-timeout-s` (default 60 s); also when more than `--max-in-flight` API requests (default 256) are in flight, or every one of `--max-connections` (default 1024) is open and the request came on a spare connection (`Retry-After: 5`); the body is then not read; also when the service is starting and its job store is not open yet (`Retry-After: 5`; a PostgreSQL job database is waited for up to `--database-wait-s`, default 60 s, while `/healthz` answers 200)'
           headers:
             Retry-After:
               schema:
@@ -490,7 +490,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '503':
-          description: 'The job store (SQLite or PostgreSQL) is unavailable; retry after `Retry-After` seconds; also when the request took longer than the configured `--request-timeout-s` (default 60 s); also when more than `--max-in-flight` API requests (default 256) are in flight, or every one of `--max-connections` (default 1024) is open and the request came on a spare connection (`Retry-After: 5`); the body is then not read'
+          description: 'The job store (SQLite or PostgreSQL) is unavailable; retry after `Retry-After` seconds; also when the request took longer than the configured `--request-timeout-s` (default 60 s); also when more than `--max-in-flight` API requests (default 256) are in flight, or every one of `--max-connections` (default 1024) is open and the request came on a spare connection (`Retry-After: 5`); the body is then not read; also when the service is starting and its job store is not open yet (`Retry-After: 5`; a PostgreSQL job database is waited for up to `--database-wait-s`, default 60 s, while `/healthz` answers 200)'
           headers:
             Retry-After:
               schema:
@@ -555,7 +555,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '503':
-          description: 'The job store (SQLite or PostgreSQL) is unavailable; retry after `Retry-After` seconds; also when the request took longer than the configured `--request-timeout-s` (default 60 s); also when more than `--max-in-flight` API requests (default 256) are in flight, or every one of `--max-connections` (default 1024) is open and the request came on a spare connection (`Retry-After: 5`); the body is then not read'
+          description: 'The job store (SQLite or PostgreSQL) is unavailable; retry after `Retry-After` seconds; also when the request took longer than the configured `--request-timeout-s` (default 60 s); also when more than `--max-in-flight` API requests (default 256) are in flight, or every one of `--max-connections` (default 1024) is open and the request came on a spare connection (`Retry-After: 5`); the body is then not read; also when the service is starting and its job store is not open yet (`Retry-After: 5`; a PostgreSQL job database is waited for up to `--database-wait-s`, default 60 s, while `/healthz` answers 200)'
           headers:
             Retry-After:
               schema:
@@ -639,7 +639,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '503':
-          description: 'Busy: the request took longer than the configured `--request-timeout-s` (default 60 s); retry after `Retry-After` seconds; also when more than `--max-in-flight` API requests (default 256) are in flight, or every one of `--max-connections` (default 1024) is open and the request came on a spare connection (`Retry-After: 5`); the body is then not read'
+          description: 'Busy: the request took longer than the configured `--request-timeout-s` (default 60 s); retry after `Retry-After` seconds; also when more than `--max-in-flight` API requests (default 256) are in flight, or every one of `--max-connections` (default 1024) is open and the request came on a spare connection (`Retry-After: 5`); the body is then not read; also when the service is starting and its job store is not open yet (`Retry-After: 5`; a PostgreSQL job database is waited for up to `--database-wait-s`, default 60 s, while `/healthz` answers 200)'
           headers:
             Retry-After:
               schema:
@@ -695,7 +695,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '503':
-          description: 'Busy: the request took longer than the configured `--request-timeout-s` (default 60 s); retry after `Retry-After` seconds; also when more than `--max-in-flight` API requests (default 256) are in flight, or every one of `--max-connections` (default 1024) is open and the request came on a spare connection (`Retry-After: 5`); the body is then not read'
+          description: 'Busy: the request took longer than the configured `--request-timeout-s` (default 60 s); retry after `Retry-After` seconds; also when more than `--max-in-flight` API requests (default 256) are in flight, or every one of `--max-connections` (default 1024) is open and the request came on a spare connection (`Retry-After: 5`); the body is then not read; also when the service is starting and its job store is not open yet (`Retry-After: 5`; a PostgreSQL job database is waited for up to `--database-wait-s`, default 60 s, while `/healthz` answers 200)'
           headers:
             Retry-After:
               schema:
@@ -781,7 +781,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '503':
-          description: 'Busy: the request took longer than the configured `--request-timeout-s` (default 60 s); retry after `Retry-After` seconds; also when more than `--max-in-flight` API requests (default 256) are in flight, or every one of `--max-connections` (default 1024) is open and the request came on a spare connection (`Retry-After: 5`); the body is then not read'
+          description: 'Busy: the request took longer than the configured `--request-timeout-s` (default 60 s); retry after `Retry-After` seconds; also when more than `--max-in-flight` API requests (default 256) are in flight, or every one of `--max-connections` (default 1024) is open and the request came on a spare connection (`Retry-After: 5`); the body is then not read; also when the service is starting and its job store is not open yet (`Retry-After: 5`; a PostgreSQL job database is waited for up to `--database-wait-s`, default 60 s, while `/healthz` answers 200)'
           headers:
             Retry-After:
               schema:
@@ -880,7 +880,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '503':
-          description: 'Busy: the request took longer than the configured `--request-timeout-s` (default 60 s); retry after `Retry-After` seconds; also when more than `--max-in-flight` API requests (default 256) are in flight, or every one of `--max-connections` (default 1024) is open and the request came on a spare connection (`Retry-After: 5`); the body is then not read'
+          description: 'Busy: the request took longer than the configured `--request-timeout-s` (default 60 s); retry after `Retry-After` seconds; also when more than `--max-in-flight` API requests (default 256) are in flight, or every one of `--max-connections` (default 1024) is open and the request came on a spare connection (`Retry-After: 5`); the body is then not read; also when the service is starting and its job store is not open yet (`Retry-After: 5`; a PostgreSQL job database is waited for up to `--database-wait-s`, default 60 s, while `/healthz` answers 200)'
           headers:
             Retry-After:
               schema:
@@ -975,7 +975,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '503':
-          description: 'Job queue full; also when the request took longer than the configured `--request-timeout-s` (default 60 s); also when more than `--max-in-flight` API requests (default 256) are in flight, or every one of `--max-connections` (default 1024) is open and the request came on a spare connection (`Retry-After: 5`); the body is then not read'
+          description: 'Job queue full; also when the request took longer than the configured `--request-timeout-s` (default 60 s); also when more than `--max-in-flight` API requests (default 256) are in flight, or every one of `--max-connections` (default 1024) is open and the request came on a spare connection (`Retry-After: 5`); the body is then not read; also when the service is starting and its job store is not open yet (`Retry-After: 5`; a PostgreSQL job database is waited for up to `--database-wait-s`, default 60 s, while `/healthz` answers 200)'
           headers:
             Retry-After:
               schema:
@@ -1092,7 +1092,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '503':
-          description: 'Job queue full (large grids); also when the request took longer than the configured `--request-timeout-s` (default 60 s); also when more than `--max-in-flight` API requests (default 256) are in flight, or every one of `--max-connections` (default 1024) is open and the request came on a spare connection (`Retry-After: 5`); the body is then not read'
+          description: 'Job queue full (large grids); also when the request took longer than the configured `--request-timeout-s` (default 60 s); also when more than `--max-in-flight` API requests (default 256) are in flight, or every one of `--max-connections` (default 1024) is open and the request came on a spare connection (`Retry-After: 5`); the body is then not read; also when the service is starting and its job store is not open yet (`Retry-After: 5`; a PostgreSQL job database is waited for up to `--database-wait-s`, default 60 s, while `/healthz` answers 200)'
           headers:
             Retry-After:
               schema:

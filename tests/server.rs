@@ -241,16 +241,73 @@ fn the_open_file_limit_is_raised_or_its_shortfall_logged() {
         "{log}"
     );
     // It still serves.
-    let addr = log.split("listening on http://").nth(1).unwrap();
-    let addr = addr.split_whitespace().next().unwrap();
+    let answer = get(logged_addr(&log, "listening on http://"), "/healthz");
+    assert!(answer.starts_with("HTTP/1.1 200"), "{answer}");
+}
+
+/// The address the log gives after `marker`.
+fn logged_addr<'a>(log: &'a str, marker: &str) -> &'a str {
+    let after = log.split(marker).nth(1).expect("the marker is logged");
+    let end = after
+        .find(|c: char| c.is_whitespace() || c == '"')
+        .unwrap_or(after.len());
+    after[..end].trim_end_matches(':')
+}
+
+/// The whole answer, head and body, to `GET path` at `addr`.
+fn get(addr: &str, path: &str) -> String {
     let mut c = std::net::TcpStream::connect(addr).unwrap();
     c.set_read_timeout(Some(Duration::from_secs(30))).unwrap();
     std::io::Write::write_all(
         &mut c,
-        b"GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n",
+        format!("GET {path} HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n").as_bytes(),
     )
     .unwrap();
     let mut answer = String::new();
     std::io::Read::read_to_string(&mut c, &mut answer).unwrap();
-    assert!(answer.starts_with("HTTP/1.1 200"), "{answer}");
+    answer
+}
+
+/// While the service waits for its database, its port answers at once:
+/// `/healthz` 200 (a liveness probe sees a live process), `/readyz` and
+/// `/v1/*` 503 problem+json with `Retry-After`; and a signal still ends
+/// the wait.
+#[test]
+fn while_the_database_is_waited_for_health_answers_and_the_rest_is_503() {
+    let (addr, accepted) = silent_server();
+    let url = format!("postgres://headneck@{addr}/jobs");
+    let run = Run::start(&["--database-url", &url, "--database-wait-s", "600"]);
+    accepted
+        .recv_timeout(Duration::from_secs(30))
+        .expect("the service tried the database");
+    run.wait_log("accepting on http://", Duration::from_secs(30));
+    let log = run.log();
+    assert!(
+        !log.contains("listening on"),
+        "ready without a store: {log}"
+    );
+    let at = logged_addr(&log, "accepting on http://");
+    let alive = get(at, "/healthz");
+    assert!(alive.starts_with("HTTP/1.1 200"), "{alive}");
+    assert!(alive.contains(r#"{"status":"ok"}"#), "{alive}");
+    for path in ["/readyz", "/v1/presets", "/metrics"] {
+        let answer = get(at, path);
+        let head = answer.to_ascii_lowercase();
+        assert!(head.starts_with("http/1.1 503"), "{path}: {answer}");
+        assert!(head.contains("retry-after: 5"), "{path}: {answer}");
+        assert!(
+            head.contains("content-type: application/problem+json"),
+            "{path}: {answer}"
+        );
+        assert!(
+            answer.contains("job store is not open yet"),
+            "{path}: {answer}"
+        );
+    }
+    std::process::Command::new("kill")
+        .args(["-TERM", &run.child.id().to_string()])
+        .status()
+        .unwrap();
+    let (status, log, err) = run.finish(Duration::from_secs(10));
+    assert!(status.success(), "exit {status:?}: {log}{err}");
 }

@@ -104,7 +104,8 @@ impl utoipa::Modify for BearerOnV1 {
 }
 
 /// Every operation may answer 503 (the request timeout applies to every
-/// route, and a job route's store or queue may be unavailable or full);
+/// route, every route but `/healthz` answers 503 until the job store is
+/// open, and a job route's store or queue may be unavailable or full);
 /// each 503 carries `Retry-After` (API.md: "503 with `Retry-After`").
 struct RetryAfterOn503;
 
@@ -121,6 +122,10 @@ impl utoipa::Modify for RetryAfterOn503 {
             (default 256) are in flight, or every one of `--max-connections` \
             (default 1024) is open and the request came on a spare connection \
             (`Retry-After: 5`); the body is then not read";
+        const STARTING: &str = "the service is starting and its job store \
+            is not open yet (`Retry-After: 5`; a PostgreSQL job database is \
+            waited for up to `--database-wait-s`, default 60 s, while \
+            `/healthz` answers 200)";
         let retry_after = HeaderBuilder::new()
             .schema(Some(
                 ObjectBuilder::new()
@@ -150,6 +155,9 @@ impl utoipa::Modify for RetryAfterOn503 {
                     }
                     if path.starts_with("/v1/") && !r.description.contains(CROWDED) {
                         r.description.push_str(&format!("; also when {CROWDED}"));
+                    }
+                    if path != "/healthz" && !r.description.contains(STARTING) {
+                        r.description.push_str(&format!("; also when {STARTING}"));
                     }
                     r.headers
                         .insert("Retry-After".to_string(), retry_after.clone().into());

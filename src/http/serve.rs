@@ -8,9 +8,17 @@ use std::{
     time::Duration,
 };
 
-use tokio::net::TcpListener;
+use std::{convert::Infallible, sync::OnceLock};
 
-use super::{AppState, router};
+use axum::{
+    Router,
+    extract::Request,
+    response::{IntoResponse, Response},
+};
+use tokio::net::TcpListener;
+use tower::ServiceExt;
+
+use super::{ApiError, AppState, router};
 use crate::config::ServeConfig;
 
 /// Initialise logging (`RUST_LOG` filters; default `info`).
@@ -74,6 +82,55 @@ fn open_files(needed: u64) {
 #[cfg(not(unix))]
 fn open_files(_needed: u64) {}
 
+/// The opening of the job store, stopped as the service stops (a signal
+/// while it opens). The opening cannot be abandoned: its workers may
+/// claim jobs as it ends. It is waited for and they are stopped as at
+/// any shutdown: a wait for the database ends within 50 ms of `stopping`;
+/// past it, the pool's connect (5 s) and the migrations' lock and
+/// statement timeouts (10 s) bound the rest.
+async fn stop_opening(
+    opening: tokio::task::JoinHandle<Result<AppState, String>>,
+    stopping: &AtomicBool,
+) -> Result<(), Box<dyn std::error::Error>> {
+    stopping.store(true, Ordering::Relaxed);
+    if let Ok(state) = opening.await? {
+        let pool = state.pool.clone();
+        tokio::task::spawn_blocking(move || pool.shutdown()).await?;
+    }
+    tracing::info!("headneck stopped");
+    Ok(())
+}
+
+/// `app` once it is set; until then [`starting`]'s answers.
+fn until_open(app: Arc<OnceLock<Router>>) -> Router {
+    Router::new().fallback_service(tower::service_fn(move |req: Request| {
+        let open = app.get().cloned();
+        async move {
+            Ok::<_, Infallible>(match open {
+                Some(app) => match app.oneshot(req).await {
+                    Ok(res) => res,
+                    Err(never) => match never {},
+                },
+                None => starting(req.uri().path()),
+            })
+        }
+    }))
+}
+
+/// The answer to a request while the job store opens: alive (`/healthz`
+/// 200, as [`super::routes::system::healthz`]), not ready (the rest 503 +
+/// `Retry-After`, problem+json).
+fn starting(path: &str) -> Response {
+    if path == "/healthz" {
+        return super::routes::system::alive().into_response();
+    }
+    ApiError::busy(
+        5,
+        "starting: the job store is not open yet (a PostgreSQL job database is waited for up to --database-wait-s)",
+    )
+    .into_response()
+}
+
 /// Serve until SIGINT or SIGTERM. At the signal the job pool stops at
 /// once (running jobs go back to the queue, the attempt not counted) while
 /// in-flight requests finish, for at most `--shutdown-timeout-s`; a second
@@ -123,33 +180,11 @@ pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
             stop.load(Ordering::Relaxed)
         })
     });
-    let state = tokio::select! {
-        biased;
-        state = &mut opening => state??,
-        () = signals.next() => {
-            // The opening cannot be abandoned: its workers may claim jobs
-            // as it ends. Wait for it and stop them as at any shutdown:
-            // a wait for the database ends within 50 ms of this; past it,
-            // the pool's connect (5 s) and the migrations' lock and
-            // statement timeouts (10 s) bound the rest.
-            tracing::info!("shutdown signal received while starting; stopping once the job store is open");
-            stopping.store(true, Ordering::Relaxed);
-            if let Ok(state) = opening.await? {
-                let pool = state.pool.clone();
-                tokio::task::spawn_blocking(move || pool.shutdown()).await?;
-            }
-            tracing::info!("headneck stopped");
-            return Ok(());
-        }
-    }
-    .with_access(access, &cfg.access.cors_origins)?;
-    tracing::info!(
-        data_dir = %cfg.data_dir.display(),
-        job_store = if shared { "postgresql" } else { "sqlite" },
-        "listening on http://{local}"
-    );
-    let pool = state.pool.clone();
-    let app = router(state);
+    // Served from the first moment: until the store is open `/healthz`
+    // answers 200 and every other request 503 + `Retry-After`
+    // ([`until_open`]), so a probe of a replica waiting minutes for its
+    // database sees a live process, not a port that never answers.
+    let app = Arc::new(OnceLock::new());
     let (signalled, watch) = tokio::sync::watch::channel(false);
     let connections = super::listen::Connections {
         max: cfg.max_connections,
@@ -159,13 +194,36 @@ pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
     };
     let mut server = Box::pin(super::listen::serve(
         listener,
-        app,
+        until_open(app.clone()),
         connections,
         async move {
             let mut watch = watch;
             let _ = watch.wait_for(|s| *s).await;
         },
     ));
+    tracing::info!(
+        "accepting on http://{local}: /healthz answers, every other request 503 until the job store is open"
+    );
+    let state = tokio::select! {
+        biased;
+        state = &mut opening => state??,
+        () = signals.next() => {
+            tracing::info!("shutdown signal received while starting; stopping once the job store is open");
+            return stop_opening(opening, &stopping).await;
+        }
+        // Not expected (the accept loop ends only after the signal).
+        () = &mut server => return stop_opening(opening, &stopping).await,
+    }
+    .with_access(access, &cfg.access.cors_origins)?;
+    let pool = state.pool.clone();
+    if app.set(router(state)).is_err() {
+        unreachable!("the app is set once");
+    }
+    tracing::info!(
+        data_dir = %cfg.data_dir.display(),
+        job_store = if shared { "postgresql" } else { "sqlite" },
+        "listening on http://{local}"
+    );
     tokio::select! {
         () = &mut server => {
             // Not expected (the accept loop retries its errors and ends

@@ -30,8 +30,14 @@ pub struct Health {
 
 /// Liveness: the process answers.
 #[utoipa::path(get, path = "/healthz", tag = "system",
-    responses((status = 200, description = "The process is alive", body = Health)))]
+    responses((status = 200, description = "The process is alive (also while the job store opens at start, when every other route answers 503)", body = Health)))]
 pub async fn healthz() -> Json<Health> {
+    alive()
+}
+
+/// `/healthz`'s answer (also while the job store opens, before the routes
+/// serve).
+pub(crate) fn alive() -> Json<Health> {
     Json(Health { status: "ok" })
 }
 
