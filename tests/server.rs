@@ -256,11 +256,18 @@ fn logged_addr<'a>(log: &'a str, marker: &str) -> &'a str {
 
 /// The whole answer, head and body, to `GET path` at `addr`.
 fn get(addr: &str, path: &str) -> String {
+    request(addr, "GET", path, "")
+}
+
+/// The whole answer to `method path` at `addr` with the header lines
+/// `headers` (each ending `\r\n`).
+fn request(addr: &str, method: &str, path: &str, headers: &str) -> String {
     let mut c = std::net::TcpStream::connect(addr).unwrap();
     c.set_read_timeout(Some(Duration::from_secs(30))).unwrap();
     std::io::Write::write_all(
         &mut c,
-        format!("GET {path} HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n").as_bytes(),
+        format!("{method} {path} HTTP/1.1\r\nHost: x\r\n{headers}Connection: close\r\n\r\n")
+            .as_bytes(),
     )
     .unwrap();
     let mut answer = String::new();
@@ -270,13 +277,20 @@ fn get(addr: &str, path: &str) -> String {
 
 /// While the service waits for its database, its port answers at once:
 /// `/healthz` 200 (a liveness probe sees a live process), `/readyz` and
-/// `/v1/*` 503 problem+json with `Retry-After`; and a signal still ends
-/// the wait.
+/// `/v1/*` 503 problem+json with `Retry-After`, each with a request id
+/// and the CORS the flags ask; and a signal still ends the wait.
 #[test]
 fn while_the_database_is_waited_for_health_answers_and_the_rest_is_503() {
     let (addr, accepted) = silent_server();
     let url = format!("postgres://headneck@{addr}/jobs");
-    let run = Run::start(&["--database-url", &url, "--database-wait-s", "600"]);
+    let run = Run::start(&[
+        "--database-url",
+        &url,
+        "--database-wait-s",
+        "600",
+        "--cors-origins",
+        "https://helmets.example",
+    ]);
     accepted
         .recv_timeout(Duration::from_secs(30))
         .expect("the service tried the database");
@@ -291,10 +305,16 @@ fn while_the_database_is_waited_for_health_answers_and_the_rest_is_503() {
     assert!(alive.starts_with("HTTP/1.1 200"), "{alive}");
     assert!(alive.contains(r#"{"status":"ok"}"#), "{alive}");
     for path in ["/readyz", "/v1/presets", "/metrics"] {
-        let answer = get(at, path);
+        let origin = "Origin: https://helmets.example\r\n";
+        let answer = request(at, "GET", path, origin);
         let head = answer.to_ascii_lowercase();
         assert!(head.starts_with("http/1.1 503"), "{path}: {answer}");
         assert!(head.contains("retry-after: 5"), "{path}: {answer}");
+        assert!(head.contains("x-request-id: "), "{path}: {answer}");
+        assert!(
+            head.contains("access-control-allow-origin: https://helmets.example"),
+            "{path}: {answer}"
+        );
         assert!(
             head.contains("content-type: application/problem+json"),
             "{path}: {answer}"

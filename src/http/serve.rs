@@ -8,17 +8,14 @@ use std::{
     time::Duration,
 };
 
-use std::{convert::Infallible, sync::OnceLock};
+use std::sync::OnceLock;
 
-use axum::{
-    Router,
-    extract::Request,
-    response::{IntoResponse, Response},
-};
+use axum::{Router, extract::Request, routing::get};
 use tokio::net::TcpListener;
 use tower::ServiceExt;
+use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
 
-use super::{ApiError, AppState, router};
+use super::{ApiError, AppState, REQUEST_ID, router, routes::system::alive};
 use crate::config::ServeConfig;
 
 /// Initialise logging (`RUST_LOG` filters; default `info`).
@@ -101,34 +98,35 @@ async fn stop_opening(
     Ok(())
 }
 
-/// `app` once it is set; until then [`starting`]'s answers.
-fn until_open(app: Arc<OnceLock<Router>>) -> Router {
+/// `app` once it is set; until then `starting` ([`starting`]).
+fn until_open(app: Arc<OnceLock<Router>>, starting: Router) -> Router {
     Router::new().fallback_service(tower::service_fn(move |req: Request| {
-        let open = app.get().cloned();
-        async move {
-            Ok::<_, Infallible>(match open {
-                Some(app) => match app.oneshot(req).await {
-                    Ok(res) => res,
-                    Err(never) => match never {},
-                },
-                None => starting(req.uri().path()),
-            })
-        }
+        let to = app.get().unwrap_or(&starting).clone();
+        async move { to.oneshot(req).await }
     }))
 }
 
-/// The answer to a request while the job store opens: alive (`/healthz`
-/// 200, as [`super::routes::system::healthz`]), not ready (the rest 503 +
-/// `Retry-After`, problem+json).
-fn starting(path: &str) -> Response {
-    if path == "/healthz" {
-        return super::routes::system::alive().into_response();
+/// The routes while the job store opens: alive (`/healthz` 200, as
+/// [`super::routes::system::healthz`]), not ready (every other request
+/// 503 + `Retry-After`, problem+json), with the app's request ids and
+/// CORS (a browser client is then told to retry, not shown a CORS error).
+fn starting(cors: Option<tower_http::cors::CorsLayer>) -> Router {
+    let routes = Router::new()
+        .route("/healthz", get(|| async { alive() }))
+        .fallback(|| async {
+            ApiError::busy(
+                5,
+                "starting: the job store is not open yet (a PostgreSQL job database is waited for up to \
+                 --database-wait-s)",
+            )
+        })
+        .method_not_allowed_fallback(|| async { ApiError::method_not_allowed() })
+        .layer(PropagateRequestIdLayer::new(REQUEST_ID))
+        .layer(SetRequestIdLayer::new(REQUEST_ID, MakeRequestUuid));
+    match cors {
+        Some(c) => routes.layer(c),
+        None => routes,
     }
-    ApiError::busy(
-        5,
-        "starting: the job store is not open yet (a PostgreSQL job database is waited for up to --database-wait-s)",
-    )
-    .into_response()
 }
 
 /// Serve until SIGINT or SIGTERM. At the signal the job pool stops at
@@ -164,7 +162,7 @@ pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
         tracing::info!("bearer token required on /v1/*");
     }
     // Checked before the store opens (and its workers start claiming).
-    super::access::cors(&cfg.access.cors_origins)?;
+    let cors = super::access::cors(&cfg.access.cors_origins)?;
     let shared = cfg.database_url.is_some();
     // Opening the store blocks (PostgreSQL: connect, migrate).
     let (limits, dir, url) = (
@@ -194,7 +192,7 @@ pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
     };
     let mut server = Box::pin(super::listen::serve(
         listener,
-        until_open(app.clone()),
+        until_open(app.clone(), starting(cors)),
         connections,
         async move {
             let mut watch = watch;
