@@ -27,8 +27,9 @@ ENV HEADNECK_ADDR=0.0.0.0:8080 \
     HEADNECK_LOG_FORMAT=json
 VOLUME ["/data"]
 EXPOSE 8080
-# The start period covers --database-wait-s (60 s) and one attempt (5 s):
-# failures in it do not count, a success ends it.
+# Healthy means alive (GET /healthz), which it is from the first moment,
+# also while it waits --database-wait-s for its database: it serves once
+# GET /readyz answers 200. The start period covers the process's start.
 HEALTHCHECK --interval=15s --timeout=6s --start-period=70s --retries=3 \
     CMD ["headneck", "healthcheck"]
 ENTRYPOINT ["headneck"]

@@ -46,8 +46,9 @@ pub enum Command {
     /// Print the OpenAPI document (as committed in `openapi.yaml`).
     Openapi,
     /// Probe `GET /healthz` of the server at `--addr` (loopback if it is a
-    /// wildcard); exit 0 when healthy. For container health checks, where
-    /// no curl is installed.
+    /// wildcard); exit 0 when alive (also while it waits for its job
+    /// database; `GET /readyz` says when it serves). For container health
+    /// checks, where no curl is installed.
     Healthcheck,
     /// Regenerate every figure and number of the paper the model can
     /// produce (SVG figures, `reproduction.md`, `numbers.json`) into a

@@ -13,9 +13,8 @@ use std::sync::OnceLock;
 use axum::{Router, extract::Request, routing::get};
 use tokio::net::TcpListener;
 use tower::ServiceExt;
-use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
 
-use super::{ApiError, AppState, REQUEST_ID, router, routes::system::alive};
+use super::{ApiError, AppState, router, routes::system::alive, traced_with_ids};
 use crate::config::ServeConfig;
 
 /// Initialise logging (`RUST_LOG` filters; default `info`).
@@ -108,8 +107,9 @@ fn until_open(app: Arc<OnceLock<Router>>, starting: Router) -> Router {
 
 /// The routes while the job store opens: alive (`/healthz` 200, as
 /// [`super::routes::system::healthz`]), not ready (every other request
-/// 503 + `Retry-After`, problem+json), with the app's request ids and
-/// CORS (a browser client is then told to retry, not shown a CORS error).
+/// 503 + `Retry-After`, problem+json), logged with the app's request ids,
+/// and with its CORS (a browser client is then told to retry, not shown a
+/// CORS error).
 fn starting(cors: Option<tower_http::cors::CorsLayer>) -> Router {
     let routes = Router::new()
         .route("/healthz", get(|| async { alive() }))
@@ -120,9 +120,8 @@ fn starting(cors: Option<tower_http::cors::CorsLayer>) -> Router {
                  --database-wait-s)",
             )
         })
-        .method_not_allowed_fallback(|| async { ApiError::method_not_allowed() })
-        .layer(PropagateRequestIdLayer::new(REQUEST_ID))
-        .layer(SetRequestIdLayer::new(REQUEST_ID, MakeRequestUuid));
+        .method_not_allowed_fallback(|| async { ApiError::method_not_allowed() });
+    let routes = traced_with_ids(routes);
     match cors {
         Some(c) => routes.layer(c),
         None => routes,
@@ -178,6 +177,8 @@ pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
             stop.load(Ordering::Relaxed)
         })
     });
+    // The metrics recorder, before the first connection is counted.
+    super::metrics::handle();
     // Served from the first moment: until the store is open `/healthz`
     // answers 200 and every other request 503 + `Retry-After`
     // ([`until_open`]), so a probe of a replica waiting minutes for its
@@ -202,18 +203,33 @@ pub async fn run(cfg: ServeConfig) -> Result<(), Box<dyn std::error::Error>> {
     tracing::info!(
         "accepting on http://{local}: /healthz answers, every other request 503 until the job store is open"
     );
-    let state = tokio::select! {
+    let opened = tokio::select! {
         biased;
         state = &mut opening => state??,
         () = signals.next() => {
+            // The accept loop goes on answering (and then drains) while the
+            // opening ends.
             tracing::info!("shutdown signal received while starting; stopping once the job store is open");
-            return stop_opening(opening, &stopping).await;
+            let _ = signalled.send(true);
+            let drain = Duration::from_secs(cfg.shutdown_timeout_s);
+            let (_, stopped) = tokio::join!(
+                tokio::time::timeout(drain, &mut server),
+                stop_opening(opening, &stopping),
+            );
+            return stopped;
         }
         // Not expected (the accept loop ends only after the signal).
         () = &mut server => return stop_opening(opening, &stopping).await,
-    }
-    .with_access(access, &cfg.access.cors_origins)?;
-    let pool = state.pool.clone();
+    };
+    let pool = opened.pool.clone();
+    // (Not expected either: the origins were checked above.)
+    let state = match opened.with_access(access, &cfg.access.cors_origins) {
+        Ok(state) => state,
+        Err(e) => {
+            tokio::task::spawn_blocking(move || pool.shutdown()).await?;
+            return Err(e.into());
+        }
+    };
     if app.set(router(state)).is_err() {
         unreachable!("the app is set once");
     }

@@ -1744,7 +1744,8 @@ mod tests {
 
     /// HIC's search asks its `stop` at least once per
     /// [`STOP_POLL_STARTS`] starts of each window (on the sawtooth that
-    /// defeats its pruning, so every start is scanned), ends at the first
+    /// defeats its pruning, so every start is scanned; and on a ramp, whose
+    /// starts are every one seeds of the first loop), ends at the first
     /// `true` with [`Stopped`], and with a stop that never holds finds
     /// what [`hics`] does; so do the metrics around it.
     #[test]
@@ -1779,6 +1780,24 @@ mod tests {
             assert_eq!(hics_until(&t, &a, windows, &third), Err(Stopped), "at {at}");
             assert_eq!(calls.get(), at, "asked again after it held");
         }
+        // A ramp of 2000 samples inside one 36 ms window: every start's
+        // window holds the largest (last) sample, so every start is a
+        // seed and the search's first loop alone asks the stop.
+        let ramp: Vec<f64> = (0..2000).map(|i| i as f64).collect();
+        let rt = &t[..ramp.len()];
+        calls.set(0);
+        assert_eq!(
+            hics_until(rt, &ramp, [0.036], &never),
+            Ok(hics(rt, &ramp, [0.036]))
+        );
+        assert_eq!(calls.get(), ramp.len().div_ceil(STOP_POLL_STARTS));
+        calls.set(0);
+        let second = || {
+            calls.set(calls.get() + 1);
+            calls.get() >= 2
+        };
+        assert_eq!(hics_until(rt, &ramp, [0.036], &second), Err(Stopped));
+        assert_eq!(calls.get(), 2);
         let lin: Vec<f64> = a.iter().map(|x| x * G0).collect();
         let all = |stop: &dyn Fn() -> bool| {
             kinematic_metrics_until(&t, Some(&a), Some(&a), Some(&lin), stop)

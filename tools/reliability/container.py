@@ -10,7 +10,8 @@ What it proves, each a check that fails the part:
 - it is the same program: `headneck openapi` inside the image prints the
   repository's openapi.yaml, and an admittance request answers the same
   bytes as the binary under test outside it;
-- the README's `docker run` (port, volume, token) works: /healthz open,
+- the README's `docker run` (port, volume, token) works: /readyz and
+  /healthz open,
   /v1/* 401 problem+json without the token and 200 with it, the token
   never in the logs;
 - `docker stop` (SIGTERM) exits 0; a job submitted to one container is
@@ -171,13 +172,17 @@ def run_container(http_request, volume):
             port = int(out[0].rsplit(":", 1)[1])
             remote = Remote(http_request, port, TOKEN)
             try:
-                st, _ = remote.request("GET", "/healthz", auth=False, timeout=5)
+                # Ready (its job store open: until then /healthz answers
+                # 200 and the rest 503), and alive.
+                st, _ = remote.request("GET", "/readyz", auth=False, timeout=5)
+                if st == 200:
+                    st, _ = remote.request("GET", "/healthz", auth=False, timeout=5)
                 if st == 200:
                     return cid, remote
             except OSError:
                 pass
         time.sleep(0.2)
-    raise RuntimeError(f"container {cid[:12]} did not answer /healthz within 30 s: "
+    raise RuntimeError(f"container {cid[:12]} was not ready (/readyz, /healthz) within 30 s: "
                        + docker("logs", cid, check=False).stderr[-1500:])
 
 

@@ -1187,3 +1187,23 @@ pub async fn kinematics_metrics(
         })
         .await
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A metrics request answers with a stop that never holds and ends
+    /// 503 (abandoned) with one that holds: `metrics_of` passes its stop
+    /// to HIC's search (the route hands it the request's `Cancel`).
+    #[test]
+    fn metrics_of_ends_when_its_stop_holds() {
+        let t: Vec<f64> = (0..2000).map(|i| i as f64 * 1e-4).collect();
+        let body = serde_json::json!({"t": t, "linear_acceleration": vec![100.0; 2000]});
+        let req: KinematicsRequest = serde_json::from_value(body).unwrap();
+        let m = metrics_of(&req, 1_000_000, &|| false).unwrap();
+        assert!(m.hic15.is_some() && m.hic36.is_some());
+        let e = metrics_of(&req, 1_000_000, &|| true).unwrap_err();
+        assert_eq!(e.status(), axum::http::StatusCode::SERVICE_UNAVAILABLE);
+        assert!(format!("{e:?}").contains("abandoned"), "{e:?}");
+    }
+}
