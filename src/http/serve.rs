@@ -2,13 +2,11 @@
 
 use std::{
     sync::{
-        Arc,
+        Arc, OnceLock,
         atomic::{AtomicBool, Ordering},
     },
     time::Duration,
 };
-
-use std::sync::OnceLock;
 
 use axum::{Router, extract::Request, routing::get};
 use tokio::net::TcpListener;

@@ -14,7 +14,7 @@ use super::{
     force::{ForceProfile, Samples},
     integrate::{Breakpoint, IntegrateError, Integrator, Rhs, Sink, State, Stats, Tolerances},
     isa::{Isa, Kernel},
-    metrics::{Metrics, Stopped, kinematic_metrics_until},
+    metrics::{Metrics, Stopped, kinematic_metrics_until, never_stopped},
     trig,
 };
 use crate::model::{
@@ -731,8 +731,7 @@ impl ImpactTrace {
     /// [`simulate`] because exact HIC over every sample pair can cost more
     /// than the integration at high sample rates.
     pub fn metrics(&self) -> Metrics {
-        self.metrics_until(&|| false)
-            .unwrap_or_else(|Stopped| unreachable!("stopped by a stop that never holds"))
+        never_stopped(self.metrics_until(&|| false))
     }
 
     /// [`ImpactTrace::metrics`], ending early with [`Stopped`] once

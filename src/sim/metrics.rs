@@ -111,7 +111,7 @@ pub fn hics<const N: usize>(t: &[f64], a_g: &[f64], windows: [f64; N]) -> [Optio
 pub struct Stopped;
 
 /// The result of a computation whose `stop` never holds.
-fn never_stopped<T>(r: Result<T, Stopped>) -> T {
+pub(crate) fn never_stopped<T>(r: Result<T, Stopped>) -> T {
     r.unwrap_or_else(|Stopped| unreachable!("stopped by a stop that never holds"))
 }
 
