@@ -65,8 +65,6 @@ impl Mode {
         }
     }
 
-    /// The `sslmode` the `postgres` crate is given: it knows only whether
-    /// TLS is off, optional or required; the checks are ours.
     /// The mode the `postgres` crate read from its configuration.
     fn read_by_client(c: &postgres::Config) -> Mode {
         match c.get_ssl_mode() {
@@ -76,6 +74,8 @@ impl Mode {
         }
     }
 
+    /// The `sslmode` the `postgres` crate is given: it knows only whether
+    /// TLS is off, optional or required; the checks are ours.
     fn for_client(self) -> &'static str {
         match self {
             Mode::Disable => "disable",
