@@ -47,7 +47,10 @@ paths:
         and `headneck_http_connections_open`; `headneck_jobs_queued`,
         `headneck_jobs_running`, `headneck_jobs_submitted_total` and
         `headneck_job_duration_seconds` by kind and outcome;
-        `headneck_integrator_steps_total`; `headneck_sweep_cells_total`.
+        `headneck_integrator_steps_total`; `headneck_sweep_cells_total`;
+        `headneck_computations_running` (holding a `--max-concurrent` slot) and
+        `headneck_computations_stopped_total` (ended early because their
+        request was abandoned: timed out, or the client went away).
       operationId: metrics
       responses:
         '200':

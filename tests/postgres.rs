@@ -574,10 +574,45 @@ fn through_port(url: &str, port: u16) -> String {
     format!("{}127.0.0.1:{port}{}", &url[..host_at], &url[end..])
 }
 
+/// `GET path` on a kept-alive connection; (status, body) read by its
+/// `Content-Length`, the connection left open.
+fn keep_alive_get(c: &mut std::io::BufReader<std::net::TcpStream>, path: &str) -> (u16, String) {
+    use std::io::{BufRead, Read, Write};
+    c.get_ref()
+        .set_read_timeout(Some(Duration::from_secs(30)))
+        .unwrap();
+    write!(c.get_mut(), "GET {path} HTTP/1.1\r\nHost: x\r\n\r\n").unwrap();
+    let mut status = String::new();
+    c.read_line(&mut status).unwrap();
+    let code = status
+        .split_whitespace()
+        .nth(1)
+        .expect("a status line")
+        .parse()
+        .unwrap();
+    let mut length = None;
+    loop {
+        let mut line = String::new();
+        c.read_line(&mut line).unwrap();
+        if line.trim().is_empty() {
+            break;
+        }
+        if let Some((k, v)) = line.split_once(':')
+            && k.eq_ignore_ascii_case("content-length")
+        {
+            length = v.trim().parse::<usize>().ok();
+        }
+    }
+    let mut body = vec![0; length.expect("a Content-Length (the connection is kept)")];
+    c.read_exact(&mut body).unwrap();
+    (code, String::from_utf8(body).unwrap())
+}
+
 /// A replica started before its database is reachable waits for it
 /// (`--database-wait-s`) and then serves jobs: the database is reached
 /// through a TCP relay on a port that opens only 6 s after the start
-/// (past the connection pool's own 5 s of retrying).
+/// (past the connection pool's own 5 s of retrying). A connection opened
+/// during the wait is answered 503 then, and by the app once it serves.
 #[test]
 #[cfg_attr(not(headneck_pg), ignore = "set HEADNECK_TEST_DATABASE_URL to run")]
 fn a_replica_waits_for_a_database_that_comes_up_late() {
@@ -609,12 +644,25 @@ fn a_replica_waits_for_a_database_that_comes_up_late() {
     });
     let url = through_port(&db.url, port);
     let dir = std::env::temp_dir().join(format!("headneck-pg-late-{}", common::uuid_like()));
-    let s = Server::start_with(&dir, &["--database-url", &url, "--database-wait-s", "60"]);
+    let starting = Server::spawn_with(&dir, &["--database-url", &url, "--database-wait-s", "60"]);
+    // A connection opened while the store opens is answered "not yet"…
+    let at = starting.accepting(Duration::from_secs(30));
+    let mut early = std::io::BufReader::new(TcpStream::connect(&at).unwrap());
+    let (st, body) = keep_alive_get(&mut early, "/readyz");
+    assert_eq!(st, 503, "{body}");
+    assert!(body.contains("job store is not open yet"), "{body}");
+    let s = starting.listening(Duration::from_secs(60));
     let waited = t0.elapsed();
     assert!(
         waited >= RELAY_AFTER,
         "listening after {waited:?}, before the relay"
     );
+    assert_eq!(s.addr, at);
+    // …and then served by the app, on the same connection.
+    for path in ["/readyz", "/v1/presets"] {
+        let (st, body) = keep_alive_get(&mut early, path);
+        assert_eq!(st, 200, "{path}: {body}");
+    }
     assert_eq!(s.request("GET", "/readyz", None).0, 200);
     let id = s.submit("/v1/fits", &common::lab_fit_body(2, 1));
     s.wait_job(&id, "succeeded", Duration::from_secs(120));

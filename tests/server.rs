@@ -330,4 +330,101 @@ fn while_the_database_is_waited_for_health_answers_and_the_rest_is_503() {
         .unwrap();
     let (status, log, err) = run.finish(Duration::from_secs(10));
     assert!(status.success(), "exit {status:?}: {log}{err}");
+    // Each 503 is logged as an answer, not as a failure at ERROR (a
+    // readiness probe would write one every few seconds of the wait).
+    assert_eq!(log.matches("status=503").count(), 3, "{log}");
+    assert!(!log.contains("ERROR"), "{log}");
+}
+
+/// The value of the unlabelled series `name` in a `/metrics` scrape (0
+/// before it is first touched).
+fn scraped(server: &Server, name: &str) -> f64 {
+    let (st, text) = server.request("GET", "/metrics", None);
+    assert_eq!(st, 200, "{text}");
+    text.lines()
+        .find_map(|l| l.strip_prefix(name)?.strip_prefix(' ')?.trim().parse().ok())
+        .unwrap_or(0.0)
+}
+
+/// Poll until the scraped `name` is `value`, at most `within`.
+fn await_scraped(server: &Server, name: &str, value: f64, within: Duration) {
+    let t0 = Instant::now();
+    while scraped(server, name) != value {
+        assert!(t0.elapsed() < within, "{name} never {value} in {within:?}");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+/// A client that sends its request and goes away before the answer stops
+/// the computation it started: `headneck_computations_stopped_total`
+/// counts a computation that ended early for nobody, and
+/// `headneck_computations_running` falls back to 0. Two routes: a
+/// simulation that would run for hours (so its end within a minute is the
+/// stop), and HIC of the costliest measured record the service admits
+/// (≈ 1 s of work that would end with an answer, and then not be counted,
+/// had the route not handed its search the request's cancel). The request
+/// timeout is far beyond the test's waits, so the client's going away is
+/// what stops them.
+#[test]
+fn a_client_that_goes_away_stops_its_computation() {
+    let dir = std::env::temp_dir().join(format!("headneck-gone-{}", std::process::id()));
+    let server = Server::start_with(
+        &dir,
+        &[
+            "--request-timeout-s",
+            "3600",
+            "--max-integrator-steps",
+            "1000000000000",
+            "--max-sim-seconds",
+            "3600",
+        ],
+    );
+    // An undamped neck rings forever: 10⁷ s of it is ~3·10⁹ steps.
+    let endless = r#"{"joints": {"k_c7": 20, "k_oc": 30, "b_c7": 0, "b_oc": 0},
+        "force": {"type": "half_sine", "peak": 150, "duration": 0.05},
+        "duration": 10000000, "sample_rate": 0.0001}"#;
+    // 500 000 samples at 160 kHz (2.9·10⁹ pairs, just inside
+    // MAX_HIC_PAIRS) of 32-sample teeth, which defeat the search's pruning.
+    let mut sawtooth = String::from("t,linear_acceleration\n");
+    for i in 0..500_000 {
+        let a = 1e6 * (1.0 - (i % 32) as f64 / 32.0);
+        sawtooth.push_str(&format!("{:.8},{a}\n", i as f64 / 160_000.0));
+    }
+    let cases = [
+        ("/v1/simulations", "application/json", endless.to_string()),
+        ("/v1/kinematics/metrics", "text/csv", sawtooth),
+    ];
+    for (n, (path, content_type, body)) in cases.into_iter().enumerate() {
+        let mut c = std::net::TcpStream::connect(&server.addr).unwrap();
+        std::io::Write::write_all(
+            &mut c,
+            format!(
+                "POST {path} HTTP/1.1\r\nHost: x\r\nContent-Type: {content_type}\r\n\
+                 Content-Length: {}\r\n\r\n{body}",
+                body.len()
+            )
+            .as_bytes(),
+        )
+        .unwrap();
+        await_scraped(
+            &server,
+            "headneck_computations_running",
+            1.0,
+            Duration::from_secs(60),
+        );
+        drop(c);
+        await_scraped(
+            &server,
+            "headneck_computations_running",
+            0.0,
+            Duration::from_secs(60),
+        );
+        assert_eq!(
+            scraped(&server, "headneck_computations_stopped_total"),
+            (n + 1) as f64,
+            "{path}: the computation ended with an answer for nobody"
+        );
+    }
+    assert!(server.terminate().success());
+    let _ = std::fs::remove_dir_all(dir);
 }

@@ -28,6 +28,7 @@ use axum::{
 use tokio::sync::Semaphore;
 use tower_http::{
     catch_panic::CatchPanicLayer,
+    classify::ServerErrorsFailureClass,
     request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer},
     timeout::TimeoutLayer,
     trace::{DefaultOnResponse, TraceLayer},
@@ -158,10 +159,18 @@ impl AppState {
             .map_err(ApiError::internal)?;
         tokio::task::spawn_blocking(move || {
             let _permit = permit;
-            if cancel.is_cancelled() {
-                return Err(ApiError::abandoned());
+            let out = if cancel.is_cancelled() {
+                Err(ApiError::abandoned())
+            } else {
+                let _running = Running::start();
+                f(&cancel)
+            };
+            // Counted when it ended early for nobody: an answer made
+            // after the request was dropped is not.
+            if out.is_err() && cancel.is_cancelled() {
+                ::metrics::counter!("headneck_computations_stopped_total").increment(1);
             }
-            f(&cancel)
+            out
         })
         .await
         .map_err(ApiError::internal)?
@@ -187,6 +196,24 @@ struct CancelOnDrop(Cancel);
 impl Drop for CancelOnDrop {
     fn drop(&mut self) {
         (self.0).0.store(true, std::sync::atomic::Ordering::Relaxed);
+    }
+}
+
+/// `headneck_computations_running`: up while a computation holds its
+/// `--max-concurrent` slot on the blocking pool, down when it ends
+/// (however it ends: a panic unwinds through the drop).
+struct Running;
+
+impl Running {
+    fn start() -> Running {
+        ::metrics::gauge!("headneck_computations_running").increment(1.0);
+        Running
+    }
+}
+
+impl Drop for Running {
+    fn drop(&mut self) {
+        ::metrics::gauge!("headneck_computations_running").decrement(1.0);
     }
 }
 
@@ -284,10 +311,28 @@ fn traced_with_ids<S: Clone + Send + Sync + 'static>(app: Router<S>) -> Router<S
                     .unwrap_or("-");
                 tracing::info_span!("request", method = %req.method(), uri = %req.uri().path(), request_id = %id)
             })
-            .on_response(DefaultOnResponse::new().level(tracing::Level::INFO)),
+            .on_response(DefaultOnResponse::new().level(tracing::Level::INFO))
+            .on_failure(log_failure),
     )
     .layer(PropagateRequestIdLayer::new(REQUEST_ID))
     .layer(SetRequestIdLayer::new(REQUEST_ID, MakeRequestUuid))
+}
+
+/// A server error at ERROR, but 503: that is the service saying "not now,
+/// retry" (busy, shedding, starting, not ready, a request timed out), an
+/// answer already logged at INFO with its status like any other; at ERROR
+/// a readiness probe during a database wait wrote an error every few
+/// seconds.
+fn log_failure(class: ServerErrorsFailureClass, latency: Duration, _span: &tracing::Span) {
+    if matches!(class, ServerErrorsFailureClass::StatusCode(s) if s == StatusCode::SERVICE_UNAVAILABLE)
+    {
+        return;
+    }
+    tracing::error!(
+        classification = %class,
+        latency = %format_args!("{} ms", latency.as_millis()),
+        "response failed"
+    );
 }
 
 /// gzip for text bodies (JSON, CSV, SVG, YAML, problem+json) of 1 KiB or

@@ -9,6 +9,43 @@ use std::{
     time::{Duration, Instant},
 };
 
+/// A `headneck` started and not yet serving ([`Server::spawn_with`]).
+pub struct Starting {
+    child: Option<Child>,
+    accepting: mpsc::Receiver<String>,
+    listening: mpsc::Receiver<String>,
+}
+
+impl Starting {
+    /// The address it accepts on (logged at once, before its job store
+    /// is open).
+    pub fn accepting(&self, within: Duration) -> String {
+        self.accepting
+            .recv_timeout(within)
+            .expect("server announced where it accepts")
+    }
+
+    /// The server, once it serves (its job store open).
+    pub fn listening(mut self, within: Duration) -> Server {
+        let addr = self
+            .listening
+            .recv_timeout(within)
+            .expect("server announced its address");
+        Server {
+            child: self.child.take().expect("not yet taken"),
+            addr,
+        }
+    }
+}
+
+impl Drop for Starting {
+    fn drop(&mut self) {
+        if let Some(c) = &mut self.child {
+            let _ = c.kill();
+        }
+    }
+}
+
 /// A running `headneck` on an ephemeral port.
 pub struct Server {
     child: Child,
@@ -22,6 +59,11 @@ impl Server {
 
     /// Start with extra arguments.
     pub fn start_with(data_dir: &std::path::Path, extra: &[&str]) -> Server {
+        Self::spawn_with(data_dir, extra).listening(Duration::from_secs(30))
+    }
+
+    /// Start with extra arguments, not waiting for it to serve.
+    pub fn spawn_with(data_dir: &std::path::Path, extra: &[&str]) -> Starting {
         let mut child = Command::new(env!("CARGO_BIN_EXE_headneck"))
             .args(["--addr", "127.0.0.1:0", "--data-dir"])
             .arg(data_dir)
@@ -31,23 +73,28 @@ impl Server {
             .spawn()
             .expect("binary starts");
         let stdout = child.stdout.take().unwrap();
-        let (tx, rx) = mpsc::channel();
+        let (accepting, accepting_rx) = mpsc::channel();
+        let (listening, listening_rx) = mpsc::channel();
         std::thread::spawn(move || {
+            let addr_after = |line: &str, marker: &str| {
+                let i = line.find(marker)?;
+                let rest = line[i + marker.len()..].split_whitespace().next()?;
+                Some(rest.trim_end_matches(':').to_string())
+            };
             for line in BufReader::new(stdout).lines().map_while(Result::ok) {
-                if let Some(i) = line.find("listening on http://") {
-                    let addr = line[i + "listening on http://".len()..]
-                        .split_whitespace()
-                        .next()
-                        .unwrap()
-                        .to_string();
-                    let _ = tx.send(addr);
+                if let Some(addr) = addr_after(&line, "accepting on http://") {
+                    let _ = accepting.send(addr);
+                }
+                if let Some(addr) = addr_after(&line, "listening on http://") {
+                    let _ = listening.send(addr);
                 }
             }
         });
-        let addr = rx
-            .recv_timeout(Duration::from_secs(30))
-            .expect("server announced its address");
-        Server { child, addr }
+        Starting {
+            child: Some(child),
+            accepting: accepting_rx,
+            listening: listening_rx,
+        }
     }
 
     /// One HTTP/1.1 request with a binary answer; returns (status, body).

@@ -89,7 +89,10 @@ pub async fn readyz(State(state): State<AppState>) -> Result<Json<Health>, ApiEr
 /// and `headneck_http_connections_open`; `headneck_jobs_queued`,
 /// `headneck_jobs_running`, `headneck_jobs_submitted_total` and
 /// `headneck_job_duration_seconds` by kind and outcome;
-/// `headneck_integrator_steps_total`; `headneck_sweep_cells_total`.
+/// `headneck_integrator_steps_total`; `headneck_sweep_cells_total`;
+/// `headneck_computations_running` (holding a `--max-concurrent` slot) and
+/// `headneck_computations_stopped_total` (ended early because their
+/// request was abandoned: timed out, or the client went away).
 #[utoipa::path(get, path = "/metrics", tag = "system",
     responses((status = 200, description = "Prometheus text format", body = String, content_type = "text/plain")))]
 pub async fn metrics(State(state): State<AppState>) -> Response {
