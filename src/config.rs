@@ -290,7 +290,8 @@ pub struct Limits {
     #[arg(long, env = "HEADNECK_WORKERS", default_value_t = default_parallelism(),
           value_parser = whole(1, 1024))]
     pub workers: usize,
-    /// Most queued jobs; further submissions get 503 + `Retry-After`.
+    /// Most queued jobs (all replicas' together when they share a
+    /// database); further submissions get 503 + `Retry-After`.
     #[arg(long, env = "HEADNECK_MAX_QUEUED", default_value_t = 64,
           value_parser = whole(1, 1_000_000))]
     pub max_queued: usize,

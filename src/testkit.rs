@@ -97,3 +97,33 @@ pub fn lab_fit_problem(truth: &JointParams) -> FitProblem {
     }
     p
 }
+
+/// `threads` submissions at once (released together by a barrier) to
+/// `stores` in turn, each asking for room within `max_queued`: how many
+/// were created, and every refusal's count (each must say `max_queued`).
+pub fn submit_at_once(
+    stores: &[std::sync::Arc<dyn crate::jobs::JobStore>],
+    threads: usize,
+    max_queued: usize,
+) -> (usize, Vec<usize>) {
+    use crate::jobs::SubmitError;
+    let start = std::sync::Arc::new(std::sync::Barrier::new(threads));
+    let handles: Vec<_> = (0..threads)
+        .map(|i| {
+            let (store, start) = (stores[i % stores.len()].clone(), start.clone());
+            std::thread::spawn(move || {
+                start.wait();
+                store.create_within("fit", &format!("{{\"i\":{i}}}"), max_queued)
+            })
+        })
+        .collect();
+    let (mut created, mut full) = (0, Vec::new());
+    for h in handles {
+        match h.join().expect("a submitting thread panicked") {
+            Ok(_) => created += 1,
+            Err(SubmitError::Full(n)) => full.push(n),
+            Err(SubmitError::Store(e)) => panic!("the store failed: {e}"),
+        }
+    }
+    (created, full)
+}

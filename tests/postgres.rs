@@ -247,6 +247,23 @@ fn store_lifecycle_leases_and_files() {
     );
 }
 
+/// Submissions at the same moment through three replicas' stores fill
+/// the shared queue to `max_queued` and no further (each replica counting
+/// on its own would let every one of them take the last place).
+#[test]
+#[cfg_attr(not(headneck_pg), ignore = "set HEADNECK_TEST_DATABASE_URL to run")]
+fn simultaneous_submissions_through_replicas_never_overfill_the_queue() {
+    let db = Db::fresh();
+    let stores: Vec<Arc<dyn headneck::jobs::JobStore>> = (0..3)
+        .map(|_| Arc::new(PgStore::connect(&db.url).unwrap()) as _)
+        .collect();
+    stores[0].create("fit", "{}").unwrap();
+    let (created, full) = headneck::testkit::submit_at_once(&stores, 48, 8);
+    assert_eq!(created, 7, "{full:?}");
+    assert_eq!(full, vec![8; 41]);
+    assert_eq!(stores[1].queued().unwrap(), 8);
+}
+
 #[test]
 #[cfg_attr(not(headneck_pg), ignore = "set HEADNECK_TEST_DATABASE_URL to run")]
 fn concurrent_claims_take_each_job_once() {

@@ -14,7 +14,7 @@ mod worker;
 
 pub use postgres::PgStore;
 pub use sqlite::SqliteStore;
-pub use worker::{Executor, Pool, PoolConfig, SubmitError};
+pub use worker::{Executor, Pool, PoolConfig};
 
 use serde::Serialize;
 
@@ -106,6 +106,17 @@ pub enum JobError {
     Store(String),
 }
 
+/// Why a submission was refused.
+#[derive(Debug, thiserror::Error)]
+pub enum SubmitError {
+    /// The queue holds `max_queued` jobs.
+    #[error("the job queue is full ({0} queued)")]
+    Full(usize),
+    /// The store failed.
+    #[error(transparent)]
+    Store(#[from] JobError),
+}
+
 /// A job's columns, in the order both stores read them by index.
 const COLUMNS: &str = "id, kind, status, progress, request, result, error, created_at, started_at, finished_at, attempts";
 
@@ -136,8 +147,24 @@ pub struct Claim {
 /// to the next claimant; the embedded SQLite store belongs to one process
 /// and re-queues its running jobs at start ([`JobStore::recover`]).
 pub trait JobStore: Send + Sync {
-    /// Store a new queued job.
-    fn create(&self, kind: &str, request: &str) -> Result<Job, JobError>;
+    /// Store a new queued job, however many are queued.
+    fn create(&self, kind: &str, request: &str) -> Result<Job, JobError> {
+        self.create_within(kind, request, usize::MAX)
+            .map_err(|e| match e {
+                SubmitError::Store(e) => e,
+                SubmitError::Full(n) => JobError::Store(format!("unbounded, yet full at {n}")),
+            })
+    }
+    /// Store a new queued job unless `max_queued` jobs are queued
+    /// ([`SubmitError::Full`]), the count and the creation one step: of
+    /// submissions at the same moment, from any process sharing the
+    /// store, only those that fit are created.
+    fn create_within(
+        &self,
+        kind: &str,
+        request: &str,
+        max_queued: usize,
+    ) -> Result<Job, SubmitError>;
     /// One job.
     fn get(&self, id: &str) -> Result<Job, JobError>;
     /// Jobs, newest first, optionally of one status, with paging; their

@@ -31,6 +31,7 @@ use r2d2_postgres::PostgresConnectionManager;
 
 use super::{
     COLUMNS, Claim, Job, JobError, JobStore, LIST_COLUMNS, MAX_ATTEMPTS, Status, StoredFile,
+    SubmitError,
     pg_tls::{self, PgTls},
 };
 
@@ -41,6 +42,10 @@ const NOW: &str = "(EXTRACT(EPOCH FROM clock_timestamp()) * 1000)::BIGINT";
 
 /// Key of the advisory lock that serialises migrations across replicas.
 const MIGRATION_LOCK: i64 = 0x6865_6164_6e65_636b; // "headneck"
+
+/// Key of the advisory lock under which a job is counted into the queue
+/// ([`JobStore::create_within`]).
+const QUEUE_LOCK: i64 = 0x6865_6164_6e65_6371; // "headnecq"
 
 /// Schema versions, applied in order, each once.
 const MIGRATIONS: &[(i32, &str)] = &[
@@ -512,10 +517,36 @@ impl PgStore {
 }
 
 impl JobStore for PgStore {
-    fn create(&self, kind: &str, request: &str) -> Result<Job, JobError> {
+    fn create_within(
+        &self,
+        kind: &str,
+        request: &str,
+        max_queued: usize,
+    ) -> Result<Job, SubmitError> {
         let id = uuid::Uuid::new_v4().to_string();
+        let max = i64::try_from(max_queued).unwrap_or(i64::MAX);
         let mut c = self.conn()?;
-        let row = c
+        // Submissions take turns (every replica's): under READ COMMITTED
+        // the count after the lock sees every job the one before created,
+        // where two counting at once would both see room for one.
+        let mut tx = c
+            .build_transaction()
+            .isolation_level(postgres::IsolationLevel::ReadCommitted)
+            .start()
+            .map_err(db)?;
+        tx.execute("SELECT pg_advisory_xact_lock($1)", &[&QUEUE_LOCK])
+            .map_err(db)?;
+        let queued: i64 = tx
+            .query_one(
+                "SELECT COUNT(*) FROM headneck_jobs WHERE status = 'queued'",
+                &[],
+            )
+            .and_then(|r| r.try_get(0))
+            .map_err(db)?;
+        if queued >= max {
+            return Err(SubmitError::Full(queued as usize));
+        }
+        let row = tx
             .query_one(
                 &format!(
                     "INSERT INTO headneck_jobs (id, kind, status, request, created_at)
@@ -524,9 +555,10 @@ impl JobStore for PgStore {
                 &[&id, &kind, &request],
             )
             .map_err(db)?;
-        // Wake idle workers of every replica.
-        c.batch_execute("NOTIFY headneck_jobs").map_err(db)?;
-        job(&row)
+        // Wakes idle workers of every replica (delivered at the commit).
+        tx.batch_execute("NOTIFY headneck_jobs").map_err(db)?;
+        tx.commit().map_err(db)?;
+        Ok(job(&row)?)
     }
 
     fn get(&self, id: &str) -> Result<Job, JobError> {

@@ -9,7 +9,8 @@ use std::{
 use rusqlite::{Connection, OptionalExtension, params};
 
 use super::{
-    COLUMNS, Claim, Job, JobError, JobStore, LIST_COLUMNS, MAX_ATTEMPTS, Status, StoredFile, now_ms,
+    COLUMNS, Claim, Job, JobError, JobStore, LIST_COLUMNS, MAX_ATTEMPTS, Status, StoredFile,
+    SubmitError, now_ms,
 };
 
 /// Jobs in one SQLite file, WAL mode, for one process. One connection
@@ -125,19 +126,30 @@ impl SqliteStore {
 }
 
 impl JobStore for SqliteStore {
-    fn create(&self, kind: &str, request: &str) -> Result<Job, JobError> {
+    fn create_within(
+        &self,
+        kind: &str,
+        request: &str,
+        max_queued: usize,
+    ) -> Result<Job, SubmitError> {
         let id = uuid::Uuid::new_v4().to_string();
         let now = now_ms();
-        self.with(|c| {
+        let max = i64::try_from(max_queued).unwrap_or(i64::MAX);
+        // One statement, under the connection's lock and SQLite's write
+        // lock: the count is the one the insert is judged by.
+        let created = self.with(|c| {
             c.execute(
                 "INSERT INTO jobs (id, kind, status, request, created_at, seq)
-                 VALUES (?1, ?2, 'queued', ?3, ?4, COALESCE((SELECT MAX(seq) FROM jobs), 0) + 1)",
-                params![id, kind, request, now],
+                 SELECT ?1, ?2, 'queued', ?3, ?4, COALESCE((SELECT MAX(seq) FROM jobs), 0) + 1
+                 WHERE (SELECT COUNT(*) FROM jobs WHERE status = 'queued') < ?5",
+                params![id, kind, request, now, max],
             )
-            .map_err(db)?;
-            Ok(())
+            .map_err(db)
         })?;
-        self.get(&id)
+        if created == 0 {
+            return Err(SubmitError::Full(self.queued()?));
+        }
+        Ok(self.get(&id)?)
     }
 
     fn get(&self, id: &str) -> Result<Job, JobError> {
@@ -388,6 +400,20 @@ mod tests {
     fn store() -> (SqliteStore, std::path::PathBuf) {
         let dir = std::env::temp_dir().join(format!("headneck-store-{}", uuid::Uuid::new_v4()));
         (SqliteStore::open(&dir).unwrap(), dir)
+    }
+
+    /// Submissions at the same moment fill the queue to `max_queued` and
+    /// no further: the count and the insert are one statement.
+    #[test]
+    fn simultaneous_submissions_never_overfill_the_queue() {
+        let (s, dir) = store();
+        let s: std::sync::Arc<dyn JobStore> = std::sync::Arc::new(s);
+        s.create("fit", "{}").unwrap();
+        let (created, full) = crate::testkit::submit_at_once(std::slice::from_ref(&s), 48, 8);
+        assert_eq!(created, 7, "{full:?}");
+        assert_eq!(full, vec![8; 41]);
+        assert_eq!(s.queued().unwrap(), 8);
+        let _ = std::fs::remove_dir_all(dir);
     }
 
     /// A second store on the same directory is refused while the first is

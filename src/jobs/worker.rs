@@ -11,7 +11,7 @@ use std::{
     time::{Duration, Instant},
 };
 
-use super::{Claim, Job, JobError, JobStore};
+use super::{Claim, Job, JobError, JobStore, SubmitError};
 
 /// Runs jobs of the kinds the service knows.
 pub trait Executor: Send + Sync + 'static {
@@ -49,17 +49,6 @@ impl PoolConfig {
     fn heartbeat_every(&self) -> Duration {
         (self.lease / 3).clamp(Duration::from_millis(50), Duration::from_millis(250))
     }
-}
-
-/// Why a submission was refused.
-#[derive(Debug, thiserror::Error)]
-pub enum SubmitError {
-    /// The queue holds `max_queued` jobs.
-    #[error("the job queue is full ({0} queued)")]
-    Full(usize),
-    /// The store failed.
-    #[error(transparent)]
-    Store(#[from] JobError),
 }
 
 /// A running pool.
@@ -181,13 +170,13 @@ impl Pool {
         self.running.load(Ordering::Relaxed)
     }
 
-    /// Queue a job, unless the queue is full.
+    /// Queue a job, unless the queue is full (`max_queued`, counted and
+    /// created at once: submissions at the same moment, here or in another
+    /// replica, cannot overfill it).
     pub fn submit(&self, kind: &str, request: &str) -> Result<Job, SubmitError> {
-        let queued = self.store.queued()?;
-        if queued >= self.config.max_queued {
-            return Err(SubmitError::Full(queued));
-        }
-        let job = self.store.create(kind, request)?;
+        let job = self
+            .store
+            .create_within(kind, request, self.config.max_queued)?;
         metrics::counter!("headneck_jobs_submitted_total", "kind" => kind.to_string()).increment(1);
         self.notify();
         Ok(job)
@@ -584,8 +573,13 @@ mod lease_tests {
     }
 
     impl JobStore for Faulty {
-        fn create(&self, kind: &str, request: &str) -> Result<Job, JobError> {
-            self.inner.create(kind, request)
+        fn create_within(
+            &self,
+            kind: &str,
+            request: &str,
+            max_queued: usize,
+        ) -> Result<Job, SubmitError> {
+            self.inner.create_within(kind, request, max_queued)
         }
         fn get(&self, id: &str) -> Result<Job, JobError> {
             self.inner.get(id)
