@@ -291,7 +291,8 @@ pub struct Limits {
           value_parser = whole(1, 1024))]
     pub workers: usize,
     /// Most queued jobs (all replicas' together when they share a
-    /// database); further submissions get 503 + `Retry-After`.
+    /// database: give them the same value); further submissions get 503 +
+    /// `Retry-After` (jobs handed back to the queue are not refused).
     #[arg(long, env = "HEADNECK_MAX_QUEUED", default_value_t = 64,
           value_parser = whole(1, 1_000_000))]
     pub max_queued: usize,

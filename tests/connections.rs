@@ -93,21 +93,11 @@ fn slow_headers_and_idle_connections_are_closed() {
     );
     // The server still serves, and counts only the connection asking
     // (the closed ones' tasks end just after they close: asked again).
-    let mut open = String::new();
-    for _ in 0..100 {
-        let (st, body) = server.request("GET", "/metrics", None);
-        assert_eq!(st, 200);
-        open = body
-            .lines()
-            .find(|l| l.starts_with("headneck_http_connections_open "))
-            .unwrap_or("no gauge")
-            .to_string();
-        if open == "headneck_http_connections_open 1" {
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    assert_eq!(open, "headneck_http_connections_open 1");
+    server.await_scraped(
+        "headneck_http_connections_open",
+        1.0,
+        Duration::from_secs(5),
+    );
     stop(server, &dir);
 }
 

@@ -378,14 +378,6 @@ fn runner_pid(db: &Db, id: &str) -> Option<u32> {
     owner?.split(':').nth(1)?.parse().ok()
 }
 
-fn running_here(s: &Server) -> f64 {
-    let (_, m) = s.request("GET", "/metrics", None);
-    m.lines()
-        .find_map(|l| l.strip_prefix("headneck_jobs_running "))
-        .and_then(|v| v.trim().parse().ok())
-        .unwrap_or(0.0)
-}
-
 /// 30 fits submitted round-robin; returns (jobs per minute, jobs per replica).
 fn run_fleet(n_replicas: usize) -> (f64, Vec<usize>) {
     let db = Db::fresh();
@@ -526,20 +518,13 @@ fn cancel_through_another_replica_stops_the_runner() {
     let pid = runner_pid(&db, &id).unwrap();
     let runner = fleet.iter().position(|s| s.pid() == pid).unwrap();
     let other = (runner + 1) % 3;
-    let t0 = Instant::now();
-    while running_here(&fleet[runner]) != 1.0 {
-        assert!(
-            t0.elapsed() < Duration::from_secs(60),
-            "the runner never counted the job"
-        );
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    fleet[runner].await_scraped("headneck_jobs_running", 1.0, Duration::from_secs(60));
     let t0 = Instant::now();
     let (st, b) = fleet[other].request("DELETE", &format!("/v1/jobs/{id}"), None);
     assert_eq!(st, 200, "{b}");
     // The fit would run for many minutes: stopped within a minute is
     // stopped (the latency is printed, not bounded).
-    while running_here(&fleet[runner]) != 0.0 {
+    while fleet[runner].scraped("headneck_jobs_running") != 0.0 {
         assert!(
             t0.elapsed() < Duration::from_secs(60),
             "the runner did not stop within 60 s of a cancel made elsewhere"
@@ -680,6 +665,20 @@ fn a_replica_waits_for_a_database_that_comes_up_late() {
         let (st, body) = keep_alive_get(&mut early, path);
         assert_eq!(st, 200, "{path}: {body}");
     }
+    // The answer given while opening is in the app's request metrics.
+    let (st, scrape) = keep_alive_get(&mut early, "/metrics");
+    assert_eq!(st, 200, "{scrape}");
+    let starting: Vec<_> = scrape
+        .lines()
+        .filter(|l| {
+            l.starts_with("headneck_http_requests_total{") && l.contains(r#"route="starting""#)
+        })
+        .collect();
+    assert_eq!(
+        starting,
+        [r#"headneck_http_requests_total{method="GET",route="starting",status="503"} 1"#],
+        "{scrape}"
+    );
     assert_eq!(s.request("GET", "/readyz", None).0, 200);
     let id = s.submit("/v1/fits", &common::lab_fit_body(2, 1));
     s.wait_job(&id, "succeeded", Duration::from_secs(120));

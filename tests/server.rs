@@ -336,25 +336,6 @@ fn while_the_database_is_waited_for_health_answers_and_the_rest_is_503() {
     assert!(!log.contains("ERROR"), "{log}");
 }
 
-/// The value of the unlabelled series `name` in a `/metrics` scrape (0
-/// before it is first touched).
-fn scraped(server: &Server, name: &str) -> f64 {
-    let (st, text) = server.request("GET", "/metrics", None);
-    assert_eq!(st, 200, "{text}");
-    text.lines()
-        .find_map(|l| l.strip_prefix(name)?.strip_prefix(' ')?.trim().parse().ok())
-        .unwrap_or(0.0)
-}
-
-/// Poll until the scraped `name` is `value`, at most `within`.
-fn await_scraped(server: &Server, name: &str, value: f64, within: Duration) {
-    let t0 = Instant::now();
-    while scraped(server, name) != value {
-        assert!(t0.elapsed() < within, "{name} never {value} in {within:?}");
-        std::thread::sleep(Duration::from_millis(5));
-    }
-}
-
 /// A client that sends its request and goes away before the answer stops
 /// the computation it started: `headneck_computations_stopped_total`
 /// counts a computation that ended early for nobody, and
@@ -406,24 +387,18 @@ fn a_client_that_goes_away_stops_its_computation() {
             .as_bytes(),
         )
         .unwrap();
-        await_scraped(
-            &server,
+        server.await_scraped(
             "headneck_computations_running",
             1.0,
             Duration::from_secs(60),
         );
         drop(c);
-        await_scraped(
-            &server,
-            "headneck_computations_running",
-            0.0,
+        server.await_scraped(
+            "headneck_computations_stopped_total",
+            (n + 1) as f64,
             Duration::from_secs(60),
         );
-        assert_eq!(
-            scraped(&server, "headneck_computations_stopped_total"),
-            (n + 1) as f64,
-            "{path}: the computation ended with an answer for nobody"
-        );
+        assert_eq!(server.scraped("headneck_computations_running"), 0.0);
     }
     assert!(server.terminate().success());
     let _ = std::fs::remove_dir_all(dir);

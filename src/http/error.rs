@@ -64,6 +64,9 @@ pub struct ApiError {
     identity_only: bool,
 }
 
+/// [`ApiError::abandoned`]'s detail.
+const ABANDONED: &str = "the request was abandoned";
+
 /// Result type of handlers.
 pub type ApiResult<T> = Result<T, ApiError>;
 
@@ -278,7 +281,12 @@ impl ApiError {
     /// its client went away) and its computation stopped; no one reads
     /// this answer but the logs.
     pub fn abandoned() -> Self {
-        Self::busy(1, "the request was abandoned")
+        Self::busy(1, ABANDONED)
+    }
+
+    /// Whether this is [`ApiError::abandoned`].
+    pub fn is_abandoned(&self) -> bool {
+        self.status == StatusCode::SERVICE_UNAVAILABLE && self.detail == ABANDONED
     }
 
     /// 500: an internal failure. The cause is logged, not returned.

@@ -31,6 +31,10 @@ pub fn handle() -> PrometheusHandle {
             // Another recorder may already be installed (e.g. by an
             // embedding application); then this handle just renders empty.
             let _ = metrics::set_global_recorder(recorder);
+            // Series a dashboard watches from the start, 0 until touched
+            // (an untouched one is missing, "no data" rather than 0).
+            metrics::gauge!("headneck_computations_running").increment(0.0);
+            metrics::counter!("headneck_computations_stopped_total").increment(0);
             // Histogram samples pile up until drained: a recorder built
             // this way has no upkeep of its own, and a service nobody
             // scrapes grew by every request's latency (8 bytes each, some
@@ -53,11 +57,22 @@ pub fn handle() -> PrometheusHandle {
 /// Middleware: count requests and time them, labelled by matched route
 /// (not raw path: bounded label cardinality), method and status.
 pub async fn track(req: Request, next: Next) -> Response {
+    track_or(req, next, "unmatched").await
+}
+
+/// [`track`] for the answers given while the job store opens: those of
+/// no route of their own (every one but `/healthz`) are labelled
+/// `route="starting"`.
+pub async fn track_starting(req: Request, next: Next) -> Response {
+    track_or(req, next, "starting").await
+}
+
+/// [`track`], labelling a request that matched no route `unmatched`.
+async fn track_or(req: Request, next: Next, unmatched: &str) -> Response {
     let route = req
         .extensions()
         .get::<MatchedPath>()
-        .map(|m| m.as_str().to_string())
-        .unwrap_or_else(|| "unmatched".to_string());
+        .map_or_else(|| unmatched.to_string(), |m| m.as_str().to_string());
     let method = method_label(req.method());
     let start = Instant::now();
     metrics::gauge!("headneck_http_requests_in_flight").increment(1.0);

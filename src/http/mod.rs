@@ -159,15 +159,17 @@ impl AppState {
             .map_err(ApiError::internal)?;
         tokio::task::spawn_blocking(move || {
             let _permit = permit;
+            // Dropped after the count below: a scrape never sees the
+            // computation gone and its stop not yet counted.
+            let _running = Running::start();
             let out = if cancel.is_cancelled() {
                 Err(ApiError::abandoned())
             } else {
-                let _running = Running::start();
                 f(&cancel)
             };
-            // Counted when it ended early for nobody: an answer made
-            // after the request was dropped is not.
-            if out.is_err() && cancel.is_cancelled() {
+            // Counted when it stopped for nobody: neither an answer nor
+            // another error made after the request was dropped.
+            if matches!(&out, Err(e) if e.is_abandoned()) {
                 ::metrics::counter!("headneck_computations_stopped_total").increment(1);
             }
             out
@@ -372,6 +374,12 @@ async fn problem_for_bare_errors(req: Request, next: middleware::Next) -> Respon
         return res;
     }
     if status == StatusCode::SERVICE_UNAVAILABLE {
+        // Not an ERROR ([`log_failure`]), but more than the INFO line
+        // every answer gets: a request that outlives its timeout is worth
+        // an operator's look.
+        tracing::warn!(
+            "the request took longer than --request-timeout-s: answered 503, its computation stopped"
+        );
         return ApiError::busy(
             1,
             "the request took longer than the configured timeout (--request-timeout-s)",

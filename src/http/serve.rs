@@ -106,8 +106,9 @@ fn until_open(app: Arc<OnceLock<Router>>, starting: Router) -> Router {
 /// The routes while the job store opens: alive (`/healthz` 200, as
 /// [`super::routes::system::healthz`]), not ready (every other request
 /// 503 + `Retry-After`, problem+json), logged with the app's request ids,
-/// and with its CORS (a browser client is then told to retry, not shown a
-/// CORS error).
+/// counted in the app's request metrics (`route="starting"` but
+/// `/healthz`), and with its CORS (a browser client is then told to
+/// retry, not shown a CORS error).
 fn starting(cors: Option<tower_http::cors::CorsLayer>) -> Router {
     let routes = Router::new()
         .route("/healthz", get(|| async { alive() }))
@@ -118,7 +119,8 @@ fn starting(cors: Option<tower_http::cors::CorsLayer>) -> Router {
                  --database-wait-s)",
             )
         })
-        .method_not_allowed_fallback(|| async { ApiError::method_not_allowed() });
+        .method_not_allowed_fallback(|| async { ApiError::method_not_allowed() })
+        .layer(axum::middleware::from_fn(super::metrics::track_starting));
     let routes = traced_with_ids(routes);
     match cors {
         Some(c) => routes.layer(c),

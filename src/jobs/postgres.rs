@@ -47,6 +47,24 @@ const MIGRATION_LOCK: i64 = 0x6865_6164_6e65_636b; // "headneck"
 /// ([`JobStore::create_within`]).
 const QUEUE_LOCK: i64 = 0x6865_6164_6e65_6371; // "headnecq"
 
+/// The jobs waiting for a worker.
+const QUEUED: &str = "SELECT COUNT(*) FROM headneck_jobs WHERE status = 'queued'";
+
+/// A transaction that holds the advisory lock `key` until it ends: those
+/// that take it (every replica's) run one at a time, and under READ
+/// COMMITTED, whatever the server's default, each statement after the
+/// lock sees what the one before committed.
+fn taking_turns(c: &mut postgres::Client, key: i64) -> Result<postgres::Transaction<'_>, JobError> {
+    let mut tx = c
+        .build_transaction()
+        .isolation_level(postgres::IsolationLevel::ReadCommitted)
+        .start()
+        .map_err(db)?;
+    tx.execute("SELECT pg_advisory_xact_lock($1)", &[&key])
+        .map_err(db)?;
+    Ok(tx)
+}
+
 /// Schema versions, applied in order, each once.
 const MIGRATIONS: &[(i32, &str)] = &[
     (
@@ -450,15 +468,7 @@ impl PgStore {
     /// Apply the migrations not applied yet, one replica at a time.
     fn migrate(&self) -> Result<(), JobError> {
         let mut c = self.conn()?;
-        // READ COMMITTED whatever the server's default: each statement
-        // after the lock must see what the replica before us committed.
-        let mut tx = c
-            .build_transaction()
-            .isolation_level(postgres::IsolationLevel::ReadCommitted)
-            .start()
-            .map_err(db)?;
-        tx.execute("SELECT pg_advisory_xact_lock($1)", &[&MIGRATION_LOCK])
-            .map_err(db)?;
+        let mut tx = taking_turns(&mut c, MIGRATION_LOCK)?;
         tx.batch_execute(
             "CREATE TABLE IF NOT EXISTS headneck_migrations (
                 version INTEGER PRIMARY KEY,
@@ -526,21 +536,12 @@ impl JobStore for PgStore {
         let id = uuid::Uuid::new_v4().to_string();
         let max = i64::try_from(max_queued).unwrap_or(i64::MAX);
         let mut c = self.conn()?;
-        // Submissions take turns (every replica's): under READ COMMITTED
-        // the count after the lock sees every job the one before created,
-        // where two counting at once would both see room for one.
-        let mut tx = c
-            .build_transaction()
-            .isolation_level(postgres::IsolationLevel::ReadCommitted)
-            .start()
-            .map_err(db)?;
-        tx.execute("SELECT pg_advisory_xact_lock($1)", &[&QUEUE_LOCK])
-            .map_err(db)?;
+        // Submissions take turns (every replica's): the count sees every
+        // job the one before created, where two counting at once would
+        // both see room for one.
+        let mut tx = taking_turns(&mut c, QUEUE_LOCK)?;
         let queued: i64 = tx
-            .query_one(
-                "SELECT COUNT(*) FROM headneck_jobs WHERE status = 'queued'",
-                &[],
-            )
+            .query_one(QUEUED, &[])
             .and_then(|r| r.try_get(0))
             .map_err(db)?;
         if queued >= max {
@@ -618,10 +619,7 @@ impl JobStore for PgStore {
     fn queued(&self) -> Result<usize, JobError> {
         let n: i64 = self
             .conn()?
-            .query_one(
-                "SELECT COUNT(*) FROM headneck_jobs WHERE status = 'queued'",
-                &[],
-            )
+            .query_one(QUEUED, &[])
             .and_then(|r| r.try_get(0))
             .map_err(db)?;
         Ok(n.max(0) as usize)

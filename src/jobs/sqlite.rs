@@ -125,6 +125,16 @@ impl SqliteStore {
     }
 }
 
+/// The jobs waiting for a worker.
+const QUEUED: &str = "SELECT COUNT(*) FROM jobs WHERE status = 'queued'";
+
+/// How many jobs wait for a worker.
+fn queued(c: &mut Connection) -> Result<usize, JobError> {
+    c.query_row(QUEUED, [], |r| r.get::<_, i64>(0))
+        .map(|n| n.max(0) as usize)
+        .map_err(db)
+}
+
 impl JobStore for SqliteStore {
     fn create_within(
         &self,
@@ -136,18 +146,26 @@ impl JobStore for SqliteStore {
         let now = now_ms();
         let max = i64::try_from(max_queued).unwrap_or(i64::MAX);
         // One statement, under the connection's lock and SQLite's write
-        // lock: the count is the one the insert is judged by.
-        let created = self.with(|c| {
-            c.execute(
-                "INSERT INTO jobs (id, kind, status, request, created_at, seq)
-                 SELECT ?1, ?2, 'queued', ?3, ?4, COALESCE((SELECT MAX(seq) FROM jobs), 0) + 1
-                 WHERE (SELECT COUNT(*) FROM jobs WHERE status = 'queued') < ?5",
-                params![id, kind, request, now, max],
-            )
-            .map_err(db)
+        // lock: the count is the one the insert is judged by (and the one
+        // a refusal reports, under the same lock).
+        let full = self.with(|c| {
+            let created = c
+                .execute(
+                    &format!(
+                        "INSERT INTO jobs (id, kind, status, request, created_at, seq)
+                         SELECT ?1, ?2, 'queued', ?3, ?4, COALESCE((SELECT MAX(seq) FROM jobs), 0) + 1
+                         WHERE ({QUEUED}) < ?5"
+                    ),
+                    params![id, kind, request, now, max],
+                )
+                .map_err(db)?;
+            if created == 1 {
+                return Ok(None);
+            }
+            queued(c).map(Some)
         })?;
-        if created == 0 {
-            return Err(SubmitError::Full(self.queued()?));
+        if let Some(n) = full {
+            return Err(SubmitError::Full(n));
         }
         Ok(self.get(&id)?)
     }
@@ -189,15 +207,7 @@ impl JobStore for SqliteStore {
     }
 
     fn queued(&self) -> Result<usize, JobError> {
-        self.with(|c| {
-            c.query_row(
-                "SELECT COUNT(*) FROM jobs WHERE status = 'queued'",
-                [],
-                |r| r.get::<_, i64>(0),
-            )
-            .map(|n| n as usize)
-            .map_err(db)
-        })
+        self.with(queued)
     }
 
     fn claim(&self, _token: &str, _lease: Duration) -> Result<Option<Job>, JobError> {

@@ -584,6 +584,10 @@ pub fn sample_count(duration: f64, rate: f64) -> f64 {
     (duration * rate).round() + 1.0
 }
 
+/// The reason a simulation stopped because its `cancel` held
+/// ([`IntegrateError::Stopped`]; the other is the wall-time limit).
+pub const CANCELLED: &str = "cancelled";
+
 /// Run an impact simulation, sampled at `i / sample_rate`,
 /// `i = 0 … round(duration · sample_rate)`.
 pub fn simulate(spec: &ImpactSpec, cancel: &dyn Fn() -> bool) -> Result<ImpactTrace, SimError> {
@@ -640,7 +644,7 @@ pub fn simulate_with(
     let limit = spec.time_limit;
     let stop = || {
         if cancel() {
-            Some("cancelled")
+            Some(CANCELLED)
         } else if limit.is_some_and(|l| started.elapsed() > l) {
             Some("over the wall-time limit")
         } else {

@@ -12,8 +12,8 @@ pub(crate) mod trig;
 pub use dop853::Dop853;
 pub use force::{Breakpoints, ForceError, ForceProfile, MAX_FORCE};
 pub use impact::{
-    ImpactSpec, ImpactTrace, Preload, Setup, SimError, angular_velocity_under, sample_times,
-    simulate, simulate_at, simulate_with,
+    CANCELLED, ImpactSpec, ImpactTrace, Preload, Setup, SimError, angular_velocity_under,
+    sample_times, simulate, simulate_at, simulate_with,
 };
 pub use integrate::{Breakpoint, Dopri5, Integrator, Tolerances};
 pub use metrics::{

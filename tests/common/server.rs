@@ -139,6 +139,32 @@ impl Server {
         (status, body)
     }
 
+    /// The value of the unlabelled series `name` in a `/metrics` scrape
+    /// (0 where it is missing).
+    pub fn scraped(&self, name: &str) -> f64 {
+        let (st, text) = self.request("GET", "/metrics", None);
+        assert_eq!(st, 200, "{text}");
+        text.lines()
+            .find_map(|l| l.strip_prefix(name)?.strip_prefix(' ')?.trim().parse().ok())
+            .unwrap_or(0.0)
+    }
+
+    /// Poll until the scraped `name` is `value`, at most `within`.
+    pub fn await_scraped(&self, name: &str, value: f64, within: Duration) {
+        let t0 = Instant::now();
+        loop {
+            let now = self.scraped(name);
+            if now == value {
+                return;
+            }
+            assert!(
+                t0.elapsed() < within,
+                "{name} is {now}, not {value}, after {within:?}"
+            );
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+
     /// `POST path` that must answer 202; the job's id.
     pub fn submit(&self, path: &str, body: &str) -> String {
         let (st, b) = self.request("POST", path, Some(body));

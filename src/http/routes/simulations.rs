@@ -631,6 +631,9 @@ fn sim_error(e: SimError, limits: &crate::config::Limits) -> ApiError {
                  paper Table II's reach 78 N·m/rad and 6 N·m·s/rad)"
             ),
         ),
+        SimError::Integrate(IntegrateError::Stopped(crate::sim::CANCELLED)) => {
+            ApiError::abandoned()
+        }
         SimError::Integrate(IntegrateError::Stopped(why)) => ApiError::invalid_field(
             "/duration",
             format!(

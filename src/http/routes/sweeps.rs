@@ -533,7 +533,7 @@ pub async fn sweeps(
             }
             let grids = sweep(&p.spec, &|| cancel.is_cancelled()).map_err(|e| match e {
                 SweepError::Singular { .. } => ApiError::invalid_field("/model", e.to_string()),
-                SweepError::Cancelled => ApiError::busy(1, "the sweep was cancelled"),
+                SweepError::Cancelled => ApiError::abandoned(),
             })?;
             metrics::counter!("headneck_sweep_cells_total").increment(grids.fra.len() as u64);
             encode(&p, &grids, format, field)
