@@ -400,3 +400,58 @@ async fn problem_for_bare_errors(req: Request, next: middleware::Next) -> Respon
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// What `f` logs, as text.
+    fn logged(f: impl FnOnce()) -> String {
+        #[derive(Clone, Default)]
+        struct Buf(Arc<std::sync::Mutex<Vec<u8>>>);
+        impl std::io::Write for Buf {
+            fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+                self.0.lock().unwrap().extend_from_slice(b);
+                Ok(b.len())
+            }
+            fn flush(&mut self) -> std::io::Result<()> {
+                Ok(())
+            }
+        }
+        let buf = Buf::default();
+        let out = buf.clone();
+        let subscriber = tracing_subscriber::fmt()
+            .with_ansi(false)
+            .with_writer(move || out.clone())
+            .finish();
+        tracing::subscriber::with_default(subscriber, f);
+        String::from_utf8(buf.0.lock().unwrap().clone()).unwrap()
+    }
+
+    /// A 503 is not logged as a failure; any other server error is, at
+    /// ERROR.
+    #[test]
+    fn server_errors_but_503_are_logged_at_error() {
+        let status = |s| ServerErrorsFailureClass::StatusCode(s);
+        let quiet = logged(|| {
+            log_failure(
+                status(StatusCode::SERVICE_UNAVAILABLE),
+                Duration::from_millis(3),
+                &tracing::Span::none(),
+            )
+        });
+        assert_eq!(quiet, "");
+        for s in [
+            StatusCode::INTERNAL_SERVER_ERROR,
+            StatusCode::GATEWAY_TIMEOUT,
+        ] {
+            let loud =
+                logged(|| log_failure(status(s), Duration::from_millis(3), &tracing::Span::none()));
+            assert!(
+                loud.contains("ERROR") && loud.contains("response failed"),
+                "{loud}"
+            );
+            assert!(loud.contains(s.as_str()) && loud.contains("3 ms"), "{loud}");
+        }
+    }
+}
